@@ -1,0 +1,426 @@
+# Copyright 2026 wbv_ros contributors
+# SPDX-License-Identifier: Apache-2.0
+"""
+Align timestamped IMU streams on one common sample grid.
+
+Each sensor runs on its own clock and rate; its samples carry ``header.stamp`` (ns). The
+aligner resamples every stream onto the absolute grid ``t_k = k / fs`` (k integer, so the grid
+does not depend on which message came first) by cubic Lagrange interpolation on the four
+surrounding samples (linear at the edge of a piece). A grid point is emitted once every stream
+has the samples its stencil needs, so the output does not depend on how the streams were
+interleaved or split into blocks: live and replay give identical samples.
+
+Reactions to bad input (each has a counter in :class:`StreamCounters`):
+
+=====================  ==========================================================
+input                  reaction
+=====================  ==========================================================
+duplicate stamp        **drop** the later sample (``duplicates``)
+out-of-order stamp     **drop** the sample (``out_of_order``)
+NaN / inf value        **drop** the sample (``non_finite``); the hole is a gap
+saturated value        **drop** the sample (``saturated``: any axis at or beyond
+                       ``saturation_mps2``); the hole is a gap
+gap <= max_bridge_s    **bridge**: interpolate across it (``bridged_gaps``)
+gap > max_bridge_s     **break**: no grid samples inside it, the partial Welch
+                       segment is discarded, averages kept (``breaks``)
+rate change            **restart the averages** from that stamp on (``rate_changes``):
+                       the interpolation error changes with the rate, so old and new
+                       segments would not average to one estimate
+buffer overflow        **drop** the oldest buffered samples when one stream runs more
+                       than ``max_lag_s`` ahead of a silent one (``overflow``)
+=====================  ==========================================================
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields
+import math
+from typing import Iterator, Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from wbv_ros.core.errors import ConfigError, DataError
+
+RATE_WINDOW = 64
+"""Intervals per rate estimate (the median of each consecutive group of 64)."""
+
+
+@dataclass(frozen=True)
+class AlignConfig:
+    """
+    Settings of the stream aligner.
+
+    Parameters
+    ----------
+    fs : float
+        Common grid rate [Hz].
+    max_bridge_s : float
+        Longest hole in a stream that is interpolated across [s].
+    gap_factor : float
+        An interval longer than ``gap_factor`` × the stream's nominal period counts as a gap.
+    saturation_mps2 : float
+        A sample with any axis at or beyond this magnitude is clipped and dropped [m/s²];
+        0 disables the check.
+    rate_tolerance : float
+        Relative change of a stream's median sample interval that counts as a rate change.
+    max_lag_s : float
+        Longest a stream may be buffered while waiting for a silent one [s].
+    """
+
+    fs: float
+    max_bridge_s: float = 0.05
+    gap_factor: float = 2.5
+    saturation_mps2: float = 156.9
+    rate_tolerance: float = 0.2
+    max_lag_s: float = 30.0
+
+    def __post_init__(self) -> None:
+        for name in ('fs', 'max_bridge_s', 'gap_factor', 'rate_tolerance', 'max_lag_s'):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ConfigError(f'{name}={value!r} must be a positive number')
+        if not (math.isfinite(self.saturation_mps2) and self.saturation_mps2 >= 0):
+            raise ConfigError(f'saturation_mps2={self.saturation_mps2!r} must be >= 0')
+        if self.gap_factor <= 1.0:
+            raise ConfigError(f'gap_factor={self.gap_factor!r} must exceed 1')
+
+    @property
+    def period_ns(self) -> float:
+        """Grid period [ns]."""
+        return 1e9 / self.fs
+
+
+@dataclass
+class StreamCounters:
+    """What happened to one stream's samples (every reaction of the module docstring)."""
+
+    received: int = 0
+    accepted: int = 0
+    duplicates: int = 0
+    out_of_order: int = 0
+    non_finite: int = 0
+    saturated: int = 0
+    bridged_gaps: int = 0
+    breaks: int = 0
+    rate_changes: int = 0
+    overflow: int = 0
+    rate_hz: float = math.nan
+
+    def as_dict(self) -> dict[str, float]:
+        """Counters by name."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+@dataclass(frozen=True)
+class Event:
+    """A break (discard the partial segment) or a restart (reset the averages) at a stamp."""
+
+    t_ns: int
+    kind: str  # 'break' | 'restart'
+    stream: str
+
+
+@dataclass
+class _Stream:
+    name: str
+    t: NDArray[np.int64] = field(default_factory=lambda: np.empty(0, np.int64))
+    v: NDArray[np.float64] = field(default_factory=lambda: np.empty((0, 3)))
+    piece: NDArray[np.int64] = field(default_factory=lambda: np.empty(0, np.int64))
+    last_t: int | None = None
+    n_piece: int = 0
+    nominal_dt: float | None = None  # ns
+    rate_buf: list[NDArray[np.int64]] = field(default_factory=list)
+    rate_n: int = 0
+    counters: StreamCounters = field(default_factory=StreamCounters)
+
+
+@dataclass(frozen=True)
+class AlignedBlock:
+    """
+    A run of consecutive grid samples.
+
+    Attributes
+    ----------
+    k0 : int
+        Grid index of the first sample (t = k0 / fs).
+    values : ndarray (n, 3 * n_streams)
+        Accelerations [m/s²], streams in the aligner's order, axes x, y, z.
+    """
+
+    k0: int
+    values: NDArray[np.float64]
+
+
+class StreamAligner:
+    """
+    Resample several timestamped 3-axis streams onto one grid.
+
+    Parameters
+    ----------
+    config : AlignConfig
+        Aligner settings.
+    streams : sequence of str
+        Stream names, e.g. ``('platform', 'head')``; output columns follow this order.
+    """
+
+    def __init__(self, config: AlignConfig, streams: Sequence[str]) -> None:
+        if len(streams) < 1 or len(set(streams)) != len(streams):
+            raise ConfigError(f'streams={list(streams)!r} must be distinct and not empty')
+        self.config = config
+        self.names = tuple(streams)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget all buffered samples, counters and grid position."""
+        self._streams = {n: _Stream(n) for n in self.names}
+        self._next_k: int | None = None
+        self._events: list[Event] = []
+
+    def counters(self) -> dict[str, StreamCounters]:
+        """Counters per stream."""
+        return {n: s.counters for n, s in self._streams.items()}
+
+    @property
+    def next_k(self) -> int | None:
+        """Grid index of the next sample to be emitted (None before the start)."""
+        return self._next_k
+
+    def push(self, stream: str, t_ns: ArrayLike, acc: ArrayLike) -> None:
+        """
+        Add samples of one stream.
+
+        Parameters
+        ----------
+        stream : str
+            Stream name.
+        t_ns : array_like of int, shape (n,)
+            ``header.stamp`` of each sample [ns].
+        acc : array_like, shape (n, 3)
+            Linear acceleration [m/s²].
+        """
+        st = self._streams.get(stream)
+        if st is None:
+            raise DataError(f'unknown stream {stream!r}; configured: {list(self.names)}')
+        t = np.asarray(t_ns, dtype=np.int64).reshape(-1)
+        v = np.asarray(acc, dtype=np.float64).reshape(-1, 3)
+        if t.shape[0] != v.shape[0]:
+            raise DataError(f'{stream}: {t.shape[0]} stamps but {v.shape[0]} samples')
+        c = st.counters
+        c.received += t.size
+        if t.size == 0:
+            return
+        ok = np.all(np.isfinite(v), axis=1)
+        c.non_finite += int(np.count_nonzero(~ok))
+        lim = self.config.saturation_mps2
+        if lim > 0:
+            sat = ok & np.any(np.abs(v) >= lim, axis=1)
+            c.saturated += int(np.count_nonzero(sat))
+            ok &= ~sat
+        # Ordering is judged against every stamp seen before, accepted or not.
+        prev = np.maximum.accumulate(np.concatenate(
+            [[st.last_t if st.last_t is not None else np.iinfo(np.int64).min], t]))[:-1]
+        dup = t == prev
+        ooo = t < prev
+        c.duplicates += int(np.count_nonzero(dup))
+        c.out_of_order += int(np.count_nonzero(ooo))
+        st.last_t = int(max(prev[-1], t[-1]))
+        keep = ok & ~dup & ~ooo
+        t, v = t[keep], v[keep]
+        if t.size == 0:
+            return
+        c.accepted += t.size
+        self._append(st, t, v)
+
+    def _append(self, st: _Stream, t: NDArray[np.int64], v: NDArray[np.float64]) -> None:
+        cfg = self.config
+        c = st.counters
+        prev_t = st.t[-1] if st.t.size else None
+        full_t = t if prev_t is None else np.concatenate([[prev_t], t])
+        dt = np.diff(full_t)
+        new_piece = dt > cfg.max_bridge_s * 1e9
+        if st.nominal_dt is not None:
+            gaps = dt > cfg.gap_factor * st.nominal_dt
+            c.bridged_gaps += int(np.count_nonzero(gaps & ~new_piece))
+        nb = int(np.count_nonzero(new_piece))
+        c.breaks += nb
+        inc = np.cumsum(new_piece)
+        if prev_t is None:
+            piece = np.full(t.size, st.n_piece, dtype=np.int64)
+            piece[1:] += inc
+        else:
+            piece = st.n_piece + inc
+        for idx in np.flatnonzero(new_piece):
+            self._events.append(Event(int(full_t[idx + 1]), 'break', st.name))
+        st.n_piece = int(piece[-1]) if piece.size else st.n_piece
+        self._rate_check(st, full_t[1:], dt, new_piece)
+        st.t = np.concatenate([st.t, t])
+        st.v = np.concatenate([st.v, v])
+        st.piece = np.concatenate([st.piece, piece])
+        self._trim_overflow(st)
+
+    def _rate_check(self, st: _Stream, t_end: NDArray[np.int64], dt: NDArray[np.int64],
+                    new_piece: NDArray[np.bool_]) -> None:
+        # The rate is judged on each consecutive group of RATE_WINDOW intervals (within a
+        # piece), so the result does not depend on how the samples were split into pushes.
+        c = st.counters
+        intervals = dt[~new_piece]
+        ends = t_end[~new_piece]
+        st.rate_buf.append(np.stack([intervals, ends]) if intervals.size
+                           else np.empty((2, 0), np.int64))
+        st.rate_n += intervals.size
+        while st.rate_n >= RATE_WINDOW:
+            buf = np.concatenate(st.rate_buf, axis=1)
+            group, rest = buf[:, :RATE_WINDOW], buf[:, RATE_WINDOW:]
+            st.rate_buf = [rest]
+            st.rate_n = rest.shape[1]
+            med = float(np.median(group[0]))
+            if st.nominal_dt is None:
+                st.nominal_dt = med
+            elif abs(med / st.nominal_dt - 1.0) > self.config.rate_tolerance:
+                c.rate_changes += 1
+                st.nominal_dt = med
+                # Restart at the group's last stamp: it arrived in this push, so no grid
+                # sample after it has been emitted yet, whatever the block split was.
+                self._events.append(Event(int(group[1, -1]), 'restart', st.name))
+            c.rate_hz = 1e9 / st.nominal_dt
+
+    def _trim_overflow(self, st: _Stream) -> None:
+        # A stream far ahead of a silent one would grow without bound: drop its oldest samples.
+        lag = self.config.max_lag_s * 1e9
+        if st.t.size < 4:
+            return
+        if st.t[-1] - st.t[0] > lag:
+            cut = int(np.searchsorted(st.t, st.t[-1] - lag))
+            others = [o for o in self._streams.values() if o is not st]
+            if all(o.t.size == 0 or o.t[-1] < st.t[cut] for o in others) and cut > 0:
+                st.counters.overflow += cut
+                st.t, st.v, st.piece = st.t[cut:], st.v[cut:], st.piece[cut:]
+
+    def _horizon(self, st: _Stream) -> int | None:
+        """Grid points with t < horizon have a fully known stencil in this stream."""
+        n = st.t.size
+        if n < 2:
+            return None
+        if st.piece[-1] != st.piece[-2]:
+            return int(st.t[-1])
+        return int(st.t[-2])
+
+    def _grid_t(self, k: NDArray[np.int64]) -> NDArray[np.int64]:
+        return np.round(k.astype(np.float64) * self.config.period_ns).astype(np.int64)
+
+    def pull(self) -> Iterator[AlignedBlock | Event]:
+        """
+        Emit every grid sample that all streams now determine, with the events between them.
+
+        Yields
+        ------
+        AlignedBlock or Event
+            Runs of consecutive grid samples; an ``Event('break')`` wherever a stream has a
+            long gap (or where grid samples had to be skipped), ``Event('restart')`` where a
+            stream's rate changed.
+        """
+        horizons = [self._horizon(s) for s in self._streams.values()]
+        if any(h is None for h in horizons):
+            return
+        horizon = min(h for h in horizons if h is not None)
+        period = self.config.period_ns
+        if self._next_k is None:
+            start = max(int(s.t[0]) for s in self._streams.values())
+            self._next_k = int(math.ceil(start / period - 1e-9))
+        k_end = int(math.ceil(horizon / period - 1e-9))  # first k with t_k >= horizon
+        while k_end > 0 and self._grid_t(np.array([k_end]))[0] >= horizon:
+            k_end -= 1
+        k_end += 1
+        if k_end <= self._next_k:
+            return
+        k = np.arange(self._next_k, k_end, dtype=np.int64)
+        tk = self._grid_t(k)
+        cols = []
+        valid = np.ones(k.size, dtype=bool)
+        for st in self._streams.values():
+            vals, ok = _interp(st, tk)
+            cols.append(vals)
+            valid &= ok
+        values = np.concatenate(cols, axis=1)
+        # Split the run at invalid samples and at events.
+        events = sorted((e for e in self._events if e.t_ns < horizon), key=lambda e: e.t_ns)
+        self._events = [e for e in self._events if e.t_ns >= horizon]
+        cut_at = np.searchsorted(tk, [e.t_ns for e in events]) if events else np.empty(0, int)
+        yield from self._runs(k, values, valid, list(zip(cut_at.tolist(), events)))
+        self._next_k = k_end
+        self._trim(tk[-1])
+
+    def _runs(self, k: NDArray[np.int64], values: NDArray[np.float64],
+              valid: NDArray[np.bool_], cuts: list[tuple[int, Event]]
+              ) -> Iterator[AlignedBlock | Event]:
+        pos = 0
+        n = k.size
+        boundaries = sorted(cuts, key=lambda c: c[0])
+        bi = 0
+        while pos < n:
+            while bi < len(boundaries) and boundaries[bi][0] <= pos:
+                yield boundaries[bi][1]
+                bi += 1
+            if not valid[pos]:
+                nxt = pos + int(np.argmax(valid[pos:])) if valid[pos:].any() else n
+                if nxt > pos and (not self._last_was_break):
+                    yield Event(int(self._grid_t(k[pos:pos + 1])[0]), 'break', '')
+                    self._last_was_break = True
+                pos = nxt
+                continue
+            stop = n
+            if bi < len(boundaries):
+                stop = min(stop, boundaries[bi][0])
+            inv = np.flatnonzero(~valid[pos:stop])
+            if inv.size:
+                stop = pos + int(inv[0])
+            self._last_was_break = False
+            yield AlignedBlock(int(k[pos]), values[pos:stop])
+            pos = stop
+        for _, ev in boundaries[bi:]:
+            yield ev
+
+    _last_was_break = False
+
+    def _trim(self, t_last: int) -> None:
+        # Keep what the next stencils can still need: from one sample before the last one
+        # at or before the newest emitted grid time.
+        for st in self._streams.values():
+            i = int(np.searchsorted(st.t, t_last, side='right')) - 2
+            if i > 0:
+                st.t, st.v, st.piece = st.t[i:], st.v[i:], st.piece[i:]
+
+
+def _interp(st: _Stream, tk: NDArray[np.int64]) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """Cubic Lagrange (linear at piece edges) values of one stream at grid stamps ``tk``."""
+    t, v, piece = st.t, st.v, st.piece
+    n = t.size
+    i = np.searchsorted(t, tk, side='right') - 1
+    ok = (i >= 0) & (i + 1 < n)
+    ic = np.clip(i, 0, n - 2)
+    ok &= piece[ic] == piece[ic + 1]
+    im1 = np.clip(ic - 1, 0, n - 1)
+    ip2 = np.clip(ic + 2, 0, n - 1)
+    cubic = ok & (ic - 1 >= 0) & (ic + 2 < n) & (piece[im1] == piece[ic]) \
+        & (piece[ip2] == piece[ic])
+    # Work in seconds relative to t_i: int64 differences are exact.
+    x = (tk - t[ic]).astype(np.float64) * 1e-9
+    x0 = (t[im1] - t[ic]).astype(np.float64) * 1e-9
+    x2 = (t[ic + 1] - t[ic]).astype(np.float64) * 1e-9
+    x3 = (t[ip2] - t[ic]).astype(np.float64) * 1e-9
+    out = np.empty((tk.size, 3))
+    lin_w = x / x2
+    out[:] = v[ic] + (v[ic + 1] - v[ic]) * lin_w[:, None]
+    if np.any(cubic):
+        c = cubic
+        xx, a, b, d = x[c], x0[c], x2[c], x3[c]
+        # Nodes a (i-1), 0 (i), b (i+1), d (i+2).
+        la = xx * (xx - b) * (xx - d) / (a * (a - b) * (a - d))
+        l0 = (xx - a) * (xx - b) * (xx - d) / ((-a) * (-b) * (-d))
+        lb = (xx - a) * xx * (xx - d) / ((b - a) * b * (b - d))
+        ld = (xx - a) * xx * (xx - b) / ((d - a) * d * (d - b))
+        out[c] = (la[:, None] * v[im1[c]] + l0[:, None] * v[ic[c]] + lb[:, None] * v[ic[c] + 1]
+                  + ld[:, None] * v[ip2[c]])
+    out[~ok] = np.nan
+    return out, ok

@@ -1,0 +1,271 @@
+# Copyright 2026 wbv_ros contributors
+# SPDX-License-Identifier: Apache-2.0
+"""
+The transmissibility pipeline: timestamped IMU samples in, H1/H2/coherence out.
+
+The live node and bag replay feed the same :class:`TransmissibilityPipeline`; only the code
+that turns messages into ``(t_ns, acc)`` arrays differs. Timing always comes from
+``header.stamp``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field, replace
+import math
+from typing import Any, Callable, Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from wbv_ros.core.align import AlignConfig, AlignedBlock, Event, StreamAligner
+from wbv_ros.core.errors import ConfigError
+from wbv_ros.core.spectral import (Averaging, CrossSpectralAccumulator, find_peaks, parse_averaging,
+                                   Peak, band_mean, transmissibility, Transmissibility,
+                                   WelchConfig)
+
+AXES = ('x', 'y', 'z')
+PLATFORM = 'platform'
+
+
+@dataclass(frozen=True)
+class PipelineConfig:
+    """
+    Everything the pipeline needs; validated on construction.
+
+    Parameters
+    ----------
+    fs : float
+        Common grid rate the streams are resampled to [Hz].
+    segments : tuple of str
+        Body segments (outputs), e.g. ``('head', 'sternum', 'pelvis')``.
+    input_axes, output_axes : tuple of str
+        Platform axes used as inputs and body axes used as outputs (subsets of x, y, z).
+    nperseg, noverlap, window, detrend, averaging, n_sliding, tau_segments
+        Welch settings, see :class:`~wbv_ros.core.spectral.WelchConfig`.
+    max_bridge_s, gap_factor, saturation_mps2, rate_tolerance, max_lag_s
+        Alignment settings, see :class:`~wbv_ros.core.align.AlignConfig`.
+    band_hz : tuple of float
+        Band for peaks and mean coherence [Hz].
+    """
+
+    fs: float = 200.0
+    segments: tuple[str, ...] = ('head', 'sternum', 'pelvis')
+    input_axes: tuple[str, ...] = AXES
+    output_axes: tuple[str, ...] = AXES
+    nperseg: int = 512
+    noverlap: int = 256
+    window: str = 'hann'
+    detrend: str = 'constant'
+    averaging: Averaging = Averaging.CUMULATIVE
+    n_sliding: int = 32
+    tau_segments: float = 16.0
+    max_bridge_s: float = 0.05
+    gap_factor: float = 2.5
+    saturation_mps2: float = 156.9
+    rate_tolerance: float = 0.2
+    max_lag_s: float = 30.0
+    band_hz: tuple[float, float] = (0.5, 20.0)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, 'segments', tuple(self.segments))
+        object.__setattr__(self, 'input_axes', tuple(self.input_axes))
+        object.__setattr__(self, 'output_axes', tuple(self.output_axes))
+        object.__setattr__(self, 'band_hz', tuple(float(b) for b in self.band_hz))
+        object.__setattr__(self, 'averaging', parse_averaging(self.averaging))
+        if not self.segments:
+            raise ConfigError('segments must name at least one body segment')
+        bad = [s for s in self.segments if not s or not s.replace('_', '').isalnum()]
+        if bad or PLATFORM in self.segments or len(set(self.segments)) != len(self.segments):
+            raise ConfigError(f'segments={list(self.segments)!r}: names must be distinct, '
+                              f"alphanumeric and not '{PLATFORM}'")
+        for name in ('input_axes', 'output_axes'):
+            axes = getattr(self, name)
+            if not axes or any(a not in AXES for a in axes) or len(set(axes)) != len(axes):
+                raise ConfigError(f'{name}={list(axes)!r} must be distinct axes from {AXES}')
+        lo, hi = self.band_hz if len(self.band_hz) == 2 else (math.nan, math.nan)
+        if not (0 <= lo < hi):
+            raise ConfigError(f'band_hz={list(self.band_hz)!r} must be [lo, hi] with 0 <= lo < hi')
+        if hi > self.fs / 2:
+            raise ConfigError(f'band_hz upper edge {hi} Hz is above the Nyquist frequency '
+                              f'{self.fs / 2} Hz of fs={self.fs}')
+        self.welch()
+        self.align()
+
+    def welch(self) -> WelchConfig:
+        """The Welch part of the configuration."""
+        return WelchConfig(fs=self.fs, nperseg=self.nperseg, noverlap=self.noverlap,
+                           window=self.window, detrend=self.detrend, averaging=self.averaging,
+                           n_sliding=self.n_sliding, tau_segments=self.tau_segments)
+
+    def align(self) -> AlignConfig:
+        """The alignment part of the configuration."""
+        return AlignConfig(fs=self.fs, max_bridge_s=self.max_bridge_s,
+                           gap_factor=self.gap_factor, saturation_mps2=self.saturation_mps2,
+                           rate_tolerance=self.rate_tolerance, max_lag_s=self.max_lag_s)
+
+    @property
+    def streams(self) -> tuple[str, ...]:
+        """Stream names: the platform first, then the body segments."""
+        return (PLATFORM,) + self.segments
+
+    @property
+    def input_labels(self) -> tuple[str, ...]:
+        """Input channel names, e.g. ``platform.z``."""
+        return tuple(f'{PLATFORM}.{a}' for a in self.input_axes)
+
+    @property
+    def output_labels(self) -> tuple[str, ...]:
+        """Output channel names, e.g. ``head.z``."""
+        return tuple(f'{s}.{a}' for s in self.segments for a in self.output_axes)
+
+    def with_changes(self, **changes: Any) -> 'PipelineConfig':
+        """A validated copy with some fields changed."""
+        return replace(self, **changes)
+
+    def as_dict(self) -> dict[str, Any]:
+        """Plain values (for JSON)."""
+        d = asdict(self)
+        d['averaging'] = self.averaging.value
+        return d
+
+
+@dataclass(frozen=True)
+class ChannelSummary:
+    """Per-channel summary of a transmissibility estimate."""
+
+    output: str
+    input: str
+    peak_frequency_hz: float
+    peak_magnitude: float
+    mean_coherence: float
+    peaks: tuple[Peak, ...] = field(default=())
+
+
+class TransmissibilityPipeline:
+    """
+    Align streams, accumulate cross-spectra and derive transmissibility.
+
+    Parameters
+    ----------
+    config : PipelineConfig
+        Validated settings.
+    """
+
+    def __init__(self, config: PipelineConfig) -> None:
+        self.config = config
+        self._aligner = StreamAligner(config.align(), config.streams)
+        self._acc = CrossSpectralAccumulator(config.welch(), len(config.input_axes),
+                                             len(config.output_labels))
+        ax = {a: i for i, a in enumerate(AXES)}
+        self._x_cols = np.array([ax[a] for a in config.input_axes])
+        self._y_cols = np.array([3 * (1 + s) + ax[a] for s in range(len(config.segments))
+                                 for a in config.output_axes])
+        self.samples = 0
+        self.discarded_samples = 0
+        self.restarts = 0
+        self.block_listeners: list[Callable[[AlignedBlock], None]] = []
+
+    def reset(self) -> None:
+        """Forget everything: buffers, averages, counters."""
+        self._aligner.reset()
+        self._acc.reset()
+        self.samples = self.discarded_samples = self.restarts = 0
+
+    def reset_averages(self) -> None:
+        """Restart the averages, keep the stream state (used on rate changes and by users)."""
+        self._acc.reset()
+
+    def push(self, stream: str, t_ns: ArrayLike, acc: ArrayLike) -> int:
+        """
+        Add samples of one stream and process whatever is now aligned.
+
+        Parameters
+        ----------
+        stream : str
+            'platform' or a body segment.
+        t_ns : array_like of int (n,)
+            Sample stamps [ns].
+        acc : array_like (n, 3)
+            Accelerations [m/s²] (x, y, z; gravity included is fine).
+
+        Returns
+        -------
+        int
+            New Welch segments averaged.
+        """
+        self._aligner.push(stream, t_ns, acc)
+        return self._drain()
+
+    def _drain(self) -> int:
+        added = 0
+        for item in self._aligner.pull():
+            if isinstance(item, Event):
+                if item.kind == 'restart':
+                    self.restarts += 1
+                    self._acc.reset()
+                else:
+                    self.discarded_samples += self._acc.discard_partial()
+                continue
+            v = item.values
+            self.samples += v.shape[0]
+            added += self._acc.push(v[:, self._x_cols], v[:, self._y_cols])
+            for listener in self.block_listeners:
+                listener(item)
+        return added
+
+    @property
+    def n_averages(self) -> float:
+        """Averages in the current estimate."""
+        return self._acc.n_averages
+
+    @property
+    def ready(self) -> bool:
+        """True once one segment has been averaged."""
+        return self._acc.n_averages > 0
+
+    def estimate(self) -> Transmissibility:
+        """Current H1, H2 and coherence (raises DataError before the first segment)."""
+        cs = self._acc.estimate()
+        return transmissibility(cs, self.config.input_labels, self.config.output_labels)
+
+    def summaries(self, tr: Transmissibility | None = None) -> list[ChannelSummary]:
+        """Peak frequency, peak |H1| and mean coherence in band for every channel."""
+        tr = self.estimate() if tr is None else tr
+        return summarize(tr, self.config.band_hz)
+
+    def health(self) -> dict[str, Any]:
+        """Counters per stream plus pipeline totals."""
+        return {
+            'streams': {n: c.as_dict() for n, c in self._aligner.counters().items()},
+            'aligned_samples': self.samples,
+            'discarded_samples': self.discarded_samples,
+            'restarts': self.restarts,
+            'n_averages': self.n_averages,
+            'n_segments': self._acc.n_segments,
+        }
+
+
+def summarize(tr: Transmissibility, band_hz: Sequence[float]) -> list[ChannelSummary]:
+    """Per-channel summary of a transmissibility estimate (outputs outer, inputs inner)."""
+    band = (float(band_hz[0]), float(band_hz[1]))
+    out = []
+    for j, o in enumerate(tr.output_labels):
+        for i, inp in enumerate(tr.input_labels):
+            mag = np.abs(tr.h1[:, j, i])
+            peaks = find_peaks(tr.f, mag, band)
+            if peaks:
+                pf, pm = peaks[0].frequency_hz, peaks[0].magnitude
+            else:
+                sel = (tr.f >= band[0]) & (tr.f <= band[1]) & np.isfinite(mag)
+                k = int(np.argmax(np.where(sel, mag, -np.inf))) if np.any(sel) else 0
+                pf, pm = float(tr.f[k]), float(mag[k]) if np.any(sel) else math.nan
+            out.append(ChannelSummary(o, inp, pf, pm,
+                                      band_mean(tr.f, tr.coherence[:, j, i], band),
+                                      tuple(peaks)))
+    return out
+
+
+def analytic_peaks(f: NDArray[np.float64], h: NDArray[np.complex128],
+                   band: Sequence[float] = (0.5, 20.0)) -> list[Peak]:
+    """Peaks of an analytic |H| on a fine grid (for comparisons with estimates)."""
+    return find_peaks(f, np.abs(h), (float(band[0]), float(band[1])), min_prominence=0.0)

@@ -1,0 +1,338 @@
+# Copyright 2026 wbv_ros contributors
+# SPDX-License-Identifier: Apache-2.0
+"""
+A simulated vibration rig: platform and body IMU streams from a known linear system.
+
+The body is a seated chain per axis (platform → pelvis → sternum → head; masses, springs and
+dampers), so its transmissibility is known in closed form. The platform moves with
+band-limited random acceleration (0.5–20 Hz by default) in x, y and z. Each IMU samples the
+truth at its own rate and clock (offset, drift, jitter), adds white noise, a constant bias and
+gravity on z (REP-145 specific force), and stamps each sample with its sampling instant.
+
+Everything runs in chunks with carried state, so a live node and an offline recording make
+the same streams for the same seed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import math
+from typing import Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+import scipy.linalg
+import scipy.signal
+
+from wbv_ros.core.errors import ConfigError
+
+GRAVITY = 9.80665
+AXES = ('x', 'y', 'z')
+CHAIN = ('pelvis', 'sternum', 'head')
+
+
+@dataclass(frozen=True)
+class ChainAxis:
+    """
+    A three-mass chain along one axis.
+
+    Parameters
+    ----------
+    m : tuple of float
+        Masses of pelvis, sternum and head [kg].
+    k : tuple of float
+        Stiffness platform–pelvis, pelvis–sternum, sternum–head [N/m].
+    c : tuple of float
+        Damping of the same links [N s/m].
+    """
+
+    m: tuple[float, float, float]
+    k: tuple[float, float, float]
+    c: tuple[float, float, float]
+
+    def matrices(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """Mass, damping and stiffness matrices in platform-relative coordinates."""
+        m = np.diag(self.m)
+
+        def link(v: Sequence[float]) -> NDArray[np.float64]:
+            a = np.zeros((3, 3))
+            for i, val in enumerate(v):
+                a[i, i] += val
+                if i > 0:
+                    a[i - 1, i - 1] += val
+                    a[i - 1, i] -= val
+                    a[i, i - 1] -= val
+            return a
+        return m, link(self.c), link(self.k)
+
+    def state_space(self) -> tuple[NDArray[np.float64], ...]:
+        """
+        Continuous (A, B, C, D): input platform acceleration, outputs absolute accelerations.
+
+        With ``z = x - x0`` relative displacements, ``M z'' + C z' + K z = -M 1 a0`` and the
+        absolute acceleration is ``z'' + a0 = -M⁻¹ (C z' + K z)``.
+        """
+        m, c, k = self.matrices()
+        mk = np.linalg.solve(m, k)
+        mc = np.linalg.solve(m, c)
+        a = np.block([[np.zeros((3, 3)), np.eye(3)], [-mk, -mc]])
+        b = np.concatenate([np.zeros((3, 1)), -np.ones((3, 1))])
+        cc = np.concatenate([-mk, -mc], axis=1)
+        return a, b, cc, np.zeros((3, 1))
+
+    def transmissibility(self, f_hz: NDArray[np.float64]) -> NDArray[np.complex128]:
+        """
+        Closed-form absolute-acceleration transmissibility of pelvis, sternum, head.
+
+        Solves ``(K + jωC − ω²M) X = (k1 + jω c1) e1 X0`` for every frequency.
+
+        Returns
+        -------
+        ndarray, complex (3, nf)
+        """
+        m, c, k = self.matrices()
+        out = np.empty((3, np.size(f_hz)), dtype=np.complex128)
+        for n, f in enumerate(np.atleast_1d(f_hz)):
+            w = 2 * math.pi * f
+            rhs = np.zeros(3, dtype=np.complex128)
+            rhs[0] = self.k[0] + 1j * w * self.c[0]
+            out[:, n] = np.linalg.solve(k + 1j * w * c - w * w * m, rhs)
+        return out
+
+
+DEFAULT_CHAIN = {
+    # z: seated vertical, first mode near 5 Hz (the classic whole-body resonance).
+    'z': ChainAxis(m=(30.0, 22.0, 5.0), k=(55e3, 40e3, 25e3), c=(1400.0, 800.0, 130.0)),
+    'x': ChainAxis(m=(30.0, 22.0, 5.0), k=(25e3, 12e3, 4e3), c=(1100.0, 700.0, 80.0)),
+    'y': ChainAxis(m=(30.0, 22.0, 5.0), k=(30e3, 9e3, 3e3), c=(1200.0, 600.0, 70.0)),
+}
+
+
+@dataclass(frozen=True)
+class ImuSpec:
+    """
+    One simulated IMU.
+
+    Parameters
+    ----------
+    rate_hz : float
+        Nominal sample rate [Hz].
+    noise_mps2 : float
+        White noise r.m.s. per axis [m/s²].
+    bias_mps2 : tuple of float
+        Constant bias per axis [m/s²].
+    clock_offset_s : float
+        Offset of the first sample [s].
+    drift_ppm : float
+        Clock rate error [ppm].
+    jitter_s : float
+        r.m.s. jitter of the sampling instants [s].
+    """
+
+    rate_hz: float
+    noise_mps2: float = 0.01
+    bias_mps2: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    clock_offset_s: float = 0.0
+    drift_ppm: float = 0.0
+    jitter_s: float = 5e-5
+
+
+@dataclass(frozen=True)
+class RigConfig:
+    """
+    The simulated rig.
+
+    Parameters
+    ----------
+    segments : tuple of str
+        Body IMUs (subset of pelvis, sternum, head).
+    band_hz : tuple of float
+        Excitation band [Hz].
+    rms_mps2 : tuple of float
+        Platform acceleration r.m.s. in x, y, z [m/s²].
+    platform, body : ImuSpec
+        IMU of the platform and (per segment, in order) of the body.
+    internal_rate_hz : float
+        Rate of the continuous-time truth [Hz].
+    seed : int
+        Random seed.
+    """
+
+    segments: tuple[str, ...] = ('head', 'sternum', 'pelvis')
+    band_hz: tuple[float, float] = (0.5, 20.0)
+    rms_mps2: tuple[float, float, float] = (0.5, 0.5, 1.0)
+    platform: ImuSpec = ImuSpec(rate_hz=200.0, bias_mps2=(0.02, -0.01, 0.03))
+    body: tuple[ImuSpec, ...] = (
+        ImuSpec(rate_hz=250.0, clock_offset_s=0.0013, drift_ppm=40.0, bias_mps2=(0.05, 0, 0)),
+        ImuSpec(rate_hz=200.0, clock_offset_s=0.0021, drift_ppm=-25.0),
+        ImuSpec(rate_hz=400.0, clock_offset_s=0.0007, drift_ppm=10.0),
+    )
+    internal_rate_hz: float = 4000.0
+    seed: int = 0
+    chain: dict[str, ChainAxis] = field(default_factory=lambda: dict(DEFAULT_CHAIN))
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, 'segments', tuple(self.segments))
+        if any(s not in CHAIN for s in self.segments) or not self.segments:
+            raise ConfigError(f'segments={list(self.segments)!r} must be from {CHAIN}')
+        if len(self.body) < len(self.segments):
+            raise ConfigError(f'{len(self.segments)} segments need as many body ImuSpec, '
+                              f'got {len(self.body)}')
+        lo, hi = self.band_hz
+        if not 0 < lo < hi < self.internal_rate_hz / 4:
+            raise ConfigError(f'band_hz={self.band_hz!r} must satisfy 0 < lo < hi')
+        for spec in (self.platform, *self.body):
+            if not spec.rate_hz > 2 * hi:
+                raise ConfigError(f'IMU rate {spec.rate_hz} Hz must exceed twice the band '
+                                  f'edge {hi} Hz')
+
+    def transmissibility(self, f_hz: NDArray[np.float64]) -> dict[tuple[str, str], NDArray]:
+        """
+        Analytic transmissibility ``{('head.z', 'platform.z'): H(f), ...}``.
+
+        Axes are decoupled: cross-axis pairs are zero and not listed.
+        """
+        out = {}
+        for a in AXES:
+            h = self.chain[a].transmissibility(f_hz)
+            for seg in self.segments:
+                out[(f'{seg}.{a}', f'platform.{a}')] = h[CHAIN.index(seg)]
+        return out
+
+
+@dataclass
+class ImuChunk:
+    """Samples of one IMU: stamps [ns] and specific force [m/s²] (n, 3)."""
+
+    t_ns: NDArray[np.int64]
+    acc: NDArray[np.float64]
+
+
+class SimulatedRig:
+    """
+    Generate the rig's IMU streams chunk by chunk.
+
+    Parameters
+    ----------
+    config : RigConfig
+        Rig settings.
+    start_ns : int
+        Absolute time of the rig's t = 0 [ns].
+    """
+
+    def __init__(self, config: RigConfig | None = None, start_ns: int = 0) -> None:
+        self.config = config or RigConfig()
+        cfg = self.config
+        self._rng = np.random.default_rng(cfg.seed)
+        fi = cfg.internal_rate_hz
+        self._sos = scipy.signal.butter(6, cfg.band_hz, btype='bandpass', fs=fi, output='sos')
+        # Unit-variance scaling of the band-pass output, from its noise bandwidth.
+        _, h = scipy.signal.sosfreqz(self._sos, worN=1 << 16, fs=fi)
+        self._gain = 1.0 / math.sqrt(np.mean(np.abs(h) ** 2))
+        self._zi = np.zeros((self._sos.shape[0], 3, 2))
+        # Body truth: bilinear discretization at the internal rate, as second-order sections
+        # per output (robust with poles close to z = 1).
+        self._body: dict[tuple[str, int], list] = {}
+        for a in AXES:
+            a_c, b_c, c_c, d_c = cfg.chain[a].state_space()
+            ad, bd, cd, dd, _ = scipy.signal.cont2discrete((a_c, b_c, c_c, d_c), 1.0 / fi,
+                                                           method='bilinear')
+            for j in range(cd.shape[0]):
+                z, p, k = scipy.signal.ss2zpk(ad, bd, cd[j:j + 1], dd[j:j + 1])
+                sos = scipy.signal.zpk2sos(z, p, k, pairing='nearest')
+                self._body[(a, j)] = [sos, np.zeros((sos.shape[0], 2))]
+        self.start_ns = int(start_ns)
+        self._n_internal = 0
+        self._prev = None  # last internal sample (time s, values) for interpolation
+        specs = [cfg.platform] + list(cfg.body[:len(cfg.segments)])
+        self._names = ('platform',) + cfg.segments
+        self._specs = dict(zip(self._names, specs))
+        self._next_i = {n: 0 for n in self._names}
+        self._jitter_rng = {n: np.random.default_rng([cfg.seed, i + 1])
+                            for i, n in enumerate(self._names)}
+        self._noise_rng = {n: np.random.default_rng([cfg.seed, i + 101])
+                           for i, n in enumerate(self._names)}
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Stream names: 'platform' then the segments."""
+        return self._names
+
+    @property
+    def time_s(self) -> float:
+        """Rig time reached [s]."""
+        return self._n_internal / self.config.internal_rate_hz
+
+    def _truth(self, n: int) -> NDArray[np.float64]:
+        """Next n internal samples: columns platform x,y,z then each segment x,y,z."""
+        cfg = self.config
+        w = self._rng.standard_normal((3, n))
+        u, self._zi = scipy.signal.sosfilt(self._sos, w, axis=-1, zi=self._zi)
+        u = u * (self._gain * np.asarray(cfg.rms_mps2)[:, None])
+        out = np.empty((n, 3 * (1 + len(cfg.segments))))
+        out[:, :3] = u.T
+        for ai, a in enumerate(AXES):
+            for si, seg in enumerate(cfg.segments):
+                state = self._body[(a, CHAIN.index(seg))]
+                y, state[1] = scipy.signal.sosfilt(state[0], u[ai], zi=state[1])
+                out[:, 3 * (1 + si) + ai] = y
+        return out
+
+    def step(self, duration_s: float) -> dict[str, ImuChunk]:
+        """
+        Advance the rig and return the IMU samples taken in that time.
+
+        Parameters
+        ----------
+        duration_s : float
+            Time to advance [s].
+
+        Returns
+        -------
+        dict
+            ``{stream name: ImuChunk}``.
+        """
+        cfg = self.config
+        fi = cfg.internal_rate_hz
+        n = max(1, int(round(duration_s * fi)))
+        truth = self._truth(n)
+        t_int = (self._n_internal + np.arange(n)) / fi
+        if self._prev is not None:
+            t_int = np.concatenate([[self._prev[0]], t_int])
+            truth = np.concatenate([self._prev[1][None, :], truth])
+        self._n_internal += n
+        t_end = t_int[-1]
+        self._prev = (t_int[-1], truth[-1].copy())
+        chunks = {}
+        for si, name in enumerate(self._names):
+            spec = self._specs[name]
+            period = (1.0 + spec.drift_ppm * 1e-6) / spec.rate_hz
+            i0 = self._next_i[name]
+            i1 = int(math.floor((t_end - spec.clock_offset_s - 3 * spec.jitter_s) / period)) + 1
+            i1 = max(i0, i1)
+            idx = np.arange(i0, i1)
+            self._next_i[name] = i1
+            ts = spec.clock_offset_s + idx * period \
+                + spec.jitter_s * self._jitter_rng[name].standard_normal(idx.size)
+            ts = np.clip(ts, t_int[0], t_end)
+            cols = truth[:, 3 * si:3 * si + 3]
+            acc = np.stack([np.interp(ts, t_int, cols[:, a]) for a in range(3)], axis=1)
+            acc += np.asarray(spec.bias_mps2) \
+                + spec.noise_mps2 * self._noise_rng[name].standard_normal(acc.shape)
+            acc[:, 2] += GRAVITY
+            t_ns = self.start_ns + np.round(ts * 1e9).astype(np.int64)
+            chunks[name] = ImuChunk(t_ns, acc)
+        return chunks
+
+
+def record(config: RigConfig | None = None, duration_s: float = 60.0, start_ns: int = 0,
+           chunk_s: float = 1.0) -> dict[str, ImuChunk]:
+    """Run the rig for ``duration_s`` and return every stream in one chunk each."""
+    rig = SimulatedRig(config, start_ns=start_ns)
+    parts: dict[str, list[ImuChunk]] = {n: [] for n in rig.names}
+    steps = int(math.ceil(duration_s / chunk_s))
+    for _ in range(steps):
+        for name, ch in rig.step(chunk_s).items():
+            parts[name].append(ch)
+    return {n: ImuChunk(np.concatenate([c.t_ns for c in p]),
+                        np.concatenate([c.acc for c in p])) for n, p in parts.items()}

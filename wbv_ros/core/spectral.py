@@ -1,0 +1,537 @@
+# Copyright 2026 wbv_ros contributors
+# SPDX-License-Identifier: Apache-2.0
+"""
+Streaming Welch cross-spectral estimates and transmissibility.
+
+Conventions follow ``scipy.signal.csd``: for input ``x`` (platform) and output ``y`` (body),
+``gxy = conj(X) * Y`` (scaled), so ``H1 = gxy / gxx`` and
+``coherence = |gxy|**2 / (gxx * gyy)``. Spectra are one-sided densities in (m/s²)²/Hz unless
+``scaling='spectrum'``.
+
+The accumulator keeps, for p inputs and q outputs, the input cross-spectral matrix
+``gxx`` (p × p), the input/output matrix ``gxy`` (p × q) and the output auto-spectra ``gyy``
+(q). Each segment is transformed once per channel and all products are formed from that one
+FFT (one batched matrix product), which is what makes it faster than ``scipy.signal.csd``.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass, field
+import enum
+import math
+from typing import Any, Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+import scipy.signal
+import scipy.stats
+
+from wbv_ros.core.errors import ConfigError, DataError
+
+FloatArray = NDArray[np.float64]
+ComplexArray = NDArray[np.complex128]
+
+
+class Averaging(enum.Enum):
+    """How segment periodograms are averaged."""
+
+    CUMULATIVE = 'cumulative'
+    """Plain mean of every segment since the last reset (equals ``scipy.signal.csd``)."""
+    SLIDING = 'sliding'
+    """Mean of the last ``n_sliding`` segments."""
+    EXPONENTIAL = 'exponential'
+    """Weighted mean, weight ``exp(-age / tau_segments)`` for a segment ``age`` segments old."""
+
+
+DETRENDS = ('constant', 'linear', 'none')
+
+
+@dataclass(frozen=True)
+class WelchConfig:
+    """
+    Settings of a Welch estimate.
+
+    Parameters
+    ----------
+    fs : float
+        Sample rate of the (aligned) streams [Hz].
+    nperseg : int
+        Segment length [samples].
+    noverlap : int
+        Overlap between segments [samples], ``0 <= noverlap < nperseg``.
+    window : str
+        Any name ``scipy.signal.get_window`` accepts ('hann', 'hamming', 'blackman', ...);
+        periodic (DFT-even), as in ``scipy.signal.csd``.
+    detrend : {'constant', 'linear', 'none'}
+        Per-segment detrend. 'constant' removes gravity and sensor bias.
+    scaling : {'density', 'spectrum'}
+        (m/s²)²/Hz or (m/s²)².
+    averaging : Averaging
+        Cumulative, sliding or exponential.
+    n_sliding : int
+        Segments kept by sliding averaging.
+    tau_segments : float
+        Time constant of exponential forgetting [segments].
+    """
+
+    fs: float
+    nperseg: int = 1024
+    noverlap: int = 512
+    window: str = 'hann'
+    detrend: str = 'constant'
+    scaling: str = 'density'
+    averaging: Averaging = Averaging.CUMULATIVE
+    n_sliding: int = 32
+    tau_segments: float = 16.0
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.fs) and self.fs > 0):
+            raise ConfigError(f'fs={self.fs!r} must be a positive finite rate in Hz')
+        if int(self.nperseg) != self.nperseg or self.nperseg < 8:
+            raise ConfigError(f'nperseg={self.nperseg!r} must be an integer >= 8')
+        if int(self.noverlap) != self.noverlap or not 0 <= self.noverlap < self.nperseg:
+            raise ConfigError(
+                f'noverlap={self.noverlap!r} must be an integer with 0 <= noverlap < '
+                f'nperseg={self.nperseg}')
+        if self.detrend not in DETRENDS:
+            raise ConfigError(f'detrend={self.detrend!r} must be one of {DETRENDS}')
+        if self.scaling not in ('density', 'spectrum'):
+            raise ConfigError(f"scaling={self.scaling!r} must be 'density' or 'spectrum'")
+        if not isinstance(self.averaging, Averaging):
+            object.__setattr__(self, 'averaging', parse_averaging(self.averaging))
+        if int(self.n_sliding) != self.n_sliding or self.n_sliding < 1:
+            raise ConfigError(f'n_sliding={self.n_sliding!r} must be an integer >= 1')
+        if not (math.isfinite(self.tau_segments) and self.tau_segments > 0):
+            raise ConfigError(f'tau_segments={self.tau_segments!r} must be > 0')
+        try:
+            scipy.signal.get_window(self.window, self.nperseg)
+        except (ValueError, TypeError) as err:
+            raise ConfigError(f'window={self.window!r} is not a scipy window: {err}') from err
+
+    @property
+    def step(self) -> int:
+        """Hop between segment starts [samples]."""
+        return self.nperseg - self.noverlap
+
+    @property
+    def frequencies(self) -> FloatArray:
+        """One-sided frequency grid [Hz]."""
+        return np.fft.rfftfreq(self.nperseg, d=1.0 / self.fs)
+
+    def scipy_kwargs(self) -> dict[str, Any]:
+        """Every argument ``scipy.signal.csd`` needs to reproduce a cumulative estimate."""
+        return dict(fs=self.fs, window=self.window, nperseg=self.nperseg,
+                    noverlap=self.noverlap, nfft=self.nperseg,
+                    detrend=False if self.detrend == 'none' else self.detrend,
+                    return_onesided=True, scaling=self.scaling, average='mean')
+
+
+def parse_averaging(value: object) -> Averaging:
+    """Turn 'cumulative' / 'sliding' / 'exponential' (or an Averaging) into an Averaging."""
+    if isinstance(value, Averaging):
+        return value
+    try:
+        return Averaging(str(value))
+    except ValueError:
+        names = [a.value for a in Averaging]
+        raise ConfigError(f'averaging={value!r} must be one of {names}') from None
+
+
+@dataclass(frozen=True)
+class CrossSpectra:
+    """
+    An averaged cross-spectral matrix.
+
+    Attributes
+    ----------
+    f : ndarray, shape (nf,)
+        Frequencies [Hz].
+    gxx : ndarray, shape (nf, p, p)
+        Input cross-spectral matrix, ``gxx[k, i, j] = E[conj(X_i) X_j]``.
+    gxy : ndarray, shape (nf, p, q)
+        Input/output cross-spectra, ``gxy[k, i, j] = E[conj(X_i) Y_j]``.
+    gyy : ndarray, shape (nf, q)
+        Output auto-spectra (real).
+    n_averages : float
+        Number of segments averaged (effective number for exponential averaging).
+    n_segments : int
+        Segments pushed since the last reset.
+    """
+
+    f: FloatArray
+    gxx: ComplexArray
+    gxy: ComplexArray
+    gyy: FloatArray
+    n_averages: float
+    n_segments: int
+
+    @property
+    def p(self) -> int:
+        """Number of inputs."""
+        return int(self.gxx.shape[1])
+
+    @property
+    def q(self) -> int:
+        """Number of outputs."""
+        return int(self.gxy.shape[2])
+
+
+class CrossSpectralAccumulator:
+    """
+    Streaming Welch estimate of the cross-spectral matrix of p inputs and q outputs.
+
+    Feed blocks of any size with :meth:`push`; a segment is taken every ``step`` samples once
+    ``nperseg`` samples are there, exactly as ``scipy.signal.csd`` cuts the concatenated
+    record. With cumulative averaging :meth:`estimate` equals ``scipy.signal.csd`` on the
+    concatenated record for any block split.
+
+    Parameters
+    ----------
+    config : WelchConfig
+        Welch settings.
+    p, q : int
+        Number of input and output channels.
+    """
+
+    def __init__(self, config: WelchConfig, p: int, q: int) -> None:
+        if p < 1 or q < 0:
+            raise ConfigError(f'need p >= 1 inputs and q >= 0 outputs, got {p=}, {q=}')
+        self.config = config
+        self.p = int(p)
+        self.q = int(q)
+        self._win = np.asarray(scipy.signal.get_window(config.window, config.nperseg),
+                               dtype=np.float64)
+        scale = 1.0 / (config.fs * np.sum(self._win ** 2)) if config.scaling == 'density' \
+            else 1.0 / np.sum(self._win) ** 2
+        nf = config.nperseg // 2 + 1
+        # One-sided: double every bin except DC (and Nyquist for even nperseg), as scipy does.
+        self._scale = np.full(nf, 2.0 * scale)
+        self._scale[0] = scale
+        if config.nperseg % 2 == 0:
+            self._scale[-1] = scale
+        self._f = config.frequencies
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget all averages and any partial segment."""
+        nf = self._f.size
+        p, m = self.p, self.p + self.q
+        self._pending = np.empty((0, m))
+        self._sum_xz = np.zeros((nf, p, m), dtype=np.complex128)
+        self._sum_yy = np.zeros((nf, self.q))
+        self._weight = 0.0
+        self._weight_sq = 0.0
+        self._n_segments = 0
+        self._history: deque[tuple[ComplexArray, FloatArray]] = deque()
+
+    def discard_partial(self) -> int:
+        """
+        Drop the samples of a segment not yet complete (keep the averages).
+
+        Used when the stream breaks (a long gap): the next segment starts after the break.
+
+        Returns
+        -------
+        int
+            Number of samples dropped.
+        """
+        n = int(self._pending.shape[0])
+        self._pending = self._pending[:0]
+        return n
+
+    @property
+    def n_segments(self) -> int:
+        """Segments added since the last reset."""
+        return self._n_segments
+
+    @property
+    def pending(self) -> int:
+        """Samples waiting for the next segment."""
+        return int(self._pending.shape[0])
+
+    def push(self, x: ArrayLike, y: ArrayLike | None = None) -> int:
+        """
+        Add a block of samples.
+
+        Parameters
+        ----------
+        x : array_like, shape (n, p)
+            Input samples [m/s²].
+        y : array_like, shape (n, q)
+            Output samples [m/s²]; may be omitted when q == 0.
+
+        Returns
+        -------
+        int
+            Number of new segments averaged.
+        """
+        x = np.asarray(x, dtype=np.float64)
+        if x.ndim == 1 and self.p == 1:
+            x = x[:, None]
+        if y is None:
+            y = np.empty((x.shape[0], 0))
+        y = np.asarray(y, dtype=np.float64)
+        if y.ndim == 1 and self.q == 1:
+            y = y[:, None]
+        if x.ndim != 2 or x.shape[1] != self.p or y.ndim != 2 or y.shape[1] != self.q \
+                or x.shape[0] != y.shape[0]:
+            raise DataError(f'push expects x (n, {self.p}) and y (n, {self.q}); got '
+                            f'{x.shape} and {y.shape}')
+        if x.shape[0] == 0:
+            return 0
+        buf = np.concatenate([self._pending, np.concatenate([x, y], axis=1)], axis=0)
+        cfg = self.config
+        nseg = 0 if buf.shape[0] < cfg.nperseg else (buf.shape[0] - cfg.nperseg) // cfg.step + 1
+        if nseg:
+            segs = np.lib.stride_tricks.sliding_window_view(buf, cfg.nperseg, axis=0)
+            self._add_segments(segs[::cfg.step][:nseg])  # (nseg, m, nperseg)
+            buf = buf[nseg * cfg.step:]
+        self._pending = buf.copy()
+        return nseg
+
+    def _add_segments(self, segs: FloatArray) -> None:
+        cfg = self.config
+        if cfg.detrend == 'constant':
+            segs = segs - segs.mean(axis=-1, keepdims=True)
+        elif cfg.detrend == 'linear':
+            segs = scipy.signal.detrend(segs, axis=-1, type='linear')
+        z = np.fft.rfft(segs * self._win, n=cfg.nperseg, axis=-1)  # (nseg, m, nf)
+        z = np.ascontiguousarray(z.transpose(2, 1, 0))  # (nf, m, nseg)
+        zx = z[:, :self.p, :]
+        zy = z[:, self.p:, :]
+        avg = cfg.averaging
+        if avg is Averaging.CUMULATIVE:
+            self._sum_xz += np.conj(zx) @ z.transpose(0, 2, 1)
+            self._sum_yy += np.einsum('fqs,fqs->fq', zy.real, zy.real) \
+                + np.einsum('fqs,fqs->fq', zy.imag, zy.imag)
+            self._weight += zx.shape[2]
+            self._weight_sq += zx.shape[2]
+        else:
+            for k in range(z.shape[2]):
+                pxz = np.conj(zx[:, :, k, None]) * z[:, None, :, k]
+                pyy = zy[:, :, k].real ** 2 + zy[:, :, k].imag ** 2
+                self._add_one(pxz, pyy)
+        self._n_segments += z.shape[2]
+
+    def _add_one(self, pxz: ComplexArray, pyy: FloatArray) -> None:
+        cfg = self.config
+        if cfg.averaging is Averaging.SLIDING:
+            self._history.append((pxz, pyy))
+            self._sum_xz += pxz
+            self._sum_yy += pyy
+            self._weight += 1.0
+            if len(self._history) > cfg.n_sliding:
+                old_xz, old_yy = self._history.popleft()
+                self._sum_xz -= old_xz
+                self._sum_yy -= old_yy
+                self._weight -= 1.0
+            self._weight_sq = self._weight
+            if self._n_segments % (16 * cfg.n_sliding) == 0:
+                # Re-sum now and then so that the running subtraction never drifts.
+                self._sum_xz = np.sum([h[0] for h in self._history], axis=0)
+                self._sum_yy = np.sum([h[1] for h in self._history], axis=0)
+        else:
+            a = math.exp(-1.0 / cfg.tau_segments)
+            self._sum_xz = a * self._sum_xz + pxz
+            self._sum_yy = a * self._sum_yy + pyy
+            self._weight = a * self._weight + 1.0
+            self._weight_sq = a * a * self._weight_sq + 1.0
+
+    @property
+    def n_averages(self) -> float:
+        """Averages in the estimate: segments, or (Σw)²/Σw² for exponential weights."""
+        if self._weight_sq == 0.0:
+            return 0.0
+        return self._weight ** 2 / self._weight_sq
+
+    def estimate(self) -> CrossSpectra:
+        """
+        Return the current averaged spectra.
+
+        Raises
+        ------
+        DataError
+            If no segment has been averaged yet.
+        """
+        if self._weight <= 0.0:
+            raise DataError(f'no complete segment yet ({self.pending} of '
+                            f'{self.config.nperseg} samples)')
+        g = self._sum_xz * (self._scale[:, None, None] / self._weight)
+        gyy = self._sum_yy * (self._scale[:, None] / self._weight)
+        return CrossSpectra(f=self._f.copy(), gxx=g[:, :, :self.p].copy(),
+                            gxy=g[:, :, self.p:].copy(), gyy=gyy,
+                            n_averages=self.n_averages, n_segments=self._n_segments)
+
+
+@dataclass(frozen=True)
+class Transmissibility:
+    """
+    Transmissibility estimates from one :class:`CrossSpectra`.
+
+    All arrays are indexed ``[k, output, input]`` (frequency first).
+
+    Attributes
+    ----------
+    f : ndarray (nf,)
+        Frequencies [Hz].
+    h1 : ndarray (nf, q, p)
+        ``H1 = Gxx⁻¹ Gxy`` (thesis Eq. 3.2), transposed to output × input. With one input
+        this is ``gxy / gxx``.
+    h2 : ndarray (nf, q, p)
+        Per-pair ``H2 = gyy / gyx`` (single-input definition).
+    coherence : ndarray (nf, q, p)
+        Ordinary coherence ``|gxy|² / (gxx gyy)`` of each pair.
+    multiple_coherence : ndarray (nf, q)
+        Multiple coherence of each output with all inputs.
+    n_averages : float
+        Averages behind the estimate.
+    """
+
+    f: FloatArray
+    h1: ComplexArray
+    h2: ComplexArray
+    coherence: FloatArray
+    multiple_coherence: FloatArray
+    n_averages: float
+    input_labels: tuple[str, ...] = ()
+    output_labels: tuple[str, ...] = ()
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def channel_labels(self) -> list[tuple[str, str]]:
+        """``(output, input)`` label of every channel, outputs outer, inputs inner."""
+        return [(o, i) for o in self.output_labels for i in self.input_labels]
+
+    def magnitude_band(self, confidence: float = 0.95) -> tuple[FloatArray, FloatArray]:
+        """
+        Confidence band on ``|h1|`` from the coherence and the number of averages.
+
+        Bendat & Piersol (2010, Eq. 9.90): the radius of the band around ``|H|`` is
+        ``sqrt(2 p / (n - p) F(2p, 2(n - p); 1 - α) (1 - γ²)/γ²) |H|`` with ``γ²`` the
+        multiple coherence for p inputs (ordinary for one), ``n`` the averages.
+
+        Returns
+        -------
+        lo, hi : ndarray (nf, q, p)
+            Lower and upper bound of ``|h1|`` (lower clipped at 0).
+        """
+        p = self.h1.shape[2]
+        n = self.n_averages
+        mag = np.abs(self.h1)
+        if n <= p + 1:
+            return np.zeros_like(mag), np.full_like(mag, np.inf)
+        fq = scipy.stats.f.ppf(confidence, 2 * p, 2 * (n - p))
+        g2 = self.multiple_coherence[:, :, None] if p > 1 else self.coherence
+        g2 = np.clip(g2, 1e-12, 1.0)
+        r = np.sqrt(2.0 * p / (n - p) * fq * (1.0 - g2) / g2) * mag
+        return np.maximum(mag - r, 0.0), mag + r
+
+
+def transmissibility(cs: CrossSpectra, input_labels: Sequence[str] = (),
+                     output_labels: Sequence[str] = ()) -> Transmissibility:
+    """
+    Compute H1, H2, ordinary and multiple coherence from cross-spectra.
+
+    H1 uses all inputs at once (``solve(gxx, gxy)``, never an inverse); where ``gxx`` is
+    singular (e.g. a bin with no excitation) the result is NaN.
+
+    Parameters
+    ----------
+    cs : CrossSpectra
+        Averaged spectra.
+    input_labels, output_labels : sequence of str
+        Channel names, e.g. ``('platform.x', ...)`` and ``('head.z', ...)``.
+    """
+    p = cs.p
+    gxx, gxy, gyy = cs.gxx, cs.gxy, cs.gyy
+    dxx = np.real(np.einsum('kii->ki', gxx))  # (nf, p)
+    with np.errstate(divide='ignore', invalid='ignore'):
+        if p == 1:
+            h1t = gxy / gxx
+        else:
+            h1t = _solve_or_nan(gxx, gxy)
+        h1 = h1t.transpose(0, 2, 1)
+        coh = (np.abs(gxy) ** 2 / (dxx[:, :, None] * gyy[:, None, :])).transpose(0, 2, 1)
+        h2 = (gyy[:, None, :] / np.conj(gxy)).transpose(0, 2, 1)
+        # gamma²_y:x = gxy^H gxx^-1 gxy / gyy = Re(sum_i conj(gxy_i) h1t_i) / gyy
+        mcoh = np.real(np.einsum('kiq,kiq->kq', np.conj(gxy), h1t)) / gyy
+    return Transmissibility(f=cs.f, h1=h1, h2=h2, coherence=np.real(coh),
+                            multiple_coherence=mcoh, n_averages=cs.n_averages,
+                            input_labels=tuple(input_labels), output_labels=tuple(output_labels))
+
+
+def _solve_or_nan(a: ComplexArray, b: ComplexArray) -> ComplexArray:
+    out = np.full(b.shape, np.nan + 0j)
+    finite = np.all(np.isfinite(a), axis=(1, 2))
+    cond = np.full(a.shape[0], np.inf)
+    cond[finite] = np.linalg.cond(a[finite])
+    ok = cond < 1e12
+    if np.any(ok):
+        out[ok] = np.linalg.solve(a[ok], b[ok])
+    return out
+
+
+def geometric_mean(h: ArrayLike, axis: int = 0) -> ComplexArray:
+    """
+    Geometric mean of transmissibilities across records (thesis Eq. 2.3).
+
+    ``|T| = (Π |T_i|)^(1/n)`` and ``∠T = (1/n) Σ ∠T_i`` (phases unwrapped along
+    frequency, the last axis, before averaging so that a wrap does not cancel).
+
+    Parameters
+    ----------
+    h : array_like, complex, shape (n_records, ..., nf)
+        Transmissibilities of each record, frequency last.
+    axis : int
+        Record axis.
+    """
+    h = np.asarray(h, dtype=np.complex128)
+    if h.shape[axis] == 0:
+        raise DataError('geometric_mean needs at least one record')
+    mag = np.exp(np.mean(np.log(np.abs(h)), axis=axis))
+    phase = np.mean(np.unwrap(np.angle(h), axis=-1), axis=axis)
+    return mag * np.exp(1j * phase)
+
+
+@dataclass(frozen=True)
+class Peak:
+    """A local maximum of |H|."""
+
+    frequency_hz: float
+    magnitude: float
+
+
+def find_peaks(f: FloatArray, mag: FloatArray, band: tuple[float, float] = (0.5, 20.0),
+               max_peaks: int = 5, min_prominence: float = 0.05) -> list[Peak]:
+    """
+    Local maxima of ``mag`` within ``band`` (inclusive), largest first.
+
+    A peak's frequency and height are refined by a parabola through the bin and its two
+    neighbours in (f, |H|). Peaks less prominent than ``min_prominence`` × the largest
+    value in band (noise ripples of a Welch estimate) are dropped.
+    """
+    f = np.asarray(f, dtype=np.float64)
+    mag = np.asarray(mag, dtype=np.float64)
+    sel = np.flatnonzero((f >= band[0]) & (f <= band[1]) & np.isfinite(mag))
+    if sel.size < 3:
+        return []
+    m = mag[sel]
+    idx, props = scipy.signal.find_peaks(m, prominence=min_prominence * float(np.max(m)))
+    peaks = []
+    for i in idx:
+        k = sel[i]
+        y0, y1, y2 = mag[k - 1], mag[k], mag[k + 1]
+        den = y0 - 2 * y1 + y2
+        d = 0.5 * (y0 - y2) / den if den < 0 else 0.0
+        df = f[k + 1] - f[k]
+        peaks.append(Peak(float(f[k] + d * df), float(y1 - 0.25 * (y0 - y2) * d)))
+    peaks.sort(key=lambda pk: -pk.magnitude)
+    return peaks[:max_peaks]
+
+
+def band_mean(f: FloatArray, values: FloatArray, band: tuple[float, float]) -> float:
+    """Mean of ``values`` over ``band`` [Hz] (NaN when the band holds no bin)."""
+    sel = (f >= band[0]) & (f <= band[1])
+    if not np.any(sel):
+        return math.nan
+    return float(np.nanmean(values[sel]))

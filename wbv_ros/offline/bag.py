@@ -1,0 +1,285 @@
+# Copyright 2026 wbv_ros contributors
+# SPDX-License-Identifier: Apache-2.0
+"""
+Read and write IMU recordings with rosbags: rosbag2 (sqlite3, mcap) and ROS 1 bags.
+
+Reading picks only the header stamp and the linear acceleration out of the serialized bytes
+(ROS 2 CDR or ROS 1), grouped by message length and decoded with one numpy view per group,
+instead of deserializing whole messages: that is what keeps ``analyze`` close to the rate at
+which rosbags can iterate a bag. Messages that do not fit the fast path (big-endian CDR) are
+deserialized by rosbags.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+import shutil
+import tempfile
+from typing import Iterable, Mapping, Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from wbv_ros.core.errors import BagError, ConfigError
+
+IMU_TYPE = 'sensor_msgs/msg/Imu'
+PLATFORM_TOPIC = '/wbv/platform/imu'
+# Bytes of an Imu after the header's frame_id (aligned): orientation, its covariance, angular
+# velocity and its covariance come before linear_acceleration.
+_ACC_AFTER_HEADER = 32 + 72 + 24 + 72
+
+
+def body_topic(segment: str, namespace: str = '/wbv') -> str:
+    """Default topic of a body segment's IMU, e.g. ``/wbv/body/head/imu``."""
+    return f'{namespace}/body/{segment}/imu'
+
+
+def default_topics(segments: Sequence[str], namespace: str = '/wbv') -> dict[str, str]:
+    """Role → topic for the platform and the given segments (DESIGN.md bag layout)."""
+    out = {'platform': f'{namespace}/platform/imu'}
+    out.update({s: body_topic(s, namespace) for s in segments})
+    return out
+
+
+def parse_topic_overrides(items: Iterable[str]) -> dict[str, str]:
+    """
+    Parse ``role=/topic`` strings from the command line.
+
+    Raises
+    ------
+    ConfigError
+        If an item is not ``role=/topic``.
+    """
+    out = {}
+    for item in items:
+        role, sep, topic = item.partition('=')
+        if not sep or not role or not topic.startswith('/'):
+            raise ConfigError(f'--topic {item!r} must look like role=/topic (e.g. '
+                              f'platform=/imu/data_raw)')
+        out[role.strip()] = topic.strip()
+    return out
+
+
+@dataclass(frozen=True)
+class ImuSeries:
+    """One IMU stream: stamps [ns] (header.stamp) and linear acceleration [m/s²] (n, 3)."""
+
+    t_ns: NDArray[np.int64]
+    acc: NDArray[np.float64]
+    frame_id: str = ''
+
+
+def _anyreader(paths: Sequence[Path]):  # type: ignore[no-untyped-def]
+    from rosbags.highlevel import AnyReader, AnyReaderError
+    from rosbags.typesys import get_typestore, Stores
+    missing = [str(p) for p in paths if not Path(p).exists()]
+    if missing:
+        raise BagError(f'no such bag: {", ".join(missing)}')
+    try:
+        reader = AnyReader([Path(p) for p in paths],
+                           default_typestore=get_typestore(Stores.ROS2_JAZZY))
+        reader.open()
+    except AnyReaderError as err:
+        raise BagError(f'cannot read {", ".join(map(str, paths))}: {err}') from err
+    except Exception as err:  # rosbags raises assorted errors on corrupt files
+        raise BagError(f'cannot read {", ".join(map(str, paths))}: '
+                       f'{type(err).__name__}: {err}') from err
+    return reader
+
+
+def bag_topics(path: Path) -> dict[str, str]:
+    """Topic → message type of a bag."""
+    reader = _anyreader([path])
+    try:
+        return {c.topic: c.msgtype for c in reader.connections}
+    finally:
+        reader.close()
+
+
+def read_imu_streams(path: Path, topics: Mapping[str, str]) -> dict[str, ImuSeries]:
+    """
+    Read the IMU streams of one bag.
+
+    Parameters
+    ----------
+    path : Path
+        A rosbag2 directory (sqlite3 or mcap), a ``.db3``/``.mcap`` file's directory, or a ROS
+        1 ``.bag`` file.
+    topics : mapping
+        Role → topic (several roles may share a topic).
+
+    Returns
+    -------
+    dict
+        Role → :class:`ImuSeries`, samples in bag order (the pipeline sorts out disorder).
+
+    Raises
+    ------
+    BagError
+        If the bag cannot be read, a topic is missing or is not ``sensor_msgs/msg/Imu``.
+    """
+    path = Path(path)
+    reader = _anyreader([path])
+    try:
+        by_topic = {c.topic: c for c in reader.connections}
+        wanted = sorted(set(topics.values()))
+        for role, topic in topics.items():
+            if topic not in by_topic:
+                imus = sorted(t for t, c in by_topic.items() if c.msgtype == IMU_TYPE)
+                raise BagError(f'{path}: topic {topic} ({role}) not in bag; Imu topics there: '
+                               f'{", ".join(imus) or "none"} (map one with --topic '
+                               f'{role}=/topic)')
+            if by_topic[topic].msgtype != IMU_TYPE:
+                raise BagError(f'{path}: topic {topic} ({role}) is {by_topic[topic].msgtype}, '
+                               f'not {IMU_TYPE}')
+        conns = [c for c in reader.connections if c.topic in wanted]
+        raws: dict[str, list[bytes]] = {t: [] for t in wanted}
+        try:
+            for conn, _, raw in reader.messages(connections=conns):
+                raws[conn.topic].append(raw)
+        except Exception as err:  # a truncated or corrupt bag fails mid-iteration
+            raise BagError(f'{path}: cannot read messages: {type(err).__name__}: {err}') \
+                from err
+        ros1 = not reader.is2
+        series = {}
+        for topic in wanted:
+            series[topic] = _decode(raws[topic], ros1, reader, topic)
+    finally:
+        reader.close()
+    return {role: series[topic] for role, topic in topics.items()}
+
+
+def _decode(raws: list[bytes], ros1: bool, reader, topic: str) -> ImuSeries:  # type: ignore
+    n = len(raws)
+    t_ns = np.empty(n, np.int64)
+    acc = np.empty((n, 3))
+    frame = ''
+    lengths = np.fromiter((len(r) for r in raws), dtype=np.int64, count=n)
+    for length in np.unique(lengths):
+        idx = np.flatnonzero(lengths == length)
+        blob = np.frombuffer(b''.join(raws[i] for i in idx), dtype=np.uint8)
+        rows = blob.reshape(idx.size, int(length))
+        if ros1:
+            # seq u32, stamp (u32 sec, u32 nsec), frame_id (u32 len, no NUL), then packed f64.
+            sec = rows[:, 4:8].copy().view('<u4')[:, 0].astype(np.int64)
+            nsec = rows[:, 8:12].copy().view('<u4')[:, 0].astype(np.int64)
+            slen = rows[:, 12:16].copy().view('<u4')[:, 0].astype(np.int64)
+            start = 16 + slen
+            off = start + _ACC_AFTER_HEADER
+            ok = np.ones(idx.size, bool)
+        else:
+            little = rows[:, 1] == 1
+            sec = rows[:, 4:8].copy().view('<i4')[:, 0].astype(np.int64)
+            nsec = rows[:, 8:12].copy().view('<u4')[:, 0].astype(np.int64)
+            slen = rows[:, 12:16].copy().view('<u4')[:, 0].astype(np.int64)
+            # CDR alignment counts from after the 4-byte encapsulation header.
+            body = 12 + slen
+            body = (body + 7) // 8 * 8
+            off = 4 + body + _ACC_AFTER_HEADER
+            ok = little
+        ok &= off + 24 <= length
+        good = idx[ok]
+        if good.size:
+            offs = off[ok]
+            r = rows[ok]
+            if np.all(offs == offs[0]):
+                vals = r[:, offs[0]:offs[0] + 24].copy().view('<f8')
+            else:
+                vals = np.stack([r[k, o:o + 24].copy().view('<f8') for k, o in enumerate(offs)])
+            acc[good] = vals
+            t_ns[good] = sec[ok] * 1_000_000_000 + nsec[ok]
+            if not frame:
+                # Both layouts put frame_id's characters at byte 16.
+                frame = bytes(r[0, 16:16 + int(slen[ok][0])]).rstrip(b'\0').decode(
+                    'utf-8', 'replace')
+        for i in idx[~ok]:
+            msg = reader.deserialize(raws[i], IMU_TYPE)
+            t_ns[i] = int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
+            a = msg.linear_acceleration
+            acc[i] = (a.x, a.y, a.z)
+            frame = frame or msg.header.frame_id
+    return ImuSeries(t_ns, acc, frame)
+
+
+def imu_cdr(t_ns: NDArray[np.int64], acc: NDArray[np.float64], frame_id: str = 'imu',
+            acc_covariance: float = 0.0) -> list[bytes]:
+    """
+    Serialize Imu messages to little-endian CDR with numpy (orientation unknown, REP-145).
+
+    Equal to ``typestore.serialize_cdr`` of the same messages (a test checks this): the
+    orientation covariance[0] is -1 ("orientation not provided"), angular velocity zero.
+    """
+    fid = frame_id.encode() + b'\0'
+    head = 12 + len(fid)
+    pad = (-head) % 8
+    n = len(t_ns)
+    size = 4 + head + pad + _ACC_AFTER_HEADER + 24 + 72
+    buf = np.zeros((n, size), np.uint8)
+    buf[:, 1] = 1  # CDR_LE
+    t = np.asarray(t_ns, np.int64)
+    buf[:, 4:8] = (t // 1_000_000_000).astype('<i4').view(np.uint8).reshape(n, 4)
+    buf[:, 8:12] = (t % 1_000_000_000).astype('<u4').view(np.uint8).reshape(n, 4)
+    buf[:, 12:16] = np.frombuffer(np.uint32(len(fid)).astype('<u4').tobytes(), np.uint8)
+    buf[:, 16:16 + len(fid)] = np.frombuffer(fid, np.uint8)
+    o = 4 + head + pad
+    doubles = np.zeros((n, (size - o) // 8))
+    doubles[:, 3] = 1.0  # orientation w
+    doubles[:, 4] = -1.0  # orientation_covariance[0] = -1: no orientation estimate
+    base = (_ACC_AFTER_HEADER) // 8
+    doubles[:, base:base + 3] = acc
+    doubles[:, base + 3] = doubles[:, base + 7] = doubles[:, base + 11] = acc_covariance
+    buf[:, o:] = doubles.astype('<f8').view(np.uint8).reshape(n, -1)
+    return [row.tobytes() for row in buf]
+
+
+def write_imu_bag(path: Path, streams: Mapping[str, ImuSeries], storage: str = 'sqlite3',
+                  overwrite: bool = False) -> Path:
+    """
+    Write IMU streams to a rosbag2 bag (Jazzy typestore), messages in stamp order.
+
+    The bag is written to a temporary directory beside ``path`` and renamed at the end, so a
+    failure never leaves a half-written bag.
+
+    Parameters
+    ----------
+    path : Path
+        Bag directory to create.
+    streams : mapping
+        Topic → :class:`ImuSeries`.
+    storage : {'sqlite3', 'mcap'}
+        Storage plugin.
+    overwrite : bool
+        Replace an existing bag.
+    """
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import get_typestore, Stores
+    plugins = {'sqlite3': StoragePlugin.SQLITE3, 'mcap': StoragePlugin.MCAP}
+    if storage not in plugins:
+        raise ConfigError(f'storage={storage!r} must be sqlite3 or mcap')
+    path = Path(path)
+    if path.exists():
+        if not overwrite:
+            raise BagError(f'{path} exists (pass overwrite to replace it)')
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix='.wbv-bag-', dir=path.parent))
+    inner = tmp / path.name
+    store = get_typestore(Stores.ROS2_JAZZY)
+    try:
+        with Writer(inner, version=9, storage_plugin=plugins[storage]) as writer:
+            conns, stamps, datas, which = [], [], [], []
+            for ci, (topic, s) in enumerate(streams.items()):
+                conns.append(writer.add_connection(topic, IMU_TYPE, typestore=store))
+                datas.extend(imu_cdr(s.t_ns, s.acc, s.frame_id or 'imu'))
+                stamps.append(np.asarray(s.t_ns, np.int64))
+                which.append(np.full(len(s.t_ns), ci))
+            t_all = np.concatenate(stamps) if stamps else np.empty(0, np.int64)
+            w_all = np.concatenate(which) if which else np.empty(0, int)
+            for i in np.argsort(t_all, kind='stable'):
+                writer.write(conns[w_all[i]], int(t_all[i]), datas[i])
+        if path.exists():
+            shutil.rmtree(path)
+        inner.rename(path)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return path
