@@ -52,8 +52,8 @@ class PipelineConfig:
     segments: tuple[str, ...] = ('head', 'sternum', 'pelvis')
     input_axes: tuple[str, ...] = AXES
     output_axes: tuple[str, ...] = AXES
-    nperseg: int = 512
-    noverlap: int = 256
+    nperseg: int = 1024
+    noverlap: int = 512
     window: str = 'hann'
     detrend: str = 'constant'
     averaging: Averaging = Averaging.CUMULATIVE
@@ -212,6 +212,31 @@ class TransmissibilityPipeline:
             for listener in self.block_listeners:
                 listener(item)
         return added
+
+    def next_segment_due_ns(self) -> int | None:
+        """
+        Stamp of the grid sample that will complete the next Welch segment [ns].
+
+        None before the grid has started. A caller that buffers samples can push them once
+        every stream has passed this stamp (plus the interpolation stencil) and so publish an
+        update as soon as it exists.
+        """
+        k = self._aligner.next_k
+        if k is None:
+            return None
+        need = self.config.nperseg - self._acc.pending
+        return int(round((k + need - 1) * 1e9 / self.config.fs))
+
+    def slowest_rate_hz(self) -> float:
+        """Lowest measured stream rate [Hz] (the grid rate until rates are known)."""
+        rates = [c.rate_hz for c in self._aligner.counters().values()]
+        known = [r for r in rates if math.isfinite(r) and r > 0]
+        return min(known) if len(known) == len(rates) else self.config.fs
+
+    @property
+    def n_segments(self) -> int:
+        """Segments averaged since the last reset."""
+        return self._acc.n_segments
 
     @property
     def n_averages(self) -> float:

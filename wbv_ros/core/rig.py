@@ -102,9 +102,9 @@ class ChainAxis:
 
 DEFAULT_CHAIN = {
     # z: seated vertical, first mode near 5 Hz (the classic whole-body resonance).
-    'z': ChainAxis(m=(30.0, 22.0, 5.0), k=(55e3, 40e3, 25e3), c=(1400.0, 800.0, 130.0)),
-    'x': ChainAxis(m=(30.0, 22.0, 5.0), k=(25e3, 12e3, 4e3), c=(1100.0, 700.0, 80.0)),
-    'y': ChainAxis(m=(30.0, 22.0, 5.0), k=(30e3, 9e3, 3e3), c=(1200.0, 600.0, 70.0)),
+    'z': ChainAxis(m=(30.0, 22.0, 5.0), k=(55e3, 40e3, 25e3), c=(1000.0, 600.0, 100.0)),
+    'x': ChainAxis(m=(30.0, 22.0, 5.0), k=(25e3, 12e3, 4e3), c=(700.0, 400.0, 50.0)),
+    'y': ChainAxis(m=(30.0, 22.0, 5.0), k=(30e3, 9e3, 3e3), c=(800.0, 350.0, 40.0)),
 }
 
 
@@ -230,17 +230,11 @@ class SimulatedRig:
         _, h = scipy.signal.sosfreqz(self._sos, worN=1 << 16, fs=fi)
         self._gain = 1.0 / math.sqrt(np.mean(np.abs(h) ** 2))
         self._zi = np.zeros((self._sos.shape[0], 3, 2))
-        # Body truth: bilinear discretization at the internal rate, as second-order sections
-        # per output (robust with poles close to z = 1).
-        self._body: dict[tuple[str, int], list] = {}
-        for a in AXES:
-            a_c, b_c, c_c, d_c = cfg.chain[a].state_space()
-            ad, bd, cd, dd, _ = scipy.signal.cont2discrete((a_c, b_c, c_c, d_c), 1.0 / fi,
-                                                           method='bilinear')
-            for j in range(cd.shape[0]):
-                z, p, k = scipy.signal.ss2zpk(ad, bd, cd[j:j + 1], dd[j:j + 1])
-                sos = scipy.signal.zpk2sos(z, p, k, pairing='nearest')
-                self._body[(a, j)] = [sos, np.zeros((sos.shape[0], 2))]
+        # Body truth: bilinear discretization at the internal rate, run in modal form (one
+        # complex first-order recursion per mode): exact to rounding, where a transfer-function
+        # or SOS route loses the low-frequency response of poles this close to z = 1.
+        self._body = {a: _ModalSim(*cont2discrete_bilinear(cfg.chain[a].state_space(), fi))
+                      for a in AXES}
         self.start_ns = int(start_ns)
         self._n_internal = 0
         self._prev = None  # last internal sample (time s, values) for interpolation
@@ -272,10 +266,9 @@ class SimulatedRig:
         out = np.empty((n, 3 * (1 + len(cfg.segments))))
         out[:, :3] = u.T
         for ai, a in enumerate(AXES):
+            y = self._body[a].run(u[ai])
             for si, seg in enumerate(cfg.segments):
-                state = self._body[(a, CHAIN.index(seg))]
-                y, state[1] = scipy.signal.sosfilt(state[0], u[ai], zi=state[1])
-                out[:, 3 * (1 + si) + ai] = y
+                out[:, 3 * (1 + si) + ai] = y[:, CHAIN.index(seg)]
         return out
 
     def step(self, duration_s: float) -> dict[str, ImuChunk]:
@@ -323,6 +316,37 @@ class SimulatedRig:
             t_ns = self.start_ns + np.round(ts * 1e9).astype(np.int64)
             chunks[name] = ImuChunk(t_ns, acc)
         return chunks
+
+
+def cont2discrete_bilinear(abcd: tuple[NDArray[np.float64], ...], fs: float
+                           ) -> tuple[NDArray[np.float64], ...]:
+    """Bilinear (Tustin) discretization of a continuous (A, B, C, D) at ``fs`` [Hz]."""
+    ad, bd, cd, dd, _ = scipy.signal.cont2discrete(abcd, 1.0 / fs, method='bilinear')
+    return ad, bd, cd, dd
+
+
+class _ModalSim:
+    """A discrete single-input system run as decoupled complex modes with carried state."""
+
+    def __init__(self, a: NDArray, b: NDArray, c: NDArray, d: NDArray) -> None:
+        lam, v = scipy.linalg.eig(a)
+        self._lam = lam
+        self._beta = np.linalg.solve(v, b[:, 0].astype(complex))
+        self._cv = c @ v
+        self._d = d[:, 0]
+        self._x = np.zeros(lam.size, dtype=complex)
+
+    def run(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Outputs (n, q) for inputs u (n,), continuing from the carried state."""
+        modes = np.empty((self._lam.size, u.size), dtype=complex)
+        for i, (lam, beta) in enumerate(zip(self._lam, self._beta)):
+            # y_k = x_{k+1} = λ x_k + β u_k, started from zi = λ x_0.
+            nxt, _ = scipy.signal.lfilter([beta], [1.0, -lam], u.astype(complex),
+                                          zi=np.array([lam * self._x[i]]))
+            modes[i, 0] = self._x[i]
+            modes[i, 1:] = nxt[:-1]
+            self._x[i] = nxt[-1]
+        return np.real(self._cv @ modes).T + u[:, None] * self._d[None, :]
 
 
 def record(config: RigConfig | None = None, duration_s: float = 60.0, start_ns: int = 0,

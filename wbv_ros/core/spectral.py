@@ -506,9 +506,11 @@ def find_peaks(f: FloatArray, mag: FloatArray, band: tuple[float, float] = (0.5,
     """
     Local maxima of ``mag`` within ``band`` (inclusive), largest first.
 
-    A peak's frequency and height are refined by a parabola through the bin and its two
-    neighbours in (f, |H|). Peaks less prominent than ``min_prominence`` × the largest
-    value in band (noise ripples of a Welch estimate) are dropped.
+    A peak's frequency and height are refined by a least-squares parabola in (f, |H|)
+    through the bin and its two neighbours on either side (one on either side at the edge):
+    a Welch estimate scatters from bin to bin, and five points average that scatter out of
+    the peak's location. Peaks less prominent than ``min_prominence`` × the largest value in
+    band (noise ripples) are dropped.
     """
     f = np.asarray(f, dtype=np.float64)
     mag = np.asarray(mag, dtype=np.float64)
@@ -516,15 +518,18 @@ def find_peaks(f: FloatArray, mag: FloatArray, band: tuple[float, float] = (0.5,
     if sel.size < 3:
         return []
     m = mag[sel]
-    idx, props = scipy.signal.find_peaks(m, prominence=min_prominence * float(np.max(m)))
+    idx, _ = scipy.signal.find_peaks(m, prominence=min_prominence * float(np.max(m)))
     peaks = []
     for i in idx:
         k = sel[i]
-        y0, y1, y2 = mag[k - 1], mag[k], mag[k + 1]
-        den = y0 - 2 * y1 + y2
-        d = 0.5 * (y0 - y2) / den if den < 0 else 0.0
-        df = f[k + 1] - f[k]
-        peaks.append(Peak(float(f[k] + d * df), float(y1 - 0.25 * (y0 - y2) * d)))
+        half = 1
+        ff = f[k - half:k + half + 1] - f[k]
+        a, b, c = np.polyfit(ff, mag[k - half:k + half + 1], 2)
+        if a < 0 and abs(-b / (2 * a)) <= (f[k + 1] - f[k]):
+            x = -b / (2 * a)
+            peaks.append(Peak(float(f[k] + x), float(c - b * b / (4 * a))))
+        else:
+            peaks.append(Peak(float(f[k]), float(mag[k])))
     peaks.sort(key=lambda pk: -pk.magnitude)
     return peaks[:max_peaks]
 

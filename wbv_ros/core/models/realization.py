@@ -10,20 +10,20 @@ damping matrix. This module provides
 
 - ``nearest_psd``: the nearest symmetric positive semidefinite matrix (Frobenius norm,
   eigenvalue clipping, Higham 1988);
-- ``vector_fit``: a rational approximation with stable poles of sampled frequency responses
-  (Gustavsen and Semlyen 1999, real-pole-pair formulation, unstable poles flipped), realized as
-  a ``StateSpace``. It is used to turn the non-causal muscle form into a causal stable system
-  that matches it inside a stated band.
+- ``allpass_realization``: a causal stable system with exactly the same |H(jw)| as a rational
+  form with right-half-plane poles (each RHP pole is mirrored by an all-pass factor; only the
+  phase changes, identically for every channel). The residues are found with the poles fixed
+  (the final step of Gustavsen and Semlyen's vector fitting), which is exact for a rational H.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
-from wbv_ros.core.errors import ModelError
 from wbv_ros.core.models.statespace import StateSpace
 
 FloatArray = NDArray[np.float64]
@@ -48,29 +48,6 @@ def nearest_psd(mat: FloatArray) -> FloatArray:
     lam, vec = np.linalg.eigh(sym)
     out = (vec * np.clip(lam, 0.0, None)) @ vec.T
     return 0.5 * (out + out.T)
-
-
-@dataclass(frozen=True)
-class FitReport:
-    """
-    Quality of a rational fit over its band.
-
-    Attributes
-    ----------
-    npoles : int
-        Number of poles per input (complex pairs counted twice).
-    band_hz : tuple of float
-        Fitting band [Hz].
-    max_abs_error : float
-        max |H_fit - H_target| over the band and all channels.
-    max_rel_error : float
-        ``max_abs_error`` divided by max |H_target| of the same channel (worst channel).
-    """
-
-    npoles: int
-    band_hz: tuple[float, float]
-    max_abs_error: float
-    max_rel_error: float
 
 
 def _is_real(a: complex) -> bool:
@@ -109,80 +86,6 @@ def _blocks(poles: ComplexArray) -> tuple[FloatArray, FloatArray]:
     return amat, bvec
 
 
-def vector_fit(f_hz: FloatArray, h: ComplexArray, npairs: int, n_iter: int = 15,
-               weight: FloatArray | None = None) -> tuple[ComplexArray, FloatArray, FloatArray]:
-    """
-    Fit ``h(s) ~ sum_n c_n/(s - a_n) (+ conjugates) + d`` with common stable poles.
-
-    Parameters
-    ----------
-    f_hz : numpy.ndarray
-        Sample frequencies [Hz], shape (nf,), ascending.
-    h : numpy.ndarray
-        Samples, shape (nf, ncol) (each column one scalar response).
-    npairs : int
-        Order / 2: the fit starts from ``npairs`` complex pairs; relocation may turn a pair into
-        two real poles (order is kept).
-    n_iter : int
-        Pole-relocation iterations.
-    weight : numpy.ndarray, optional
-        Per-sample, per-column weights, shape (nf, ncol).
-
-    Returns
-    -------
-    poles : numpy.ndarray
-        Real poles and upper-half-plane members of complex pairs, all with Re < 0.
-    resid : numpy.ndarray
-        Real coefficients (ncol, npar) in the order of ``_basis``.
-    direct : numpy.ndarray
-        Direct terms, shape (ncol,).
-    """
-    s = 2j * np.pi * np.asarray(f_hz, dtype=np.float64)
-    hh = np.asarray(h, dtype=np.complex128)
-    nf, ncol = hh.shape
-    wt = np.ones((nf, ncol)) if weight is None else np.asarray(weight, dtype=np.float64)
-    beta = 2 * np.pi * np.geomspace(f_hz[0], f_hz[-1], npairs)
-    poles = (-beta / 100.0 + 1j * beta).astype(np.complex128)
-    for _ in range(n_iter):
-        phi = _basis(s, poles)
-        npar = phi.shape[1]
-        rows = []
-        rhs = []
-        for col in range(ncol):
-            w = wt[:, col][:, None]
-            a_own = np.hstack([phi, np.ones((nf, 1))]) * w
-            a_sig = -(hh[:, col][:, None] * phi) * w
-            full = np.hstack([a_own, a_sig])
-            full_r = np.vstack([full.real, full.imag])
-            b_r = np.concatenate([(hh[:, col] * wt[:, col]).real,
-                                  (hh[:, col] * wt[:, col]).imag])
-            q, r = np.linalg.qr(full_r)
-            nown = npar + 1
-            rows.append(r[nown:, nown:])
-            rhs.append((q.T @ b_r)[nown:])
-        sig = np.linalg.lstsq(np.vstack(rows), np.concatenate(rhs), rcond=None)[0]
-        amat, bvec = _blocks(poles)
-        new = np.linalg.eigvals(amat - np.outer(bvec, sig))
-        new = np.where(new.real > 0, -new.real + 1j * new.imag, new)
-        real = [complex(a.real, 0.0) for a in new if _is_real(a)]
-        cplx = [a for a in new if not _is_real(a) and a.imag > 0]
-        poles = np.array(sorted(real, key=lambda z: z.real) + sorted(cplx, key=abs),
-                         dtype=np.complex128)
-    phi = _basis(s, poles)
-    npar = phi.shape[1]
-    resid = np.zeros((ncol, npar))
-    direct = np.zeros(ncol)
-    for col in range(ncol):
-        w = wt[:, col][:, None]
-        a_own = np.hstack([phi, np.ones((nf, 1))]) * w
-        a_r = np.vstack([a_own.real, a_own.imag])
-        b_r = np.concatenate([(hh[:, col] * wt[:, col]).real, (hh[:, col] * wt[:, col]).imag])
-        sol = np.linalg.lstsq(a_r, b_r, rcond=None)[0]
-        resid[col] = sol[:npar]
-        direct[col] = sol[npar]
-    return poles, resid, direct
-
-
 def realize_fit(poles: ComplexArray, resid: FloatArray, direct: FloatArray, noutputs: int,
                 ninputs: int) -> StateSpace:
     """
@@ -209,49 +112,144 @@ def realize_fit(poles: ComplexArray, resid: FloatArray, direct: FloatArray, nout
     return StateSpace(a_m, b_m, c_m, d_m)
 
 
-def fit_stable(f_hz: FloatArray, h: ComplexArray, band_hz: tuple[float, float],
-               max_pairs: int = 10, rel_tol: float = 2e-3) -> tuple[StateSpace, FitReport]:
+def _split_poles(poles: ComplexArray) -> ComplexArray:
+    """Real poles and upper-half-plane pair members, real first (basis order)."""
+    real = sorted((complex(a.real, 0.0) for a in poles if _is_real(a)), key=lambda z: z.real)
+    cplx = sorted((a for a in poles if not _is_real(a) and a.imag > 0), key=abs)
+    return np.array(real + cplx, dtype=np.complex128)
+
+
+def fit_residues(f_hz: FloatArray, h: ComplexArray, poles: ComplexArray) -> StateSpace:
     """
-    Smallest stable rational realization of ``h`` meeting ``rel_tol`` in the band.
+    Realize ``h`` (noutputs, ninputs, nf) as a proper rational matrix with the given poles.
+
+    The residues and direct terms are the real least-squares solution on the samples
+    (relative weighting per channel). When ``h`` really is rational with exactly these poles
+    the realization is exact to rounding.
+    """
+    s = 2j * np.pi * np.asarray(f_hz, dtype=np.float64)
+    up = _split_poles(np.asarray(poles, dtype=np.complex128))
+    phi = _basis(s, up)
+    nf = s.size
+    p, m, _ = h.shape
+    npar = phi.shape[1]
+    resid = np.zeros((p * m, npar))
+    direct = np.zeros(p * m)
+    base = np.hstack([phi, np.ones((nf, 1))])
+    for o in range(p):
+        for j in range(m):
+            target = h[o, j]
+            wt = 1.0 / np.maximum(np.abs(target), 1e-12 * max(np.abs(target).max(), 1e-300))
+            a_w = base * wt[:, None]
+            a_r = np.vstack([a_w.real, a_w.imag])
+            b_r = np.concatenate([(target * wt).real, (target * wt).imag])
+            colscale = np.maximum(np.linalg.norm(a_r, axis=0), 1e-300)
+            sol = np.linalg.lstsq(a_r / colscale, b_r, rcond=None)[0] / colscale
+            resid[o * m + j] = sol[:npar]
+            direct[o * m + j] = sol[npar]
+    return realize_fit(up, resid, direct, p, m)
+
+
+def polynomial_poles(coeffs: list[FloatArray]) -> ComplexArray:
+    """
+    Finite roots of det(sum_k A_k s^k) = 0 for square matrices A_0..A_r (companion pencil).
+
+    Infinite eigenvalues (singular leading coefficient) are dropped.
+    """
+    import scipy.linalg
+
+    order = len(coeffs) - 1
+    n = coeffs[0].shape[0]
+    big = n * order
+    amat = np.zeros((big, big))
+    emat = np.eye(big)
+    for k in range(order - 1):
+        amat[k * n:(k + 1) * n, (k + 1) * n:(k + 2) * n] = np.eye(n)
+    for k in range(order):
+        amat[(order - 1) * n:, k * n:(k + 1) * n] = -coeffs[k]
+    emat[(order - 1) * n:, (order - 1) * n:] = coeffs[order]
+    lam = scipy.linalg.eigvals(amat, emat)
+    finite = np.isfinite(lam) & (np.abs(lam) < 1e12)
+    return lam[finite].astype(np.complex128)
+
+
+@dataclass(frozen=True)
+class AllpassReport:
+    """
+    How a reflected (all-pass) realization differs from the frequency-domain form.
+
+    Attributes
+    ----------
+    reflected_poles : tuple of complex
+        Right-half-plane poles of the thesis form that were mirrored to -conj(p) [1/s].
+    band_hz : tuple of float
+        Band of the comparison [Hz].
+    max_magnitude_error : float
+        max | |H_real| - |H_thesis| | / max |H_thesis| over the band and channels (only fit
+        rounding: the all-pass factor has unit magnitude).
+    max_phase_deviation_rad : float
+        max |arg(H_real / H_thesis)| over the band (the all-pass phase, common to all channels).
+    max_complex_rel_error : float
+        max |H_real - H_thesis| / max |H_thesis| over the band (worst channel).
+    """
+
+    reflected_poles: tuple[complex, ...]
+    band_hz: tuple[float, float]
+    max_magnitude_error: float
+    max_phase_deviation_rad: float
+    max_complex_rel_error: float
+
+
+def allpass_realization(h_func: Callable[[ComplexArray], ComplexArray], poles: ComplexArray,
+                        band_hz: tuple[float, float] = (0.5, 20.0), reflect: bool = True
+                        ) -> tuple[StateSpace, AllpassReport]:
+    """
+    Stable realization with the same |H(jw)| as a rational form that has RHP poles.
+
+    ``H_real(s) = H(s) prod_i (s - p_i)/(s + conj(p_i))`` over the right-half-plane poles p_i:
+    the all-pass factor cancels them and puts their mirror images in the left half-plane, so
+    the magnitude on the imaginary axis is unchanged for every channel and only the phase moves.
 
     Parameters
     ----------
-    f_hz : numpy.ndarray
-        Frequencies [Hz] spanning ``band_hz``.
-    h : numpy.ndarray
-        Target response, shape (noutputs, ninputs, nf).
+    h_func : callable
+        ``h_func(s)`` for complex ``s`` (nf,) returns (noutputs, ninputs, nf).
+    poles : numpy.ndarray
+        All finite poles of H (both members of conjugate pairs).
     band_hz : tuple of float
-        Band in which the error is measured [Hz].
-    max_pairs : int
-        Largest number of pole pairs tried.
-    rel_tol : float
-        Target for the worst channel's max |error| / max |target|.
-
-    Returns
-    -------
-    (StateSpace, FitReport)
-        Continuous stable system and its fit quality (the best one tried if none meets the
-        tolerance).
+        Band for the report [Hz].
+    reflect : bool
+        False realizes H as it is (keeping unstable poles), e.g. for a statically unstable
+        model whose divergence is physical.
     """
-    p, m, nf = h.shape
-    cols = h.reshape(p * m, nf).T
-    scale = np.maximum(np.max(np.abs(cols), axis=0), 1e-300)
-    inband = (f_hz >= band_hz[0]) & (f_hz <= band_hz[1])
-    weight = np.ones_like(cols.real) / scale[None, :]
-    best: tuple[StateSpace, FitReport] | None = None
-    for npairs in range(1, max_pairs + 1):
-        poles, resid, direct = vector_fit(f_hz, cols, npairs, weight=weight)
-        if np.any(poles.real >= 0):
-            continue
-        sys = realize_fit(poles, resid, direct, p, m)
-        err = np.abs(sys.frequency_response(f_hz[inband]) - h[:, :, inband])
-        abs_err = float(err.max())
-        rel_err = float(np.max(err.reshape(p * m, -1).max(axis=1) / scale))
-        rep = FitReport(sys.nstates // m, (float(band_hz[0]), float(band_hz[1])), abs_err, rel_err)
-        if best is None or rel_err < best[1].max_rel_error:
-            best = (sys, rep)
-        if rel_err <= rel_tol:
-            break
-    if best is None:
-        raise ModelError('no stable rational fit found')
-    return best
+    poles = np.asarray(poles, dtype=np.complex128)
+    rhp = [a for a in poles if a.real > 0 and (_is_real(a) or a.imag > 0)] if reflect else []
+    new = np.array([a if a.real <= 0 or not reflect else -np.conj(a) for a in poles],
+                   dtype=np.complex128)
+    mags = np.abs(new[np.abs(new) > 0])
+    lo = max(1e-3, float(mags.min()) / (2 * np.pi) / 30.0) if mags.size else 1e-2
+    hi = float(mags.max()) / (2 * np.pi) * 30.0 if mags.size else 1e3
+    f_fit = np.geomspace(min(lo, band_hz[0] / 2), max(hi, 2 * band_hz[1]), 600)
+
+    def allpass(s: ComplexArray) -> ComplexArray:
+        out = np.ones_like(s)
+        for a in rhp:
+            out = out * (s - a) / (s + np.conj(a))
+            if not _is_real(a):
+                out = out * (s - np.conj(a)) / (s + a)
+        return out
+
+    s_fit = 2j * np.pi * f_fit
+    target = h_func(s_fit) * allpass(s_fit)[None, None, :]
+    sys = fit_residues(f_fit, target, new)
+    f_band = np.geomspace(band_hz[0], band_hz[1], 400)
+    h_th = h_func(2j * np.pi * f_band)
+    h_re = sys.frequency_response(f_band)
+    scale = np.maximum(np.abs(h_th).max(axis=2, keepdims=True), 1e-300)
+    mag_err = float(np.max(np.abs(np.abs(h_re) - np.abs(h_th)) / scale))
+    cplx_err = float(np.max(np.abs(h_re - h_th) / scale))
+    ok = np.abs(h_th) > 1e-9 * scale
+    phase = float(np.max(np.abs(np.angle(h_re[ok] / h_th[ok])))) if np.any(ok) else 0.0
+    rep = AllpassReport(tuple(complex(a) for a in rhp), (float(band_hz[0]), float(band_hz[1])),
+                        mag_err, phase, cplx_err)
+    return sys, rep

@@ -318,14 +318,17 @@ class BlockSimulator:
         """
         uu = _as_input(u, self.sys.ninputs)
         xs = np.empty((uu.shape[0], self.sys.nstates))
-        bu = uu @ self._bt
+        # einsum (no BLAS) computes every row with the same summation order whatever the
+        # block length, so any split of a record gives bit-identical outputs
+        bu = np.einsum('km,mn->kn', uu, self._bt, optimize=False)
         x = self.x
         at = self._at
         for k in range(uu.shape[0]):
             xs[k] = x
-            x = x @ at + bu[k]
+            x = np.einsum('m,mn->n', x, at, optimize=False) + bu[k]
         self.x = x
-        return xs @ self._ct + uu @ self._dt
+        return (np.einsum('kn,np->kp', xs, self._ct, optimize=False)
+                + np.einsum('km,mp->kp', uu, self._dt, optimize=False))
 
 
 def _as_input(u: ArrayLike, ninputs: int) -> FloatArray:

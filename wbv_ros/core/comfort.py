@@ -1,0 +1,1051 @@
+# Copyright 2026 wbv_ros contributors
+# SPDX-License-Identifier: Apache-2.0
+"""
+ISO 2631-1 comfort and exposure metrics: a whole-body vibration meter in software.
+
+Definitions (ISO 2631-1:1997 clause 6, Annexes B-D; ISO 8041-1)
+-----------------------------------------------------------------
+With ``a(t)`` the frequency-weighted acceleration [m/s²] (:mod:`wbv_ros.core.weighting`):
+
+* weighted r.m.s. ``a_w = sqrt(mean(a**2))`` (Eq. 1);
+* running r.m.s., linear (Eq. 2): ``sqrt(sum of a**2 over the last tau) / tau``, a window of
+  ``round(tau * fs)`` samples (samples before the start count as zero); exponential
+  (Eq. 3): ``I[n] = (1 - alpha) I[n-1] + alpha a[n]**2``, ``alpha = 1 - exp(-1 / (tau fs))``
+  (unit DC gain). ``tau`` = 1 s (default), 0.125 s or 8 s (ISO 8041-1);
+* MTVV: the maximum of the running r.m.s. over the record (Eq. 4);
+* VDV: ``(sum(a**4) / fs) ** 0.25`` [m/s^1.75] (Eq. 5); peak ``max|a|``; crest factor
+  ``peak / a_w``;
+* MSDV_z: ``sqrt(sum(a_f**2) / fs)`` with Wf on the vertical axis [m/s^1.5]
+  (Annex D); the percentage who may vomit is ``K_m * MSDV_z``, ``K_m = 1/3`` (mixed adults;
+  value from memory of the standard, iso2631.md §2);
+* vector sum ``a_v = sqrt(sum((k_i a_w,i)**2))`` (Eq. 10).
+
+The additional methods of 6.3 are advised (flags) when the crest factor exceeds 9,
+``MTVV / a_w > 1.5`` or ``VDV / (a_w T**0.25) > 1.75``.
+
+Daily exposure (Directive 2002/44/EC): ``A(8) = max_i(k_i a_w,i) sqrt(T / 8 h)`` with the
+health factors (1.4, 1.4, 1) - the worst axis, not the vector sum - against the action value
+0.5 m/s² and the limit value 1.15 m/s²; VDV: ``max_i(k_i VDV_i) (T_e / T_m)**0.25`` against
+9.1 and 21 m/s^1.75. The time to reach a value is the total daily exposure time at the
+measured level (``8 h (value / A)**2``, ``T_m (value / VDV)**4``).
+
+Comfort label (Annex C): the printed bands overlap on purpose. :func:`comfort_labels` returns
+every band holding the value; :func:`comfort_label` picks one with disjoint thresholds at the
+*lower* edge of each next band (0.315, 0.5, 0.8, 1.25, 2.0 m/s²), i.e. it reports the harsher
+reaction as soon as the value enters that band. The standard sets no comfort limit.
+
+Axes, posture and DC
+--------------------
+Input blocks are (n, 3) accelerations [m/s²] in x, y, z of the measuring frame, gravity
+included. For seated and standing people x is fore-aft, y lateral, z vertical (basicentric).
+For recumbent people the presets keep the *platform* frame (z vertical): ISO 2631-1 calls the
+vertical axis of a lying body x_b, and it gets Wk under the pelvis or Wj under the head; the
+horizontal axes get Wd. Gravity and offsets are removed by each weighting's high-pass
+(0.4 Hz; 0.08 Hz for Wf): :class:`ComfortMeter` waits for the first ``dc_window_s`` (1 s) of
+samples, starts every filter in the steady state of their mean, then processes them, so the
+gravity step does not ring through the high-pass. This depends only on the first samples, so
+any split into blocks gives the one-shot result.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+import math
+from typing import Literal, Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+import scipy.signal
+
+from wbv_ros.core.errors import ConfigError, DataError
+from wbv_ros.core.weighting import (analog_response, band_edges, Bandwidth, third_octave_bands,
+                                    WeightingFilter)
+
+FloatArray = NDArray[np.float64]
+Triple = tuple[float, float, float]
+RunningMethod = Literal['linear', 'exponential']
+DcMode = Literal['mean', 'first', 'zero']
+
+T0_S = 8.0 * 3600.0
+"""Reference duration of the daily exposure A(8) [s]."""
+EAV_A8 = 0.5
+"""Directive 2002/44/EC exposure action value, A(8) [m/s²]."""
+ELV_A8 = 1.15
+"""Directive 2002/44/EC exposure limit value, A(8) [m/s²]."""
+EAV_VDV = 9.1
+"""Directive 2002/44/EC exposure action value, VDV [m/s^1.75]."""
+ELV_VDV = 21.0
+"""Directive 2002/44/EC exposure limit value, VDV [m/s^1.75]."""
+CREST_FACTOR_LIMIT = 9.0
+"""Crest factor above which the basic r.m.s. method may underestimate (ISO 2631-1 6.2.1)."""
+MTVV_RATIO_LIMIT = 1.5
+"""MTVV / a_w above which additional methods are advised (ISO 2631-1 6.3.3)."""
+VDV_RATIO_LIMIT = 1.75
+"""VDV / (a_w T^1/4) above which additional methods are advised (ISO 2631-1 6.3.3)."""
+K_MOTION_SICKNESS = 1.0 / 3.0
+"""K_m, percent who may vomit per m/s^1.5 of MSDV_z (mixed adult population)."""
+MSDV_MIN_DURATION_S = 100.0
+"""MSDV is reported only after 10 periods of 0.1 Hz, the bottom of the Wf range [s]."""
+RUNNING_TAUS_S = (0.125, 1.0, 8.0)
+"""Running r.m.s. time constants of ISO 8041-1 [s]."""
+
+COMFORT_BANDS: tuple[tuple[float, float, str], ...] = (
+    (0.0, 0.315, 'not uncomfortable'),
+    (0.315, 0.63, 'a little uncomfortable'),
+    (0.5, 1.0, 'fairly uncomfortable'),
+    (0.8, 1.6, 'uncomfortable'),
+    (1.25, 2.5, 'very uncomfortable'),
+    (2.0, math.inf, 'extremely uncomfortable'),
+)
+"""ISO 2631-1 Annex C reactions in public transport: (low, high, label) [m/s²], overlapping."""
+
+_CHUNK = 65536
+
+
+@dataclass(frozen=True)
+class LocationPreset:
+    """
+    Weightings and multiplying factors of one measuring location (ISO 2631-1 Table 1).
+
+    Attributes
+    ----------
+    posture : str
+        'seated', 'standing', 'recumbent' or 'custom'.
+    location : str
+        Contact surface: 'seat', 'backrest', 'feet', 'floor', 'pelvis', 'head', ...
+    weightings : tuple of 3 str
+        Weighting of the x, y, z input axes.
+    k_comfort : tuple of 3 float
+        Multiplying factors of the comfort vector sum (clause 8) [-].
+    k_health : tuple of 3 float or None
+        Factors of the health / daily-exposure basis (clause 7, Directive 2002/44/EC), or
+        None where ISO 2631-1 gives no health guidance for the location.
+    note : str
+        Source and caveats.
+    """
+
+    posture: str
+    location: str
+    weightings: tuple[str, str, str]
+    k_comfort: Triple
+    k_health: Triple | None
+    note: str
+
+
+PRESETS: dict[tuple[str, str], LocationPreset] = {
+    (p.posture, p.location): p
+    for p in (
+        LocationPreset('seated', 'seat', ('Wd', 'Wd', 'Wk'), (1.0, 1.0, 1.0), (1.4, 1.4, 1.0),
+                       'seat pan; health k 1.4/1.4/1 (7.2.3, Annex B), comfort k 1 (8.2.2)'),
+        LocationPreset('seated', 'backrest', ('Wc', 'Wd', 'Wd'), (0.8, 0.5, 0.4), None,
+                       'seat back, comfort only (8.2.2); the optional health x Wc 0.8 is not '
+                       'applied'),
+        LocationPreset('seated', 'feet', ('Wk', 'Wk', 'Wk'), (0.25, 0.25, 0.4), None,
+                       'floor under the feet of a seated person, comfort only (8.2.2)'),
+        LocationPreset('standing', 'floor', ('Wd', 'Wd', 'Wk'), (1.0, 1.0, 1.0),
+                       (1.4, 1.4, 1.0),
+                       'floor under the feet; health k as the Directive applies them to '
+                       'standing work (Annex B of ISO 2631-1 covers seated people only)'),
+        LocationPreset('recumbent', 'pelvis', ('Wd', 'Wd', 'Wk'), (1.0, 1.0, 1.0), None,
+                       'lying, under the pelvis; input z is vertical (body x_b), Wk; the '
+                       'horizontal axes Wd; comfort only'),
+        LocationPreset('recumbent', 'head', ('Wd', 'Wd', 'Wj'), (1.0, 1.0, 1.0), None,
+                       'lying, under the head; input z is vertical (body x_b), Wj; comfort '
+                       'only'),
+    )
+}
+"""Presets by (posture, location)."""
+
+DEFAULT_LOCATION = {'seated': 'seat', 'standing': 'floor', 'recumbent': 'pelvis'}
+"""Location used when only a posture is given."""
+_POSTURE_ALIASES = {'supine': 'recumbent', 'lying': 'recumbent'}
+
+
+def preset(posture: str = 'seated', location: str | None = None) -> LocationPreset:
+    """
+    Look up a posture / location preset.
+
+    Parameters
+    ----------
+    posture : str
+        'seated', 'standing', 'recumbent' (alias 'supine').
+    location : str, optional
+        Location (default :data:`DEFAULT_LOCATION` of the posture).
+
+    Returns
+    -------
+    LocationPreset
+
+    Raises
+    ------
+    ConfigError
+        Unknown combination (the message lists the known ones).
+    """
+    posture = _POSTURE_ALIASES.get(posture, posture)
+    location = location if location is not None else DEFAULT_LOCATION.get(posture, '')
+    try:
+        return PRESETS[(posture, location)]
+    except KeyError:
+        known = ', '.join(f'{p}/{loc}' for p, loc in PRESETS)
+        raise ConfigError(f'no preset for {posture=} {location=}; known: {known}') from None
+
+
+def custom_preset(weightings: Sequence[str], k_comfort: Sequence[float] = (1.0, 1.0, 1.0),
+                  k_health: Sequence[float] | None = None,
+                  location: str = 'custom') -> LocationPreset:
+    """
+    Build a user-defined preset.
+
+    Parameters
+    ----------
+    weightings : sequence of 3 str
+        Weighting names of x, y, z.
+    k_comfort : sequence of 3 float
+        Vector-sum factors [-], each >= 0.
+    k_health : sequence of 3 float, optional
+        Health / exposure factors [-]; None disables A(8) and the VDV exposure.
+    location : str
+        Label of the location.
+
+    Returns
+    -------
+    LocationPreset
+    """
+    def triple(values: Sequence[float], what: str) -> Triple:
+        arr = np.asarray(values, dtype=np.float64)
+        if arr.shape != (3,) or not np.all(np.isfinite(arr)) or np.any(arr < 0.0):
+            raise ConfigError(f'{what} must be three finite values >= 0, got {values!r}')
+        return (float(arr[0]), float(arr[1]), float(arr[2]))
+
+    names = tuple(weightings)
+    if len(names) != 3:
+        raise ConfigError(f'weightings must name three axes, got {weightings!r}')
+    return LocationPreset('custom', location, (names[0], names[1], names[2]),
+                          triple(k_comfort, 'k_comfort'),
+                          None if k_health is None else triple(k_health, 'k_health'),
+                          'user defined')
+
+
+def comfort_labels(a: float) -> tuple[str, ...]:
+    """
+    Every ISO 2631-1 Annex C band holding a value (the bands overlap).
+
+    Parameters
+    ----------
+    a : float
+        Weighted r.m.s. or vector sum [m/s²].
+
+    Returns
+    -------
+    tuple of str
+        Labels, mildest first.
+    """
+    return tuple(label for low, high, label in COMFORT_BANDS if low <= a < high
+                 or (low < a <= high and math.isinf(high)))
+
+
+def comfort_label(a: float) -> str:
+    """
+    One Annex C label with disjoint thresholds 0.315, 0.5, 0.8, 1.25, 2.0 m/s².
+
+    Parameters
+    ----------
+    a : float
+        Weighted r.m.s. or vector sum [m/s²].
+
+    Returns
+    -------
+    str
+        The label of the harshest band whose lower edge ``a`` has reached.
+    """
+    if not math.isfinite(a) or a < 0.0:
+        raise DataError(f'comfort value must be finite and >= 0, got {a!r}')
+    label = COMFORT_BANDS[0][2]
+    for low, _, name in COMFORT_BANDS[1:]:
+        if a >= low:
+            label = name
+    return label
+
+
+def vector_sum(a_w: ArrayLike, k: ArrayLike = (1.0, 1.0, 1.0)) -> float:
+    """
+    Vector sum of per-axis values, ISO 2631-1 Eq. (10).
+
+    Parameters
+    ----------
+    a_w : array_like, shape (3,)
+        Per-axis weighted values [m/s²].
+    k : array_like, shape (3,)
+        Multiplying factors [-].
+
+    Returns
+    -------
+    float
+        ``sqrt(sum((k a_w)**2))`` [m/s²].
+    """
+    return float(np.sqrt(np.sum((np.asarray(k, dtype=np.float64)
+                                 * np.asarray(a_w, dtype=np.float64)) ** 2)))
+
+
+def daily_exposure(a_w: float, duration_s: float) -> float:
+    """
+    Daily exposure ``A(8) = a_w sqrt(T / 8 h)``.
+
+    Parameters
+    ----------
+    a_w : float
+        k-weighted r.m.s. of the worst axis [m/s²].
+    duration_s : float
+        Daily exposure duration [s].
+
+    Returns
+    -------
+    float
+        A(8) [m/s²].
+    """
+    return float(a_w) * math.sqrt(max(float(duration_s), 0.0) / T0_S)
+
+
+def combined_daily_exposure(partials: ArrayLike) -> float:
+    """
+    Combine partial exposures of several operations, ``sqrt(sum(A_i(8)**2))``.
+
+    Parameters
+    ----------
+    partials : array_like
+        A_i(8) of each operation [m/s²].
+
+    Returns
+    -------
+    float
+        Daily A(8) [m/s²].
+    """
+    return float(np.sqrt(np.sum(np.asarray(partials, dtype=np.float64) ** 2)))
+
+
+def time_to_a8(a_w: float, value: float) -> float:
+    """
+    Daily exposure time after which ``A(8)`` reaches ``value``.
+
+    Parameters
+    ----------
+    a_w : float
+        k-weighted r.m.s. [m/s²].
+    value : float
+        Target, e.g. :data:`EAV_A8` [m/s²].
+
+    Returns
+    -------
+    float
+        ``8 h (value / a_w)**2`` [s]; ``inf`` for ``a_w == 0``.
+    """
+    return math.inf if a_w <= 0.0 else T0_S * (value / a_w) ** 2
+
+
+def vdv_for_exposure(vdv_measured: float, measured_s: float, exposure_s: float) -> float:
+    """
+    Scale a measured VDV to an exposure duration, ``VDV (T_e / T_m)**0.25``.
+
+    Parameters
+    ----------
+    vdv_measured : float
+        VDV of the sample [m/s^1.75].
+    measured_s : float
+        Sample duration [s].
+    exposure_s : float
+        Exposure duration [s].
+
+    Returns
+    -------
+    float
+        VDV of the exposure [m/s^1.75].
+    """
+    if measured_s <= 0.0:
+        return 0.0
+    return float(vdv_measured) * float((exposure_s / measured_s) ** 0.25)
+
+
+def time_to_vdv(vdv_measured: float, measured_s: float, value: float) -> float:
+    """
+    Exposure time after which the VDV reaches ``value`` at the measured level.
+
+    Parameters
+    ----------
+    vdv_measured : float
+        VDV of the sample [m/s^1.75].
+    measured_s : float
+        Sample duration [s].
+    value : float
+        Target, e.g. :data:`EAV_VDV` [m/s^1.75].
+
+    Returns
+    -------
+    float
+        ``T_m (value / VDV)**4`` [s]; ``inf`` for ``VDV == 0``.
+    """
+    return math.inf if vdv_measured <= 0.0 else measured_s * (value / vdv_measured) ** 4
+
+
+class RunningRms:
+    """
+    Streaming running r.m.s. of weighted signals (ISO 2631-1 Eqs. 2 and 3).
+
+    Parameters
+    ----------
+    fs : float
+        Sample rate [Hz].
+    tau : float
+        Integration time (linear) or time constant (exponential) [s].
+    method : {'linear', 'exponential'}
+        Moving window of ``round(tau fs)`` samples, or first-order exponential averaging.
+    n_channels : int
+        Number of columns.
+    """
+
+    def __init__(self, fs: float, tau: float = 1.0, method: RunningMethod = 'linear',
+                 n_channels: int = 1) -> None:
+        if not (math.isfinite(tau) and tau > 0.0 and math.isfinite(fs) and fs > 0.0):
+            raise ConfigError(f'tau and fs must be positive, got {tau=} {fs=}')
+        if method not in ('linear', 'exponential'):
+            raise ConfigError(f"method must be 'linear' or 'exponential', got {method!r}")
+        self.fs, self.tau, self.method, self.n_channels = float(fs), float(tau), method, n_channels
+        self.window = max(1, int(round(tau * fs)))
+        self.alpha = -math.expm1(-1.0 / (tau * fs))
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the history (as if preceded by silence)."""
+        self._tail = np.zeros((self.window, self.n_channels))
+        self._state = np.zeros((1, self.n_channels))
+
+    def process(self, y: FloatArray) -> FloatArray:
+        """
+        Return the running r.m.s. at every sample of the next block.
+
+        Parameters
+        ----------
+        y : ndarray, shape (n, n_channels)
+            Weighted acceleration [m/s²].
+
+        Returns
+        -------
+        ndarray, shape (n, n_channels)
+            Running r.m.s. [m/s²].
+        """
+        q = y * y
+        if q.shape[0] == 0:
+            return np.zeros_like(q)
+        if self.method == 'exponential':
+            mean_sq, self._state = scipy.signal.lfilter([self.alpha], [1.0, self.alpha - 1.0],
+                                                        q, axis=0, zi=self._state)
+        else:
+            ext = np.concatenate([self._tail, q], axis=0)
+            csum = np.cumsum(ext, axis=0)
+            mean_sq = (csum[self.window:] - csum[:-self.window]) / self.window
+            self._tail = ext[-self.window:]
+        return np.sqrt(np.maximum(np.asarray(mean_sq, dtype=np.float64), 0.0))
+
+
+@dataclass(frozen=True)
+class AdditionalMethodFlags:
+    """
+    ISO 2631-1 6.2/6.3 criteria for using more than the basic r.m.s. method, per axis.
+
+    Attributes
+    ----------
+    crest_factor : tuple of 3 bool
+        Crest factor > 9.
+    mtvv_ratio : tuple of 3 bool
+        MTVV / a_w > 1.5.
+    vdv_ratio : tuple of 3 bool
+        VDV / (a_w T^1/4) > 1.75.
+    """
+
+    crest_factor: tuple[bool, bool, bool]
+    mtvv_ratio: tuple[bool, bool, bool]
+    vdv_ratio: tuple[bool, bool, bool]
+
+    @property
+    def any(self) -> bool:
+        """True if any criterion holds on any axis."""
+        return any(self.crest_factor) or any(self.mtvv_ratio) or any(self.vdv_ratio)
+
+
+@dataclass(frozen=True)
+class HealthExposure:
+    """
+    Daily exposure against Directive 2002/44/EC (worst k-weighted axis).
+
+    Attributes
+    ----------
+    exposure_duration_s : float
+        Daily exposure duration used (given, else the measured duration) [s].
+    a8_axis : int
+        Axis (0 x, 1 y, 2 z) with the largest ``k a_w``.
+    a8_basis : float
+        That ``k a_w`` [m/s²].
+    a8 : float
+        A(8) [m/s²].
+    time_to_eav_s, time_to_elv_s : float
+        Exposure time for A(8) to reach 0.5 and 1.15 m/s² [s].
+    vdv_axis : int
+        Axis with the largest ``k VDV``.
+    vdv_basis : float
+        That ``k VDV`` over the measurement [m/s^1.75].
+    vdv_exposure : float
+        ``k VDV`` scaled to the exposure duration [m/s^1.75].
+    time_to_vdv_eav_s, time_to_vdv_elv_s : float
+        Exposure time for the VDV to reach 9.1 and 21 m/s^1.75 [s].
+    """
+
+    exposure_duration_s: float
+    a8_axis: int
+    a8_basis: float
+    a8: float
+    time_to_eav_s: float
+    time_to_elv_s: float
+    vdv_axis: int
+    vdv_basis: float
+    vdv_exposure: float
+    time_to_vdv_eav_s: float
+    time_to_vdv_elv_s: float
+
+    @property
+    def eav_exceeded(self) -> bool:
+        """A(8) or the VDV exceeds the exposure action value."""
+        return self.a8 > EAV_A8 or self.vdv_exposure > EAV_VDV
+
+    @property
+    def elv_exceeded(self) -> bool:
+        """A(8) or the VDV exceeds the exposure limit value."""
+        return self.a8 > ELV_A8 or self.vdv_exposure > ELV_VDV
+
+
+@dataclass(frozen=True)
+class ComfortMetrics:
+    """
+    Snapshot of a :class:`ComfortMeter` (per-axis tuples are x, y, z).
+
+    Attributes
+    ----------
+    fs : float
+        Sample rate [Hz].
+    preset : LocationPreset
+        Posture, location, weightings and k factors.
+    duration_s : float
+        Measured duration T [s].
+    a_w : tuple of 3 float
+        Weighted r.m.s. [m/s²].
+    vector_sum : float
+        Comfort vector sum a_v with ``preset.k_comfort`` [m/s²].
+    running_rms : tuple of 3 float
+        Current running r.m.s. [m/s²].
+    running_method : str
+        'linear' or 'exponential'.
+    tau_s : float
+        Running r.m.s. time constant [s].
+    mtvv : tuple of 3 float
+        Maximum transient vibration value [m/s²].
+    vdv : tuple of 3 float
+        Vibration dose value [m/s^1.75].
+    peak : tuple of 3 float
+        Peak of the weighted signal [m/s²].
+    crest_factor : tuple of 3 float
+        ``peak / a_w`` [-] (nan when a_w is 0).
+    mtvv_ratio, vdv_ratio : tuple of 3 float
+        ``MTVV / a_w`` and ``VDV / (a_w T^1/4)`` [-].
+    flags : AdditionalMethodFlags
+        ISO 2631-1 criteria for additional methods.
+    label : str
+        Annex C label of the vector sum (:func:`comfort_label`).
+    labels : tuple of str
+        Every overlapping Annex C band holding the vector sum.
+    health : HealthExposure or None
+        Daily exposure, when the preset has health factors.
+    msdv : float or None
+        Motion sickness dose value of the vertical axis (Wf) [m/s^1.5], once the record is
+        at least :data:`MSDV_MIN_DURATION_S` long and if enabled.
+    vomiting_percent : float or None
+        ``K_m MSDV_z`` [%].
+    bandwidth_hz : float
+        Lowest ISO 8041-1 tolerance limit over the three axis filters [Hz].
+    reduced_bandwidth : bool
+        Some axis filter does not meet the tolerance up to ft4 at this rate.
+    """
+
+    fs: float
+    preset: LocationPreset
+    duration_s: float
+    a_w: Triple
+    vector_sum: float
+    running_rms: Triple
+    running_method: str
+    tau_s: float
+    mtvv: Triple
+    vdv: Triple
+    peak: Triple
+    crest_factor: Triple
+    mtvv_ratio: Triple
+    vdv_ratio: Triple
+    flags: AdditionalMethodFlags
+    label: str
+    labels: tuple[str, ...]
+    health: HealthExposure | None
+    msdv: float | None
+    vomiting_percent: float | None
+    bandwidth_hz: float
+    reduced_bandwidth: bool
+
+
+def _triple(values: FloatArray) -> Triple:
+    return (float(values[0]), float(values[1]), float(values[2]))
+
+
+def _bools(values: NDArray[np.bool_]) -> tuple[bool, bool, bool]:
+    return (bool(values[0]), bool(values[1]), bool(values[2]))
+
+
+def _ratio(num: FloatArray, den: FloatArray) -> FloatArray:
+    with np.errstate(divide='ignore', invalid='ignore'):
+        return np.where(den > 0.0, num / np.where(den > 0.0, den, 1.0), math.nan)
+
+
+class ComfortMeter:
+    """
+    Streaming ISO 2631-1 meter of one measuring location (three axes).
+
+    Parameters
+    ----------
+    fs : float
+        Sample rate [Hz].
+    posture : str
+        'seated', 'standing' or 'recumbent' (:data:`PRESETS`); ignored with ``custom``.
+    location : str, optional
+        Location within the posture (default :data:`DEFAULT_LOCATION`).
+    custom : LocationPreset, optional
+        User-defined weightings and factors (:func:`custom_preset`).
+    running : {'linear', 'exponential'}
+        Running r.m.s. used for the running value and MTVV.
+    tau : float
+        Its time constant [s] (1 s; ISO 8041-1 also uses 0.125 and 8 s).
+    exposure_duration_s : float, optional
+        Daily exposure duration for A(8) and the VDV exposure [s]; default the measured
+        duration.
+    motion_sickness : bool
+        Also compute MSDV_z with Wf on the z axis.
+    dc_window_s : float or None
+        Length of the start segment whose mean primes the filters [s]; 0 uses the first
+        sample; None starts the filters at rest (for signals that start at zero).
+
+    Raises
+    ------
+    ConfigError
+        Invalid settings, or ``fs`` too low for a weighting (see
+        :mod:`wbv_ros.core.weighting`).
+    """
+
+    def __init__(self, fs: float, posture: str = 'seated', location: str | None = None, *,
+                 custom: LocationPreset | None = None, running: RunningMethod = 'linear',
+                 tau: float = 1.0, exposure_duration_s: float | None = None,
+                 motion_sickness: bool = True, dc_window_s: float | None = 1.0) -> None:
+        self.preset = custom if custom is not None else preset(posture, location)
+        self.fs = float(fs)
+        self._filters = [WeightingFilter(name, fs, 1, initial='zero')
+                         for name in self.preset.weightings]
+        self._wf = WeightingFilter('Wf', fs, 1, initial='zero') if motion_sickness else None
+        self._running = RunningRms(fs, tau, running, 3)
+        if exposure_duration_s is not None and not exposure_duration_s > 0.0:
+            raise ConfigError(f'exposure_duration_s must be > 0, got {exposure_duration_s}')
+        self.exposure_duration_s = exposure_duration_s
+        if dc_window_s is not None and not (math.isfinite(dc_window_s) and dc_window_s >= 0.0):
+            raise ConfigError(f'dc_window_s must be >= 0 or None, got {dc_window_s}')
+        self._n_dc = 0 if dc_window_s is None else max(1, int(round(dc_window_s * self.fs)))
+        self.reset()
+
+    @property
+    def bandwidth(self) -> tuple[Bandwidth, ...]:
+        """:class:`~wbv_ros.core.weighting.Bandwidth` of the x, y, z filters."""
+        return tuple(f.bandwidth for f in self._filters)
+
+    @property
+    def duration_s(self) -> float:
+        """Duration received so far [s]."""
+        return float(self._n + sum(int(b.shape[0]) for b in self._pending)) / self.fs
+
+    def reset(self) -> None:
+        """Start a new measurement."""
+        for f in self._filters:
+            f.reset()
+        if self._wf is not None:
+            self._wf.reset()
+        self._running.reset()
+        self._pending: list[FloatArray] = []
+        self._primed = self._n_dc == 0
+        if self._primed:
+            self._prime(np.zeros(3))
+        self._n = 0
+        self._sum2 = np.zeros(3)
+        self._sum4 = np.zeros(3)
+        self._peak = np.zeros(3)
+        self._mtvv = np.zeros(3)
+        self._current = np.zeros(3)
+        self._sum2_f = 0.0
+
+    def _prime(self, level: FloatArray) -> None:
+        for i, f in enumerate(self._filters):
+            f.prime(level[i:i + 1])
+        if self._wf is not None:
+            self._wf.prime(level[2:3])
+
+    def update(self, block: ArrayLike) -> None:
+        """
+        Add the next block of samples.
+
+        Parameters
+        ----------
+        block : array_like, shape (n, 3)
+            x, y, z acceleration, gravity included [m/s²].
+
+        Raises
+        ------
+        DataError
+            Wrong shape or non-finite values (nothing is added).
+        """
+        arr = np.asarray(block, dtype=np.float64)
+        if arr.ndim != 2 or arr.shape[1] != 3:
+            raise DataError(f'expected an (n, 3) block, got shape {np.shape(block)}')
+        if not np.all(np.isfinite(arr)):
+            raise DataError('non-finite samples in the block')
+        if arr.shape[0] == 0:
+            return
+        if not self._primed:
+            self._pending.append(arr)
+            if sum(b.shape[0] for b in self._pending) < self._n_dc:
+                return
+            self._flush()
+            return
+        self._process(arr)
+
+    def _flush(self) -> None:
+        data = np.concatenate(self._pending, axis=0)
+        self._pending = []
+        self._prime(np.mean(data[:self._n_dc], axis=0))
+        self._primed = True
+        self._process(data)
+
+    def _process(self, arr: FloatArray) -> None:
+        for start in range(0, arr.shape[0], _CHUNK):  # bounded memory for long records
+            self._process_chunk(arr[start:start + _CHUNK])
+
+    def _process_chunk(self, arr: FloatArray) -> None:
+        y = np.column_stack([f.process(arr[:, i]) for i, f in enumerate(self._filters)])
+        self._n += y.shape[0]
+        y2 = y * y
+        self._sum2 += np.sum(y2, axis=0)
+        self._sum4 += np.sum(y2 * y2, axis=0)
+        self._peak = np.maximum(self._peak, np.max(np.abs(y), axis=0))
+        run = self._running.process(y)
+        self._mtvv = np.maximum(self._mtvv, np.max(run, axis=0))
+        self._current = run[-1]
+        if self._wf is not None:
+            self._sum2_f += float(np.sum(self._wf.process(arr[:, 2]) ** 2))
+
+    def metrics(self) -> ComfortMetrics:
+        """
+        Return the current value of every metric (does not change the state).
+
+        Returns
+        -------
+        ComfortMetrics
+        """
+        if not self._primed and self._pending:
+            clone = copy.deepcopy(self)
+            clone._flush()
+            return clone.metrics()
+        t = self._n / self.fs
+        a_w = np.sqrt(self._sum2 / self._n) if self._n else np.zeros(3)
+        vdv = (self._sum4 / self.fs) ** 0.25
+        crest = _ratio(self._peak, a_w)
+        mtvv_ratio = _ratio(self._mtvv, a_w)
+        vdv_ratio = _ratio(vdv, a_w * t ** 0.25)
+        flags = AdditionalMethodFlags(_bools(crest > CREST_FACTOR_LIMIT),
+                                      _bools(mtvv_ratio > MTVV_RATIO_LIMIT),
+                                      _bools(vdv_ratio > VDV_RATIO_LIMIT))
+        a_v = vector_sum(a_w, self.preset.k_comfort)
+        msdv = None
+        if self._wf is not None and t >= MSDV_MIN_DURATION_S:
+            msdv = math.sqrt(self._sum2_f / self.fs)
+        bws = [f.bandwidth for f in self._filters]
+        return ComfortMetrics(
+            fs=self.fs, preset=self.preset, duration_s=t, a_w=_triple(a_w), vector_sum=a_v,
+            running_rms=_triple(self._current), running_method=self._running.method,
+            tau_s=self._running.tau, mtvv=_triple(self._mtvv), vdv=_triple(vdv),
+            peak=_triple(self._peak), crest_factor=_triple(crest),
+            mtvv_ratio=_triple(mtvv_ratio), vdv_ratio=_triple(vdv_ratio), flags=flags,
+            label=comfort_label(a_v), labels=comfort_labels(a_v),
+            health=self._health(a_w, vdv, t), msdv=msdv,
+            vomiting_percent=None if msdv is None else K_MOTION_SICKNESS * msdv,
+            bandwidth_hz=min(b.tolerance_limit_hz for b in bws),
+            reduced_bandwidth=any(b.reduced for b in bws))
+
+    def _health(self, a_w: FloatArray, vdv: FloatArray, t: float) -> HealthExposure | None:
+        if self.preset.k_health is None or t <= 0.0:
+            return None
+        k = np.asarray(self.preset.k_health)
+        exposure = self.exposure_duration_s if self.exposure_duration_s is not None else t
+        ka, kv = k * a_w, k * vdv
+        ia, iv = int(np.argmax(ka)), int(np.argmax(kv))
+        return HealthExposure(
+            exposure_duration_s=exposure, a8_axis=ia, a8_basis=float(ka[ia]),
+            a8=daily_exposure(float(ka[ia]), exposure),
+            time_to_eav_s=time_to_a8(float(ka[ia]), EAV_A8),
+            time_to_elv_s=time_to_a8(float(ka[ia]), ELV_A8),
+            vdv_axis=iv, vdv_basis=float(kv[iv]),
+            vdv_exposure=vdv_for_exposure(float(kv[iv]), t, exposure),
+            time_to_vdv_eav_s=time_to_vdv(float(kv[iv]), t, EAV_VDV),
+            time_to_vdv_elv_s=time_to_vdv(float(kv[iv]), t, ELV_VDV))
+
+
+def comfort_metrics(acc: ArrayLike, fs: float, **kwargs: object) -> ComfortMetrics:
+    """
+    One-shot metrics of a whole (n, 3) record.
+
+    Parameters
+    ----------
+    acc : array_like, shape (n, 3)
+        Acceleration, gravity included [m/s²].
+    fs : float
+        Sample rate [Hz].
+    **kwargs
+        :class:`ComfortMeter` options.
+
+    Returns
+    -------
+    ComfortMetrics
+    """
+    meter = ComfortMeter(fs, **kwargs)  # type: ignore[arg-type]
+    meter.update(acc)
+    return meter.metrics()
+
+
+def _columns(x: ArrayLike, min_rows: int = 1) -> FloatArray:
+    """Return a finite (n,) or (n, c) record as (n, c) columns."""
+    arr = np.asarray(x, dtype=np.float64)
+    cols = arr[:, None] if arr.ndim == 1 else arr
+    if cols.ndim != 2 or cols.shape[0] < min_rows or not np.all(np.isfinite(cols)):
+        raise DataError(f'expected a finite (n,) or (n, c) record with n >= {min_rows}, '
+                        f'got shape {np.shape(x)}')
+    return cols
+
+
+def _weighted(x: ArrayLike, fs: float, weighting: str | None, dc: DcMode,
+              dc_window_s: float) -> FloatArray:
+    """Weight a record column-wise; returns (n, c)."""
+    cols = _columns(x)
+    if weighting is None:
+        return cols
+    if dc not in ('mean', 'first', 'zero'):
+        raise ConfigError(f"dc must be 'mean', 'first' or 'zero', got {dc!r}")
+    filt = WeightingFilter(weighting, fs, cols.shape[1], initial='zero')
+    n_dc = max(1, int(round(dc_window_s * fs)))
+    if dc == 'mean':
+        level = np.mean(cols[:n_dc], axis=0)
+    else:
+        level = cols[0] if dc == 'first' else np.zeros(cols.shape[1])
+    filt.prime(level)
+    return filt.process(cols)
+
+
+def _shape_like(x: ArrayLike, values: FloatArray) -> float | FloatArray:
+    return float(values[0]) if np.ndim(x) == 1 else values
+
+
+def weighted_rms(x: ArrayLike, fs: float, weighting: str | None = 'Wk', *, dc: DcMode = 'mean',
+                 dc_window_s: float = 1.0) -> float | FloatArray:
+    """
+    Weighted r.m.s. ``a_w`` of a record, ISO 2631-1 Eq. (1).
+
+    Parameters
+    ----------
+    x : array_like, shape (n,) or (n, c)
+        Acceleration [m/s²] (already weighted if ``weighting`` is None).
+    fs : float
+        Sample rate [Hz].
+    weighting : str or None
+        Weighting name, or None for an already weighted signal.
+    dc : {'mean', 'first', 'zero'}
+        Filter start: steady state of the mean of the first ``dc_window_s``, of the first
+        sample, or at rest.
+    dc_window_s : float
+        Start segment for ``dc='mean'`` [s].
+
+    Returns
+    -------
+    float or ndarray
+        a_w [m/s²], one per column for 2-D input.
+    """
+    y = _weighted(x, fs, weighting, dc, dc_window_s)
+    return _shape_like(x, np.sqrt(np.mean(y * y, axis=0)))
+
+
+def vdv(x: ArrayLike, fs: float, weighting: str | None = 'Wk', *, dc: DcMode = 'mean',
+        dc_window_s: float = 1.0) -> float | FloatArray:
+    """
+    Vibration dose value ``(integral of a_w**4 dt)**0.25``, ISO 2631-1 Eq. (5).
+
+    Parameters
+    ----------
+    x, fs, weighting, dc, dc_window_s
+        As :func:`weighted_rms`.
+
+    Returns
+    -------
+    float or ndarray
+        VDV [m/s^1.75].
+    """
+    y = _weighted(x, fs, weighting, dc, dc_window_s)
+    return _shape_like(x, (np.sum(y ** 4, axis=0) / fs) ** 0.25)
+
+
+def running_rms(x: ArrayLike, fs: float, weighting: str | None = 'Wk', *, tau: float = 1.0,
+                method: RunningMethod = 'linear', dc: DcMode = 'mean',
+                dc_window_s: float = 1.0) -> FloatArray:
+    """
+    Compute the running r.m.s. at every sample, ISO 2631-1 Eqs. (2) and (3).
+
+    Parameters
+    ----------
+    x, fs, weighting, dc, dc_window_s
+        As :func:`weighted_rms`.
+    tau : float
+        Integration time / time constant [s].
+    method : {'linear', 'exponential'}
+        Integration.
+
+    Returns
+    -------
+    ndarray
+        Running r.m.s., shape of ``x`` [m/s²].
+    """
+    y = _weighted(x, fs, weighting, dc, dc_window_s)
+    out = RunningRms(fs, tau, method, y.shape[1]).process(y)
+    return out[:, 0] if np.ndim(x) == 1 else out
+
+
+def mtvv(x: ArrayLike, fs: float, weighting: str | None = 'Wk', *, tau: float = 1.0,
+         method: RunningMethod = 'linear', dc: DcMode = 'mean',
+         dc_window_s: float = 1.0) -> float | FloatArray:
+    """
+    Maximum transient vibration value, the maximum running r.m.s. (ISO 2631-1 Eq. 4).
+
+    Parameters
+    ----------
+    x, fs, weighting, tau, method, dc, dc_window_s
+        As :func:`running_rms`.
+
+    Returns
+    -------
+    float or ndarray
+        MTVV [m/s²].
+    """
+    run = running_rms(x, fs, weighting, tau=tau, method=method, dc=dc, dc_window_s=dc_window_s)
+    return _shape_like(x, np.atleast_1d(np.max(run, axis=0)))
+
+
+def msdv(x: ArrayLike, fs: float, *, dc: DcMode = 'mean',
+         dc_window_s: float = 1.0) -> float | FloatArray:
+    """
+    Motion sickness dose value ``(integral of a_f**2 dt)**0.5`` with Wf (ISO 2631-1 Annex D).
+
+    Parameters
+    ----------
+    x : array_like, shape (n,) or (n, c)
+        Vertical acceleration [m/s²].
+    fs, dc, dc_window_s
+        As :func:`weighted_rms`.
+
+    Returns
+    -------
+    float or ndarray
+        MSDV_z [m/s^1.5].
+    """
+    y = _weighted(x, fs, 'Wf', dc, dc_window_s)
+    return _shape_like(x, np.sqrt(np.sum(y * y, axis=0) / fs))
+
+
+@dataclass(frozen=True)
+class ThirdOctaveSpectrum:
+    """
+    One-third-octave band r.m.s. values of a record.
+
+    Attributes
+    ----------
+    nominal_hz : ndarray
+        Nominal band centres (labels) [Hz].
+    centre_hz : ndarray
+        Exact centres ``10**(n / 10)`` [Hz].
+    rms : ndarray, shape (n_bands,) or (n_bands, c)
+        Band r.m.s. [m/s²] (weighted by the factor at the exact centre if a weighting was
+        given); nan for a band holding no FFT bin (record too short).
+    weighting : str or None
+        Weighting applied.
+    """
+
+    nominal_hz: FloatArray
+    centre_hz: FloatArray
+    rms: FloatArray
+    weighting: str | None
+
+    def total(self) -> float | FloatArray:
+        """Overall value from the bands, ISO 2631-1 Eq. (9) [m/s²] (nan bands skipped)."""
+        total = np.sqrt(np.nansum(self.rms ** 2, axis=0))
+        return float(total) if total.ndim == 0 else np.asarray(total, dtype=np.float64)
+
+
+def third_octave_spectrum(x: ArrayLike, fs: float, f_lo: float = 0.5, f_hi: float = 80.0,
+                          weighting: str | None = None) -> ThirdOctaveSpectrum:
+    """
+    Band r.m.s. in one-third-octave bands, by summing FFT power (Parseval).
+
+    The mean is removed first. A bin at frequency f belongs to the band with
+    ``lower <= f < upper`` (edges ``10**((n -+ 0.5) / 10)`` Hz); only bands whose upper edge
+    is below Nyquist are returned.
+
+    Parameters
+    ----------
+    x : array_like, shape (n,) or (n, c)
+        Acceleration [m/s²].
+    fs : float
+        Sample rate [Hz].
+    f_lo, f_hi : float
+        Range of band centres [Hz] (default the ISO 2631-1 0.5-80 Hz range).
+    weighting : str, optional
+        Multiply each band by the analog weighting factor at its exact centre.
+
+    Returns
+    -------
+    ThirdOctaveSpectrum
+    """
+    cols = _columns(x, min_rows=2)
+    n = cols.shape[0]
+    if not (0.0 < f_lo <= f_hi):
+        raise ConfigError(f'need 0 < f_lo <= f_hi, got {f_lo=} {f_hi=}')
+    spec = np.fft.rfft(cols - np.mean(cols, axis=0), axis=0)
+    power = np.abs(spec) ** 2 / float(n) ** 2
+    power[1:] *= 2.0
+    if n % 2 == 0:
+        power[-1] /= 2.0
+    freqs = np.fft.rfftfreq(n, d=1.0 / fs)
+    bands, nominal, centre = third_octave_bands(f_lo, f_hi)
+    lower, upper = band_edges(bands)
+    keep = upper <= fs / 2.0
+    nominal, centre = nominal[keep], centre[keep]
+    rms = np.full((centre.size, cols.shape[1]), math.nan)
+    for i, (low, high) in enumerate(zip(lower[keep], upper[keep])):
+        sel = (freqs >= low) & (freqs < high)
+        if sel.any():
+            rms[i] = np.sqrt(np.sum(power[sel], axis=0))
+    if weighting is not None:
+        rms = rms * np.abs(analog_response(weighting, centre))[:, None]
+    return ThirdOctaveSpectrum(nominal, centre, rms[:, 0] if np.ndim(x) == 1 else rms, weighting)

@@ -1,0 +1,285 @@
+# Copyright 2026 wbv_ros contributors
+# SPDX-License-Identifier: Apache-2.0
+"""
+Supine three-segment models of the thesis: planar 6-DOF (Sec. 4.3) and 3D 18-DOF (Sec. 5.5).
+
+Segments head+neck, torso+arms, pelvis+legs (Table 12), body axis x from head to feet, z up.
+Coordinates are displacements relative to the platform; contact springs/dampers act between
+each segment centre and the platform (rigid support) or through the litter (series springs,
+lumped as k_eq = mu^k k, c_eq = mu^c c, Eq. 4.26/5.32). Joint elements act on the gap between
+the two joint points of adjacent segments and on their relative rotation. K and C are
+assembled from these joint Jacobians (the printed Eqs. 4.18/4.19 and Appendix C carry typos:
+research/thesis_check.md sections 4 and 6). The pre-load terms of Appendix C are not used
+(physical linearisation with coincident joint points).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from wbv_ros.core.errors import ModelError
+from wbv_ros.core.models import anthropometry as anth
+from wbv_ros.core.models.elements import Assembly, ParamSet, skew, unit
+from wbv_ros.core.models.model import BiodynamicModel
+
+#: Table 13: contact k/c per segment, joint elements (rotational r, translational t).
+TABLE13 = {
+    'k1': 55448.23, 'k2': 207185.39, 'k3': 242609.46,
+    'c1': 172.94467, 'c2': 3449.5632, 'c3': 2155.1538,
+    'kr1': 3132.58, 'kt1': 7578.2373, 'kr2': 540962.6422, 'kt2': 10195.0095,
+    'cr1': 0.001058910, 'ct1': 147.39050, 'cr2': 48681.06650, 'ct2': 183.7761,
+}
+#: Table 14: litter-board springs [N/m] and dampers [N s/m].
+TABLE14 = {'kb1': 61269.92, 'kb2': 44843.74, 'kb3': 62264.61,
+           'cb1': 126.77, 'cb2': 361.24, 'cb3': 645.83}
+#: Table 15 as printed (its mu^k and mu^c rows are swapped against Table 14).
+TABLE15_PRINTED = {'mu_k1': 0.423, 'mu_k2': 0.0948, 'mu_k3': 0.2306,
+                   'mu_c1': 0.5249, 'mu_c2': 0.1779, 'mu_c3': 0.2042}
+
+#: Table 17 (3D): per axis (X, Y, Z) spring and damper of head, torso, pelvis contacts, the
+#: rotational joints RJ-1/2 (axis = rotation axis) and translational joints TJ-1/2.
+TABLE17 = {
+    'head': ((21042.4687, 6.23607), (24968.69, 1.87634), (109881.9, 118.37436)),
+    'torso': ((13626.3, 230.75564), (8756.3798, 425.6895), (83841.2631, 3574.1421)),
+    'pelvis': ((9147.712, 487.42307), (6041.9735, 319.2810), (107865.1404, 0.15572)),
+    'rj1': ((50005.3407, 1.0), (772.99260, 11.0276), (48964.02044, 2140.48901)),
+    'rj2': ((50005.6369, 1.0), (18832.4420, 278.9596), (49596.62756, 4992.05973)),
+    'tj1': ((31967.1758, 14335.4643), (14553.6, 591.9361), (122987.7866, 8.06080)),
+    'tj2': ((38485.4276, 273.85106), (22719.85, 66.5209), (68341.0267, 46061.6181)),
+}
+#: Table 18 (3D litter): (mu^k, mu^c) per segment and axis.
+TABLE18 = {
+    1: ((0.999999, 0.00061), (0.856369, 0.48493), (0.392676, 0.9895818)),
+    2: ((1.0, 0.69365), (0.83798, 0.79235), (0.00001, 0.136749)),
+    3: ((0.531199, 0.94016), (1.0, 0.52112), (0.61578, 0.14479)),
+}
+
+_SRC13 = 'Wang 2012 Table 13'
+_SRC14 = 'Wang 2012 Table 14'
+_SRC17 = 'Wang 2012 Table 17'
+_SEGMENTS = ('head', 'torso', 'pelvis')
+_SENSORS = ('head', 'sternum', 'pelvis')
+
+
+def _check_posture(subject: dict[str, Any]) -> None:
+    if subject['posture'] not in ('supine',):
+        raise ModelError(f"posture {subject['posture']!r} is not available for a supine model "
+                         "(use 'supine')")
+
+
+def _geometry(ps: ParamSet, subject: dict[str, Any]) -> dict[str, float]:
+    reading = ps.option('lb1x_reading', 'stature', choices=('stature', 'literal'))
+    seg = anth.supine_segments(subject['mass_kg'], subject['height_m'], reading)
+    src = 'Wang 2012 Table 12 scaled to subject'
+    geo: dict[str, float] = {}
+    for i in range(3):
+        geo[f'm{i + 1}'] = ps.value(f'm{i + 1}_kg', seg.mass[i], 'kg', src,
+                                    f'{_SEGMENTS[i]} mass', derived=True, positive=True)
+        geo[f'I{i + 1}'] = ps.value(f'i{i + 1}', seg.inertia[i], 'kg m^2', src,
+                                    f'{_SEGMENTS[i]} inertia m (rho L)^2', derived=True,
+                                    positive=True)
+    lb_src = src + f" (Lb1x read as 0.118 x {'stature' if reading == 'stature' else 'L1'})"
+    geo['lb1x'] = ps.value('lb1x_m', seg.lb1x, 'm', lb_src, 'head centre to joint 1',
+                           derived=True)
+    geo['la2x'] = ps.value('la2x_m', seg.la2x, 'm', src, 'torso centre to joint 1',
+                           derived=True)
+    geo['lb2x'] = ps.value('lb2x_m', seg.lb2x, 'm', src, 'torso centre to joint 2',
+                           derived=True)
+    geo['la3x'] = ps.value('la3x_m', seg.la3x, 'm', src, 'pelvis centre to joint 2',
+                           derived=True)
+    for i in range(3):
+        geo[f'px{i + 1}'] = ps.value(f'px{i + 1}_m', 0.0, 'm',
+                                     'nominal: sensor at the segment centre (no lever arm)',
+                                     f'{_SENSORS[i]} sensor offset along x')
+    return geo
+
+
+def build_planar(name: str, family: str, subject: dict[str, Any], ps: ParamSet,
+                 litter: bool) -> BiodynamicModel:
+    """
+    Planar supine 6-DOF model (Eqs. 4.3-4.26).
+
+    Coordinates [z1, z2, z3, theta1, theta2, theta3] relative to the platform. Options:
+    ``lb1x_reading`` ('stature' default), ``litter_mu`` 'table14' (mu from Table 14, i.e.
+    Table 15 with its rows swapped; default) or 'table15_printed', ``delay_s``,
+    ``pade_order``.
+    """
+    _check_posture(subject)
+    delay = ps.option('delay_s', 0.0, kind=float)
+    order = ps.option('pade_order', 4, choices=tuple(range(1, 11)))
+    geo = _geometry(ps, subject)
+    par = {}
+    for key, val in TABLE13.items():
+        rot_el = key[1] == 'r'
+        unit_k = ('N m/rad' if rot_el else 'N/m') if key[0] == 'k' else (
+            'N m s/rad' if rot_el else 'N s/m')
+        what = {'r': 'rotational joint', 't': 'translational joint'}.get(key[1], 'contact')
+        par[key] = ps.value(key, val, unit_k, _SRC13, what, nonnegative=True)
+    mu_k = [1.0, 1.0, 1.0]
+    mu_c = [1.0, 1.0, 1.0]
+    notes = [f"rigid-support K, C assembled from joint Jacobians; "
+             f"lb1x_reading={ps.options['lb1x_reading']}"]
+    if litter:
+        mode = ps.option('litter_mu', 'table14', choices=('table14', 'table15_printed'))
+        if mode == 'table14':
+            for i in range(3):
+                kb = ps.value(f'kb{i + 1}', TABLE14[f'kb{i + 1}'], 'N/m', _SRC14,
+                              'litter spring', positive=True)
+                cb = ps.value(f'cb{i + 1}', TABLE14[f'cb{i + 1}'], 'N s/m', _SRC14,
+                              'litter damper', positive=True)
+                mu_k[i] = kb / (par[f'k{i + 1}'] + kb)
+                mu_c[i] = cb / (par[f'c{i + 1}'] + cb)
+            notes.append('litter mu from Table 14 (k_b/(k+k_b), c_b/(c+c_b)) = Table 15 rows '
+                         'swapped')
+        else:
+            for i in range(3):
+                mu_k[i] = ps.value(f'mu_k{i + 1}', TABLE15_PRINTED[f'mu_k{i + 1}'], '1',
+                                   'Wang 2012 Table 15 as printed', 'spring softening',
+                                   positive=True)
+                mu_c[i] = ps.value(f'mu_c{i + 1}', TABLE15_PRINTED[f'mu_c{i + 1}'], '1',
+                                   'Wang 2012 Table 15 as printed', 'damper softening',
+                                   positive=True)
+            notes.append('litter mu from Table 15 as printed (rows swapped against Table 14: '
+                         'does not reproduce the experiment)')
+    dofs = ('head.z', 'torso.z', 'pelvis.z', 'head.pitch', 'torso.pitch', 'pelvis.pitch')
+    asm = Assembly(dofs, ('platform.z',))
+    e = [unit(6, i) for i in range(6)]
+    for i in range(3):
+        asm.add_body(geo[f'm{i + 1}'], e[i], [[1.0]])
+        asm.add_inertia(geo[f'I{i + 1}'] * np.outer(e[3 + i], e[3 + i]))
+        asm.add_element(e[i], mu_k[i] * par[f'k{i + 1}'], mu_c[i] * par[f'c{i + 1}'])
+    g1 = e[1] - e[0] + geo['la2x'] * e[4] - geo['lb1x'] * e[3]
+    g2 = e[2] - e[1] + geo['la3x'] * e[5] - geo['lb2x'] * e[4]
+    asm.add_element(g1, par['kt1'], par['ct1'])
+    asm.add_element(g2, par['kt2'], par['ct2'])
+    asm.add_element(e[4] - e[3], par['kr1'], par['cr1'])
+    asm.add_element(e[5] - e[4], par['kr2'], par['cr2'])
+    for i, lab in enumerate(_SENSORS):
+        asm.add_sensor(f'{lab}.z', e[i] + geo[f'px{i + 1}'] * e[3 + i], [1.0])
+    ps.finish()
+    return BiodynamicModel(
+        name, family, dict(subject), ps.params, ps.options, asm.dof_labels, asm.mass,
+        asm.damping, asm.stiffness, asm.b_input, asm.s_q, asm.s_u, asm.input_labels,
+        tuple(asm.sensor_labels), (), delay, order, tuple(notes))
+
+
+def build_3d(name: str, family: str, subject: dict[str, Any], ps: ParamSet,
+             litter: bool) -> BiodynamicModel:
+    """
+    3D supine 18-DOF model (Sec. 5.5, Tables 17/18), physical linearisation (no pre-load).
+
+    Per segment [x, y, z, theta_x, theta_y, theta_z]; joint vectors along x (Table 12);
+    contact springs at the centres. The whole-body roll about the long axis is unrestrained
+    in the thesis (zero-frequency mode); it is removed by the option ``roll_support``
+    (torsional support of each segment about x, default 'none' = eliminate the uncontrollable
+    and unobservable common-roll coordinate, or a value [N m/rad]).
+    """
+    _check_posture(subject)
+    delay = ps.option('delay_s', 0.0, kind=float)
+    order = ps.option('pade_order', 4, choices=tuple(range(1, 11)))
+    roll = ps.option('roll_support_nm_per_rad', 0.0, kind=float)
+    geo = _geometry(ps, subject)
+    axes = 'xyz'
+    contact_k = np.zeros((3, 3))
+    contact_c = np.zeros((3, 3))
+    for s_i, seg in enumerate(_SEGMENTS):
+        for a_i, ax in enumerate(axes):
+            kv, cv = TABLE17[seg][a_i]
+            contact_k[s_i, a_i] = ps.value(f'k{ax}{s_i + 1}', kv, 'N/m', _SRC17,
+                                           f'{seg} contact', nonnegative=True)
+            contact_c[s_i, a_i] = ps.value(f'c{ax}{s_i + 1}', cv, 'N s/m', _SRC17,
+                                           f'{seg} contact', nonnegative=True)
+    joint: dict[str, np.ndarray] = {}
+    for kind, unit_k, unit_c in (('r', 'N m/rad', 'N m s/rad'), ('t', 'N/m', 'N s/m')):
+        for n in (1, 2):
+            kk = np.zeros(3)
+            cc = np.zeros(3)
+            for a_i, ax in enumerate(axes):
+                kv, cv = TABLE17[f'{kind}j{n}'][a_i]
+                kk[a_i] = ps.value(f'k{kind}{ax}{n}', kv, unit_k, _SRC17, 'joint',
+                                   nonnegative=True)
+                cc[a_i] = ps.value(f'c{kind}{ax}{n}', cv, unit_c, _SRC17, 'joint',
+                                   nonnegative=True)
+            joint[f'k{kind}{n}'] = kk
+            joint[f'c{kind}{n}'] = cc
+    mu_k = np.ones((3, 3))
+    mu_c = np.ones((3, 3))
+    if litter:
+        for s_i in range(3):
+            for a_i, ax in enumerate(axes):
+                mk, mc = TABLE18[s_i + 1][a_i]
+                mu_k[s_i, a_i] = ps.value(f'mu_k{ax}{s_i + 1}', mk, '1', 'Wang 2012 Table 18',
+                                          'litter spring softening', positive=True)
+                mu_c[s_i, a_i] = ps.value(f'mu_c{ax}{s_i + 1}', mc, '1', 'Wang 2012 Table 18',
+                                          'litter damper softening', positive=True)
+    labels = []
+    for seg in _SEGMENTS:
+        labels += [f'{seg}.{ax}' for ax in axes] + [f'{seg}.r{ax}' for ax in axes]
+    asm = Assembly(tuple(labels), ('platform.x', 'platform.y', 'platform.z'))
+
+    def tr(s_i: int) -> np.ndarray:
+        out = np.zeros((3, 18))
+        out[:, 6 * s_i:6 * s_i + 3] = np.eye(3)
+        return out
+
+    def rot(s_i: int) -> np.ndarray:
+        out = np.zeros((3, 18))
+        out[:, 6 * s_i + 3:6 * s_i + 6] = np.eye(3)
+        return out
+
+    def point(s_i: int, vec: np.ndarray) -> np.ndarray:
+        # F + R(theta) L  ~  F + theta x L = F - [L]x theta
+        return tr(s_i) - skew(vec) @ rot(s_i)
+
+    seg_i = [geo['I1'], geo['I2'], geo['I3']]
+    for s_i in range(3):
+        asm.add_body(geo[f'm{s_i + 1}'], tr(s_i), np.eye(3))
+        asm.add_inertia(rot(s_i).T @ (seg_i[s_i] * np.eye(3)) @ rot(s_i))
+        asm.add_element(tr(s_i), mu_k[s_i] * contact_k[s_i], mu_c[s_i] * contact_c[s_i])
+        if roll > 0.0:
+            asm.add_element(rot(s_i)[0], roll, 0.0)
+    lvec = {k: np.array([geo[k], 0.0, 0.0]) for k in ('lb1x', 'la2x', 'lb2x', 'la3x')}
+    gap1 = point(1, lvec['la2x']) - point(0, lvec['lb1x'])
+    gap2 = point(2, lvec['la3x']) - point(1, lvec['lb2x'])
+    asm.add_element(gap1, joint['kt1'], joint['ct1'])
+    asm.add_element(gap2, joint['kt2'], joint['ct2'])
+    asm.add_element(rot(1) - rot(0), joint['kr1'], joint['cr1'])
+    asm.add_element(rot(2) - rot(1), joint['kr2'], joint['cr2'])
+    for s_i, lab in enumerate(_SENSORS):
+        pvec = np.array([geo[f'px{s_i + 1}'], 0.0, 0.0])
+        jac = point(s_i, pvec)
+        for a_i, ax in enumerate(axes):
+            asm.add_sensor(f'{lab}.{ax}', jac[a_i], unit(3, a_i))
+    notes = ['physical linearisation (no Appendix C pre-load terms); Table 18 as printed']
+    mass, stiff, damp, b_in, s_q = asm.mass, asm.stiffness, asm.damping, asm.b_input, asm.s_q
+    dofs = asm.dof_labels
+    if roll == 0.0:
+        # common roll: theta_x of all three segments together; K, C, B, Sq do not see it
+        phi = np.zeros(18)
+        for s_i in range(3):
+            phi[6 * s_i + 3] = 1.0
+        resid = max(np.abs(stiff @ phi).max(), np.abs(damp @ phi).max(),
+                    np.abs(s_q @ phi).max(), np.abs(b_in.T @ phi).max())
+        if resid < 1e-9 * max(1.0, np.abs(stiff).max()):
+            basis = _complement(mass, phi)
+            mass = basis.T @ mass @ basis
+            stiff = basis.T @ stiff @ basis
+            damp = basis.T @ damp @ basis
+            b_in = basis.T @ b_in
+            s_q = s_q @ basis
+            dofs = tuple(f'reduced.{i}' for i in range(17))
+            notes.append('unrestrained whole-body roll eliminated (mass-orthogonal complement)')
+    ps.finish()
+    return BiodynamicModel(
+        name, family, dict(subject), ps.params, ps.options, dofs, 0.5 * (mass + mass.T),
+        0.5 * (damp + damp.T), 0.5 * (stiff + stiff.T), b_in, s_q, asm.s_u, asm.input_labels,
+        tuple(asm.sensor_labels), (), delay, order, tuple(notes))
+
+
+def _complement(mass: np.ndarray, phi: np.ndarray) -> np.ndarray:
+    """Basis (n, n-1) of the M-orthogonal complement of phi."""
+    mphi = mass @ phi
+    _, _, vt = np.linalg.svd(mphi[None, :])
+    return vt[1:].T

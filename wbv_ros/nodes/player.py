@@ -1,0 +1,120 @@
+# Copyright 2026 wbv_ros contributors
+# SPDX-License-Identifier: Apache-2.0
+"""
+``wbv-ros play``: publish a bag into the live graph with its timing and ``/clock``.
+
+Messages go out as their serialized CDR bytes (ROS 1 bags are converted by rosbags), so the
+live graph receives exactly what was recorded. Timing follows the bag's record timestamps,
+scaled by ``--rate``; ``/clock`` carries the bag time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+
+from pathlib import Path
+import time
+from typing import Any
+
+from wbv_ros.core.errors import BagError, ConfigError
+
+def _msg_class(msgtype: str) -> Any:
+    pkg, _, name = msgtype.split('/')
+    try:
+        return getattr(importlib.import_module(f'{pkg}.msg'), name)
+    except (ImportError, AttributeError):
+        return None
+
+def _remaps(items: list[str]) -> dict[str, str]:
+    out = {}
+    for item in items:
+        src, sep, dst = item.partition('=')
+        if not sep or not src.startswith('/') or not dst.startswith('/'):
+            raise ConfigError(f'--remap {item!r} must look like /from=/to')
+        out[src] = dst
+    return out
+
+def play(args: argparse.Namespace) -> int:
+    """Run the player; returns the exit code."""
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import get_typestore, Stores
+    import rclpy
+    from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
+    from rosgraph_msgs.msg import Clock
+
+    from wbv_ros.nodes.messages import time_msg
+    from wbv_ros.offline.bag import _anyreader
+
+    if not args.rate > 0:
+        raise ConfigError(f'--rate {args.rate} must be > 0')
+    remap = _remaps(args.remap)
+    path = Path(args.bag)
+    reader: AnyReader = _anyreader([path])
+    store = get_typestore(Stores.ROS2_JAZZY)
+    rclpy.init(args=None)
+    node = rclpy.create_node('wbv_player')
+    try:
+        reliability = ReliabilityPolicy.RELIABLE if args.reliable else \
+            qos_profile_sensor_data.reliability
+        qos = QoSProfile(depth=1000, reliability=reliability)
+        pubs, conns = {}, []
+        for c in reader.connections:
+            cls = _msg_class(c.msgtype)
+            if cls is None:
+                node.get_logger().warning(f'skipping {c.topic}: no Python type {c.msgtype}')
+                continue
+            topic = remap.get(c.topic, c.topic)
+            if topic not in pubs:
+                pubs[topic] = node.create_publisher(cls, topic, qos)
+            conns.append(c)
+        if not conns:
+            raise BagError(f'{path}: no topic with a message type this ROS install knows')
+        clock_pub = node.create_publisher(Clock, '/clock', QoSProfile(depth=10)) \
+            if args.clock_hz > 0 else None
+        _wait_for_subscribers(node, pubs, args.wait_subscribers)
+        ros1 = not reader.is2
+        while True:
+            _play_once(node, reader, conns, pubs, remap, clock_pub, args, ros1, store,
+                       time_msg)
+            if not args.loop:
+                break
+        # Give the last messages time to leave before the publishers go away.
+        time.sleep(0.5)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        reader.close()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+def _wait_for_subscribers(node: Any, pubs: dict[str, Any], timeout: float) -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if all(p.get_subscription_count() > 0 for p in pubs.values()):
+            time.sleep(0.2)  # let the matched readers finish their own set-up
+            return
+        time.sleep(0.02)
+
+def _play_once(node: Any, reader: Any, conns: list[Any], pubs: dict[str, Any],
+               remap: dict[str, str], clock_pub: Any, args: argparse.Namespace, ros1: bool,
+               store: Any, time_msg: Any) -> None:
+    from rosgraph_msgs.msg import Clock
+    t_bag0 = None
+    t_wall0 = time.monotonic()
+    next_clock = 0.0
+    clock_period = 1.0 / args.clock_hz if args.clock_hz > 0 else None
+    for conn, t_bag, raw in reader.messages(connections=conns):
+        if t_bag0 is None:
+            t_bag0 = t_bag
+        due = t_wall0 + (t_bag - t_bag0) * 1e-9 / args.rate
+        delay = due - time.monotonic()
+        if delay > 0.0005:
+            time.sleep(delay)
+        if clock_pub is not None and time.monotonic() >= next_clock:
+            clock_pub.publish(Clock(clock=time_msg(t_bag)))
+            next_clock = time.monotonic() + clock_period
+        data = store.ros1_to_cdr(raw, conn.msgtype) if ros1 else raw
+        pubs[remap.get(conn.topic, conn.topic)].publish(bytes(data))
+

@@ -1,0 +1,251 @@
+# Copyright 2026 wbv_ros contributors
+# SPDX-License-Identifier: Apache-2.0
+"""
+Transmissibility node: platform + body IMUs in, H1 / H2 / coherence out.
+
+The subscription callbacks only append ``(stamp, x, y, z)`` to a list (Python message delivery
+is the cost, not the numerics). As soon as every stream has passed the stamp that completes
+the next Welch segment, the buffered samples go into the core pipeline and an update is
+published, so the latency from a sample's stamp to the update it completes is the processing
+time. A slow timer also drains the buffers so they stay small when no segment is due.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from typing import Any, Callable
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+import numpy as np
+from rcl_interfaces.msg import SetParametersResult
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data, QoSProfile
+from rclpy.qos_overriding_options import QoSOverridingOptions
+from sensor_msgs.msg import Imu
+from std_msgs.msg import Float64MultiArray
+
+from wbv_ros.core.errors import ConfigError, DataError
+from wbv_ros.core.pipeline import PipelineConfig, TransmissibilityPipeline
+from wbv_ros.nodes import params as P
+from wbv_ros.nodes.messages import status, summary_msg, transmissibility_msgs
+
+OK, WARN, ERROR = 0, 1, 2
+# Sensor-data QoS (best effort, volatile) with room for bursts: drivers and bag players send
+# several samples at once, and keep-last-5 would drop them. Overridable from YAML.
+IMU_QOS = QoSProfile(depth=200, reliability=qos_profile_sensor_data.reliability,
+                     durability=qos_profile_sensor_data.durability,
+                     history=qos_profile_sensor_data.history)
+COUNTERS_WARN = ('duplicates', 'out_of_order', 'non_finite', 'saturated', 'breaks',
+                 'rate_changes', 'overflow')
+
+
+class TransmissibilityNode(Node):
+    """Streams transmissibility estimates of the configured body segments."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__('wbv_transmissibility', **kwargs)
+        P.declare(self, P.TRANSMISSIBILITY_PARAMS)
+        self._vals = P.values(self, P.TRANSMISSIBILITY_PARAMS)
+        self.config: PipelineConfig = P.pipeline_config(self._vals)  # ConfigError: refuse
+        prefix = self._vals['output_prefix'].rstrip('/')
+        qos = QoSProfile(depth=10)
+        self._pubs = {k: self.create_publisher(Float64MultiArray, f'{prefix}/{k}', qos)
+                      for k in ('frequency', 'h1', 'h2', 'coherence', 'multiple_coherence')}
+        self._summary_pub = self.create_publisher(DiagnosticArray, f'{prefix}/summary', qos)
+        self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', qos)
+        self._subs: dict[str, Any] = {}
+        self._last_counters: dict[str, dict[str, float]] = {}
+        self._problems: list[str] = []
+        self._build(self.config)
+        self.add_on_set_parameters_callback(self._on_set)
+        self.add_post_set_parameters_callback(self._post_set)
+        self._drain_timer = self.create_timer(0.25, self._drain)
+        self._diag_timer = self.create_timer(float(self._vals['diagnostics_period_s']),
+                                             self._publish_diagnostics)
+        self.updates = 0
+
+    # -- set-up ------------------------------------------------------------------------------
+    def _build(self, config: PipelineConfig) -> None:
+        self.config = config
+        self.pipeline = TransmissibilityPipeline(config)
+        self._buf: dict[str, list[tuple[int, float, float, float]]] = \
+            {s: [] for s in config.streams}
+        self._latest: dict[str, int] = {s: -1 for s in config.streams}
+        self._due: int = 0  # unknown until the grid starts: check on every message
+        self._margin = 0
+        self._published_segments = -1
+        self._last_pub = -float('inf')
+        self._t_last_update = 0
+        wanted = set(config.streams)
+        for name in list(self._subs):
+            if name not in wanted:
+                self.destroy_subscription(self._subs.pop(name))
+        for name in config.streams:
+            if name not in self._subs:
+                topic = self._vals['platform_topic'] if name == 'platform' else \
+                    self._vals['body_topic'].replace('{segment}', name)
+                self._subs[name] = self.create_subscription(
+                    Imu, topic, self._callback(name), IMU_QOS,
+                    qos_overriding_options=QoSOverridingOptions.with_default_policies())
+
+    def _on_set(self, changes: list[Any]) -> SetParametersResult:
+        pending = {p.name: p.value for p in changes}
+        try:
+            P.pipeline_config(P.values(self, P.TRANSMISSIBILITY_PARAMS, pending))
+        except ConfigError as err:
+            return SetParametersResult(successful=False, reason=str(err))
+        return SetParametersResult(successful=True)
+
+    def _post_set(self, changes: list[Any]) -> None:
+        self._vals = P.values(self, P.TRANSMISSIBILITY_PARAMS)
+        config = P.pipeline_config(self._vals)
+        if config != self.config:
+            # A new estimator configuration cannot be averaged with the old one: restart.
+            self.get_logger().info('configuration changed: transmissibility restarted')
+            self._build(config)
+        if any(p.name == 'diagnostics_period_s' for p in changes):
+            self._diag_timer.cancel()
+            self._diag_timer = self.create_timer(float(self._vals['diagnostics_period_s']),
+                                                 self._publish_diagnostics)
+
+    # -- hot path ------------------------------------------------------------------------------
+    def _callback(self, name: str) -> Callable[[Imu], None]:
+        def cb(msg: Imu) -> None:
+            st = msg.header.stamp
+            t = st.sec * 1_000_000_000 + st.nanosec
+            a = msg.linear_acceleration
+            self._buf[name].append((t, a.x, a.y, a.z))
+            latest = self._latest
+            if t > latest[name]:
+                latest[name] = t
+            if t >= self._due and min(latest.values()) >= self._due:
+                self._drain()
+        return cb
+
+    def _drain(self) -> None:
+        """Push buffered samples into the pipeline; publish if a new segment is there."""
+        new = 0
+        for name, buf in self._buf.items():
+            if not buf:
+                continue
+            # Stamps stay integers: float64 would lose the nanoseconds of an epoch stamp.
+            t = np.fromiter((s[0] for s in buf), dtype=np.int64, count=len(buf))
+            acc = np.array([s[1:] for s in buf], dtype=np.float64)
+            buf.clear()
+            try:
+                new += self.pipeline.push(name, t, acc)
+            except DataError as err:  # never raise out of a callback: report it
+                self._report(f'{name}: {err}')
+        due = self.pipeline.next_segment_due_ns()
+        if due is not None:
+            slow = self.pipeline.slowest_rate_hz()
+            # Two samples of the slowest stream complete the interpolation stencil.
+            self._due = due + int(2.5e9 / slow)
+        if new:
+            self._maybe_publish()
+
+    def _maybe_publish(self) -> None:
+        now = time.monotonic()
+        if now - self._last_pub < float(self._vals['publish_period_s']):
+            return
+        seg = self.pipeline.n_segments
+        if seg == self._published_segments or not self.pipeline.ready:
+            return
+        tr = self.pipeline.estimate()
+        for key, msg in transmissibility_msgs(tr).items():
+            self._pubs[key].publish(msg)
+        t_last = max(self._latest.values())
+        self._summary_pub.publish(summary_msg(self.pipeline.summaries(tr),
+                                              self.pipeline.n_averages, t_last,
+                                              self.get_fully_qualified_name()))
+        self._published_segments = seg
+        self._last_pub = now
+        self.updates += 1
+
+    # -- health --------------------------------------------------------------------------------
+    def _report(self, problem: str) -> None:
+        self._problems.append(problem)
+        self.get_logger().warning(problem, throttle_duration_sec=5.0)
+
+    def _publish_diagnostics(self) -> None:
+        self._drain()
+        h = self.pipeline.health()
+        msg = DiagnosticArray()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        me = self.get_fully_qualified_name()
+        for name, c in h['streams'].items():
+            last = self._last_counters.get(name, {})
+            grew = [k for k in COUNTERS_WARN if c[k] > last.get(k, 0)]
+            level, text = OK, 'ok'
+            if c['received'] == 0:
+                level, text = WARN, 'no data yet'
+            elif grew:
+                level, text = WARN, 'bad input: ' + ', '.join(grew)
+            msg.status.append(status(f'{me}: {name}', level, text, c, me))
+            self._last_counters[name] = dict(c)
+        level = ERROR if self._problems else OK
+        text = '; '.join(self._problems[-3:]) if self._problems else 'ok'
+        self._problems.clear()
+        msg.status.append(status(
+            f'{me}: estimate', level, text,
+            {'n_averages': h['n_averages'], 'n_segments': h['n_segments'],
+             'aligned_samples': h['aligned_samples'],
+             'discarded_samples': h['discarded_samples'], 'restarts': h['restarts'],
+             'updates': self.updates}, me))
+        self._diag_pub.publish(msg)
+
+
+def make_executor(kind: str) -> Any:
+    """'events' (rclpy.experimental.EventsExecutor, ≈3× cheaper per message) or 'single'."""
+    if kind == 'events':
+        try:
+            from rclpy.experimental import EventsExecutor
+            return EventsExecutor()
+        except ImportError:
+            pass
+    return SingleThreadedExecutor()
+
+
+def spin_node(factory: Callable[[], Node], args: list[str] | None = None,
+              description: str = '') -> int:
+    """
+    Run one node with the Jazzy ``main()`` pattern; return the exit code.
+
+    A ConfigError at start-up (an invalid parameter) ends the node with a one-line reason
+    and exit code 2.
+    """
+    argv = sys.argv if args is None else args
+    parser = argparse.ArgumentParser(description=description)
+    parser.add_argument('--executor', choices=('events', 'single'), default='events')
+    opts = parser.parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
+    rclpy.init(args=argv)
+    node = None
+    code = 0
+    try:
+        node = factory()
+        executor = make_executor(opts.executor)
+        executor.add_node(node)
+        executor.spin()
+    except ConfigError as err:
+        print(f'error: invalid parameter: {err}', file=sys.stderr)
+        code = 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+def main(args: list[str] | None = None) -> None:
+    """Entry point of ``ros2 run wbv_ros transmissibility_node``."""
+    sys.exit(spin_node(TransmissibilityNode, args, 'wbv_ros transmissibility node'))
+
+
+if __name__ == '__main__':
+    main()
