@@ -8,8 +8,7 @@ from typing import Any, Mapping, Sequence
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 
-from wbv_ros.core.params import (check_ranges, Param, pipeline_config,  # noqa: F401
-                                 TRANSMISSIBILITY_PARAMS)
+from wbv_ros.core.params import Param
 
 
 def descriptor(p: Param) -> ParameterDescriptor:

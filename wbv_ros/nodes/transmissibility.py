@@ -17,7 +17,7 @@ import sys
 import time
 from typing import Any, Callable
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
@@ -30,7 +30,8 @@ from std_msgs.msg import Float64MultiArray
 
 from wbv_ros.core.errors import ConfigError, DataError
 from wbv_ros.core.pipeline import PipelineConfig, TransmissibilityPipeline
-from wbv_ros.nodes import params as P
+from wbv_ros.core import params as P
+from wbv_ros.nodes.params import declare, values
 from wbv_ros.nodes.messages import status, summary_msg, transmissibility_msgs
 
 OK, WARN, ERROR = 0, 1, 2
@@ -48,8 +49,8 @@ class TransmissibilityNode(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('wbv_transmissibility', **kwargs)
-        P.declare(self, P.TRANSMISSIBILITY_PARAMS)
-        self._vals = P.values(self, P.TRANSMISSIBILITY_PARAMS)
+        declare(self, P.TRANSMISSIBILITY_PARAMS)
+        self._vals = values(self, P.TRANSMISSIBILITY_PARAMS)
         self.config: PipelineConfig = P.pipeline_config(self._vals)  # ConfigError: refuse
         prefix = self._vals['output_prefix'].rstrip('/')
         qos = QoSProfile(depth=10)
@@ -95,13 +96,13 @@ class TransmissibilityNode(Node):
     def _on_set(self, changes: list[Any]) -> SetParametersResult:
         pending = {p.name: p.value for p in changes}
         try:
-            P.pipeline_config(P.values(self, P.TRANSMISSIBILITY_PARAMS, pending))
+            P.pipeline_config(values(self, P.TRANSMISSIBILITY_PARAMS, pending))
         except ConfigError as err:
             return SetParametersResult(successful=False, reason=str(err))
         return SetParametersResult(successful=True)
 
     def _post_set(self, changes: list[Any]) -> None:
-        self._vals = P.values(self, P.TRANSMISSIBILITY_PARAMS)
+        self._vals = values(self, P.TRANSMISSIBILITY_PARAMS)
         config = P.pipeline_config(self._vals)
         if config != self.config:
             # A new estimator configuration cannot be averaged with the old one: restart.

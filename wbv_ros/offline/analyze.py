@@ -82,7 +82,7 @@ def auto_fs(streams: Mapping[str, ImuSeries]) -> float:
         dt = np.diff(np.sort(s.t_ns))
         dt = dt[dt > 0]
         rates.append(1e9 / float(np.median(dt)))
-    return float(math.floor(min(rates)))
+    return float(round(min(rates)))
 
 
 @dataclass
