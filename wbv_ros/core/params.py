@@ -31,6 +31,7 @@ class Param:
     hi: float | None = None
     read_only: bool = False
 
+
 TRANSMISSIBILITY_PARAMS: tuple[Param, ...] = (
     Param('segments', ['head', 'sternum', 'pelvis'],
           'Body segments; each has an IMU on body_topic with {segment} filled in'),
@@ -66,7 +67,6 @@ TRANSMISSIBILITY_PARAMS: tuple[Param, ...] = (
 )
 
 
-
 def defaults(table: Sequence[Param]) -> dict[str, Any]:
     """Default value of every parameter."""
     return {p.name: p.default for p in table}
@@ -90,7 +90,7 @@ def load_params_file(path: Path, table: Sequence[Param],
     known = {p.name for p in table}
     for node, body in doc.items():
         if node not in ('/**', *node_names) and not any(str(node).endswith('/' + n)
-                                                          for n in node_names):
+                                                        for n in node_names):
             continue
         if not isinstance(body, dict) or 'ros__parameters' not in body:
             raise ConfigError(f'{path}: {node} has no ros__parameters')

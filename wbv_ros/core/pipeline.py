@@ -19,8 +19,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from wbv_ros.core.align import AlignConfig, AlignedBlock, Event, StreamAligner
 from wbv_ros.core.errors import ConfigError
-from wbv_ros.core.spectral import (Averaging, CrossSpectralAccumulator, find_peaks, parse_averaging,
-                                   Peak, band_mean, transmissibility, Transmissibility,
+from wbv_ros.core.spectral import (Averaging, band_mean, CrossSpectralAccumulator, find_peaks,
+                                   parse_averaging, Peak, transmissibility, Transmissibility,
                                    WelchConfig)
 
 AXES = ('x', 'y', 'z')

@@ -19,12 +19,14 @@ from typing import Any
 
 from wbv_ros.core.errors import BagError, ConfigError
 
+
 def _msg_class(msgtype: str) -> Any:
     pkg, _, name = msgtype.split('/')
     try:
         return getattr(importlib.import_module(f'{pkg}.msg'), name)
     except (ImportError, AttributeError):
         return None
+
 
 def _remaps(items: list[str]) -> dict[str, str]:
     out = {}
@@ -34,6 +36,7 @@ def _remaps(items: list[str]) -> dict[str, str]:
             raise ConfigError(f'--remap {item!r} must look like /from=/to')
         out[src] = dst
     return out
+
 
 def play(args: argparse.Namespace) -> int:
     """Run the player; returns the exit code."""
@@ -89,6 +92,7 @@ def play(args: argparse.Namespace) -> int:
         rclpy.try_shutdown()
     return 0
 
+
 def _wait_for_subscribers(node: Any, pubs: dict[str, Any], timeout: float) -> None:
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
@@ -96,6 +100,7 @@ def _wait_for_subscribers(node: Any, pubs: dict[str, Any], timeout: float) -> No
             time.sleep(0.2)  # let the matched readers finish their own set-up
             return
         time.sleep(0.02)
+
 
 def _play_once(node: Any, reader: Any, conns: list[Any], pubs: dict[str, Any],
                remap: dict[str, str], clock_pub: Any, args: argparse.Namespace, ros1: bool,
@@ -117,4 +122,3 @@ def _play_once(node: Any, reader: Any, conns: list[Any], pubs: dict[str, Any],
             next_clock = time.monotonic() + clock_period
         data = store.ros1_to_cdr(raw, conn.msgtype) if ros1 else raw
         pubs[remap.get(conn.topic, conn.topic)].publish(bytes(data))
-

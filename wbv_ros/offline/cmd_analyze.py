@@ -9,6 +9,7 @@ import math
 from pathlib import Path
 from typing import Any
 
+
 def _add_pipeline_options(p: argparse.ArgumentParser) -> None:
     p.add_argument('--params-file', type=Path,
                    help='node parameter YAML (/**: ros__parameters:) to take settings from')
@@ -103,7 +104,6 @@ def _print_channels(doc: dict[str, Any]) -> None:
         coh = ch['mean_coherence'] if ch['mean_coherence'] is not None else math.nan
         print(f"{ch['output']:<12}{ch['input']:<13}{pk['frequency_hz']:>9.2f}"
               f"{pk['magnitude']:>8.2f}{coh:>7.3f}")
-
 
 
 def register(sub: Any) -> None:

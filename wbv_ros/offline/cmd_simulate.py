@@ -8,6 +8,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+
 def cmd_simulate(args: argparse.Namespace) -> int:
     """Write a recording of the simulated rig."""
     from wbv_ros.core.errors import ConfigError
@@ -26,7 +27,6 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     print(f'wrote {args.out} ({args.storage}): {n} Imu messages, {args.duration:g} s, '
           f'topics {", ".join(streams)}')
     return 0
-
 
 
 def register(sub: Any) -> None:
