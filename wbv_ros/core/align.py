@@ -239,11 +239,14 @@ class StreamAligner:
         full_t = t if prev_t is None else np.concatenate([[prev_t], t])
         dt = np.diff(full_t)
         new_piece = dt > cfg.max_bridge_s * 1e9
-        if st.nominal_dt is not None:
-            gaps = dt > cfg.gap_factor * st.nominal_dt
+        self._rate_check(st, full_t[1:], dt, new_piece)
+        nominal = st.nominal_dt
+        if nominal is None and dt.size >= 8:
+            nominal = float(np.median(dt))
+        if nominal is not None:
+            gaps = dt > cfg.gap_factor * nominal
             c.bridged_gaps += int(np.count_nonzero(gaps & ~new_piece))
-        nb = int(np.count_nonzero(new_piece))
-        c.breaks += nb
+        c.breaks += int(np.count_nonzero(new_piece))
         inc = np.cumsum(new_piece)
         if prev_t is None:
             piece = np.full(t.size, st.n_piece, dtype=np.int64)
@@ -253,7 +256,6 @@ class StreamAligner:
         for idx in np.flatnonzero(new_piece):
             self._events.append(Event(int(full_t[idx + 1]), 'break', st.name))
         st.n_piece = int(piece[-1]) if piece.size else st.n_piece
-        self._rate_check(st, full_t[1:], dt, new_piece)
         st.t = np.concatenate([st.t, t])
         st.v = np.concatenate([st.v, v])
         st.piece = np.concatenate([st.piece, piece])

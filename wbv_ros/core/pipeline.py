@@ -19,7 +19,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from wbv_ros.core.align import AlignConfig, AlignedBlock, Event, StreamAligner
 from wbv_ros.core.errors import ConfigError
-from wbv_ros.core.spectral import (Averaging, band_mean, CrossSpectralAccumulator, find_peaks,
+from wbv_ros.core.spectral import (Averaging, band_mean, CrossSpectra, CrossSpectralAccumulator,
+                                   find_peaks,
                                    parse_averaging, Peak, transmissibility, Transmissibility,
                                    WelchConfig)
 
@@ -247,6 +248,10 @@ class TransmissibilityPipeline:
     def ready(self) -> bool:
         """True once one segment has been averaged."""
         return self._acc.n_averages > 0
+
+    def cross_spectra(self) -> CrossSpectra:
+        """The averaged cross-spectral matrices (raises DataError before the first segment)."""
+        return self._acc.estimate()
 
     def estimate(self) -> Transmissibility:
         """Current H1, H2 and coherence (raises DataError before the first segment)."""

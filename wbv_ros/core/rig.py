@@ -260,7 +260,8 @@ class SimulatedRig:
     def _truth(self, n: int) -> NDArray[np.float64]:
         """Next n internal samples: columns platform x,y,z then each segment x,y,z."""
         cfg = self.config
-        w = self._rng.standard_normal((3, n))
+        # (n, 3) then transpose: the random sequence must not depend on the chunk length.
+        w = self._rng.standard_normal((n, 3)).T
         u, self._zi = scipy.signal.sosfilt(self._sos, w, axis=-1, zi=self._zi)
         u = u * (self._gain * np.asarray(cfg.rms_mps2)[:, None])
         out = np.empty((n, 3 * (1 + len(cfg.segments))))
@@ -305,8 +306,9 @@ class SimulatedRig:
             i1 = max(i0, i1)
             idx = np.arange(i0, i1)
             self._next_i[name] = i1
-            ts = spec.clock_offset_s + idx * period \
-                + spec.jitter_s * self._jitter_rng[name].standard_normal(idx.size)
+            # Jitter clipped at 3σ: a sample never moves past the chunk it belongs to.
+            jit = np.clip(self._jitter_rng[name].standard_normal(idx.size), -3.0, 3.0)
+            ts = spec.clock_offset_s + idx * period + spec.jitter_s * jit
             ts = np.clip(ts, t_int[0], t_end)
             cols = truth[:, 3 * si:3 * si + 3]
             acc = np.stack([np.interp(ts, t_int, cols[:, a]) for a in range(3)], axis=1)

@@ -217,9 +217,14 @@ class CrossSpectralAccumulator:
         """Forget all averages and any partial segment."""
         nf = self._f.size
         p, m = self.p, self.p + self.q
-        self._pending = np.empty((0, m))
-        self._sum_xz = np.zeros((nf, p, m), dtype=np.complex128)
-        self._sum_yy = np.zeros((nf, self.q))
+        # Samples not yet in a segment: rows [0, _n) of a reused buffer (appending to it is
+        # O(new samples), not O(nperseg) per push as a concatenation would be).
+        self._buf = np.empty((self._buf_rows(), m))
+        self._n = 0
+        # Sums are kept (input, channel, frequency), frequency contiguous: each segment adds
+        # one elementwise product with long inner loops; estimate() transposes once.
+        self._sum_xz = np.zeros((p, m, nf), dtype=np.complex128)
+        self._sum_yy = np.zeros((self.q, nf))
         self._weight = 0.0
         self._weight_sq = 0.0
         self._n_segments = 0
@@ -236,8 +241,8 @@ class CrossSpectralAccumulator:
         int
             Number of samples dropped.
         """
-        n = int(self._pending.shape[0])
-        self._pending = self._pending[:0]
+        n = self._n
+        self._n = 0
         return n
 
     @property
@@ -248,7 +253,7 @@ class CrossSpectralAccumulator:
     @property
     def pending(self) -> int:
         """Samples waiting for the next segment."""
-        return int(self._pending.shape[0])
+        return self._n
 
     def push(self, x: ArrayLike, y: ArrayLike | None = None) -> int:
         """
@@ -278,17 +283,45 @@ class CrossSpectralAccumulator:
                 or x.shape[0] != y.shape[0]:
             raise DataError(f'push expects x (n, {self.p}) and y (n, {self.q}); got '
                             f'{x.shape} and {y.shape}')
-        if x.shape[0] == 0:
+        n = x.shape[0]
+        if n == 0:
             return 0
-        buf = np.concatenate([self._pending, np.concatenate([x, y], axis=1)], axis=0)
+        end = self._n + n
+        if end > self._buf.shape[0]:
+            grown = np.empty((max(end, 2 * self._buf.shape[0]), self._buf.shape[1]))
+            grown[:self._n] = self._buf[:self._n]
+            self._buf = grown
+        self._buf[self._n:end, :self.p] = x
+        self._buf[self._n:end, self.p:] = y
+        self._n = end
         cfg = self.config
-        nseg = 0 if buf.shape[0] < cfg.nperseg else (buf.shape[0] - cfg.nperseg) // cfg.step + 1
-        if nseg:
-            segs = np.lib.stride_tricks.sliding_window_view(buf, cfg.nperseg, axis=0)
-            self._add_segments(segs[::cfg.step][:nseg])  # (nseg, m, nperseg)
-            buf = buf[nseg * cfg.step:]
-        self._pending = buf.copy()
+        if end < cfg.nperseg:
+            return 0
+        nseg = (end - cfg.nperseg) // cfg.step + 1
+        # Segments in chunks (bounded temporaries for big pushes), channel-major so that
+        # detrend, window and FFT run along contiguous memory.
+        for s0 in range(0, nseg, self._CHUNK):
+            ns = min(self._CHUNK, nseg - s0)
+            a = s0 * cfg.step
+            span = np.ascontiguousarray(self._buf[a:a + (ns - 1) * cfg.step + cfg.nperseg].T)
+            segs = np.lib.stride_tricks.sliding_window_view(span, cfg.nperseg, axis=1)
+            self._add_segments(segs[:, ::cfg.step][:, :ns])  # (m, ns, nperseg)
+        rest = end - nseg * cfg.step
+        if self._buf.shape[0] > 4 * self._buf_rows():
+            # A big push grew the buffer: do not keep the memory.
+            keep = np.empty((max(self._buf_rows(), rest), self._buf.shape[1]))
+            keep[:rest] = self._buf[nseg * cfg.step:end]
+            self._buf = keep
+        else:
+            self._buf[:rest] = self._buf[nseg * cfg.step:end]
+        self._n = rest
         return nseg
+
+    _CHUNK = 64
+    """Segments transformed together."""
+
+    def _buf_rows(self) -> int:
+        return 2 * self.config.nperseg + 1024
 
     def _add_segments(self, segs: FloatArray) -> None:
         cfg = self.config
@@ -296,23 +329,27 @@ class CrossSpectralAccumulator:
             segs = segs - segs.mean(axis=-1, keepdims=True)
         elif cfg.detrend == 'linear':
             segs = scipy.signal.detrend(segs, axis=-1, type='linear')
-        z = np.fft.rfft(segs * self._win, n=cfg.nperseg, axis=-1)  # (nseg, m, nf)
-        z = np.ascontiguousarray(z.transpose(2, 1, 0))  # (nf, m, nseg)
-        zx = z[:, :self.p, :]
-        zy = z[:, self.p:, :]
-        avg = cfg.averaging
-        if avg is Averaging.CUMULATIVE:
-            self._sum_xz += np.conj(zx) @ z.transpose(0, 2, 1)
-            self._sum_yy += np.einsum('fqs,fqs->fq', zy.real, zy.real) \
-                + np.einsum('fqs,fqs->fq', zy.imag, zy.imag)
-            self._weight += zx.shape[2]
-            self._weight_sq += zx.shape[2]
+        z = np.fft.rfft(segs * self._win, n=cfg.nperseg, axis=-1)  # (m, nseg, nf)
+        zx = z[:self.p]
+        zy = z[self.p:]
+        nseg = z.shape[1]
+        if cfg.averaging is Averaging.CUMULATIVE:
+            if nseg < 8:
+                for k in range(nseg):
+                    self._sum_xz += np.conj(zx[:, k, None, :]) * z[None, :, k, :]
+            else:
+                zt = z.transpose(2, 1, 0)  # (nf, nseg, m)
+                self._sum_xz += (np.conj(zt[:, :, :self.p]).transpose(0, 2, 1) @ zt
+                                 ).transpose(1, 2, 0)
+            self._sum_yy += np.sum(zy.real ** 2 + zy.imag ** 2, axis=1)
+            self._weight += nseg
+            self._weight_sq += nseg
         else:
-            for k in range(z.shape[2]):
-                pxz = np.conj(zx[:, :, k, None]) * z[:, None, :, k]
-                pyy = zy[:, :, k].real ** 2 + zy[:, :, k].imag ** 2
+            for k in range(nseg):
+                pxz = np.conj(zx[:, k, None, :]) * z[None, :, k, :]
+                pyy = zy[:, k].real ** 2 + zy[:, k].imag ** 2
                 self._add_one(pxz, pyy)
-        self._n_segments += z.shape[2]
+        self._n_segments += nseg
 
     def _add_one(self, pxz: ComplexArray, pyy: FloatArray) -> None:
         cfg = self.config
@@ -357,10 +394,10 @@ class CrossSpectralAccumulator:
         if self._weight <= 0.0:
             raise DataError(f'no complete segment yet ({self.pending} of '
                             f'{self.config.nperseg} samples)')
-        g = self._sum_xz * (self._scale[:, None, None] / self._weight)
-        gyy = self._sum_yy * (self._scale[:, None] / self._weight)
-        return CrossSpectra(f=self._f.copy(), gxx=g[:, :, :self.p].copy(),
-                            gxy=g[:, :, self.p:].copy(), gyy=gyy,
+        g = (self._sum_xz * (self._scale / self._weight)).transpose(2, 0, 1)
+        gyy = np.ascontiguousarray((self._sum_yy * (self._scale / self._weight)).T)
+        return CrossSpectra(f=self._f.copy(), gxx=np.ascontiguousarray(g[:, :, :self.p]),
+                            gxy=np.ascontiguousarray(g[:, :, self.p:]), gyy=gyy,
                             n_averages=self.n_averages, n_segments=self._n_segments)
 
 
@@ -406,9 +443,11 @@ class Transmissibility:
         """
         Confidence band on ``|h1|`` from the coherence and the number of averages.
 
-        Bendat & Piersol (2010, Eq. 9.90): the radius of the band around ``|H|`` is
-        ``sqrt(2 p / (n - p) F(2p, 2(n - p); 1 - α) (1 - γ²)/γ²) |H|`` with ``γ²`` the
-        multiple coherence for p inputs (ordinary for one), ``n`` the averages.
+        The normalized random error of ``|H1|`` (Bendat & Piersol 2010, Eqs. 9.73 and 7.x for
+        p inputs) is ``ε = sqrt((1 − γ²) / (2 (n − p + 1) γ²))`` with ``γ²`` the multiple
+        coherence of the output (the ordinary coherence for one input) and ``n`` the averages;
+        the band is ``|H1| (1 ± z ε)`` with ``z`` the normal quantile of ``confidence``. It is
+        a random-error band: bias from leakage at sharp peaks is not in it.
 
         Returns
         -------
@@ -418,13 +457,13 @@ class Transmissibility:
         p = self.h1.shape[2]
         n = self.n_averages
         mag = np.abs(self.h1)
-        if n <= p + 1:
+        if n - p + 1 <= 0:
             return np.zeros_like(mag), np.full_like(mag, np.inf)
-        fq = scipy.stats.f.ppf(confidence, 2 * p, 2 * (n - p))
+        z = scipy.stats.norm.ppf(0.5 + 0.5 * confidence)
         g2 = self.multiple_coherence[:, :, None] if p > 1 else self.coherence
         g2 = np.clip(g2, 1e-12, 1.0)
-        r = np.sqrt(2.0 * p / (n - p) * fq * (1.0 - g2) / g2) * mag
-        return np.maximum(mag - r, 0.0), mag + r
+        eps = np.sqrt((1.0 - g2) / (2.0 * (n - p + 1) * g2))
+        return np.maximum(mag * (1 - z * eps), 0.0), mag * (1 + z * eps)
 
 
 def transmissibility(cs: CrossSpectra, input_labels: Sequence[str] = (),

@@ -1,0 +1,18 @@
+# A vertical-only rig (single-axis shaker): one input axis, z outputs, and the IMU topics made
+# reliable (a bag player or a wired driver that must not lose samples).
+/**:
+  ros__parameters:
+    segments: [head, sternum, pelvis]
+    fs_hz: 250.0
+    input_axes: [z]
+    output_axes: [z]
+    welch:
+      nperseg: 1024
+      overlap: 0.5
+      averaging: sliding
+      n_sliding: 30
+    qos_overrides:
+      /wbv/platform/imu:
+        subscription:
+          reliability: reliable
+          depth: 1000

@@ -1,0 +1,29 @@
+# Copyright 2026 wbv_ros contributors
+# SPDX-License-Identifier: Apache-2.0
+"""Launch the transmissibility node (and optionally the simulated rig) in the /wbv graph."""
+
+import os
+
+from ament_index_python.packages import get_package_share_directory
+from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument
+from launch.conditions import IfCondition
+from launch.substitutions import LaunchConfiguration
+from launch_ros.actions import Node
+
+
+def generate_launch_description():
+    """Transmissibility node with config/transmissibility.yaml; rig:=true adds the rig."""
+    share = get_package_share_directory('wbv_ros')
+    params = os.path.join(share, 'config', 'transmissibility.yaml')
+    return LaunchDescription([
+        DeclareLaunchArgument('rig', default_value='false',
+                              description='also start the simulated rig'),
+        DeclareLaunchArgument('params_file', default_value=params,
+                              description='transmissibility node parameters'),
+        Node(package='wbv_ros', executable='transmissibility_node',
+             name='wbv_transmissibility', parameters=[LaunchConfiguration('params_file')],
+             output='screen'),
+        Node(package='wbv_ros', executable='simulated_rig_node', name='wbv_simulated_rig',
+             condition=IfCondition(LaunchConfiguration('rig')), output='screen'),
+    ])

@@ -1,0 +1,216 @@
+# Copyright 2026 wbv_ros contributors
+# SPDX-License-Identifier: Apache-2.0
+"""Stream alignment: interpolation accuracy, split independence, every bad-input reaction."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.testing import assert_allclose, assert_array_equal
+import pytest
+
+from wbv_ros.core.align import AlignConfig, AlignedBlock, Event, StreamAligner
+from wbv_ros.core.errors import ConfigError, DataError
+from wbv_ros.core.pipeline import PipelineConfig, TransmissibilityPipeline
+
+T0 = 1_700_000_000 * 10 ** 9  # an epoch stamp: float64 seconds would lose the nanoseconds
+
+
+def _sine_stream(rate: float, duration: float, f: float = 3.0, offset: float = 0.0,
+                 jitter: float = 0.0, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    n = int(duration * rate)
+    ts = offset + np.arange(n) / rate + jitter * rng.standard_normal(n)
+    ts.sort()
+    acc = np.stack([np.sin(2 * np.pi * f * ts), np.cos(2 * np.pi * f * ts),
+                    9.81 + 0.5 * np.sin(2 * np.pi * 2 * f * ts)], axis=1)
+    return T0 + np.round(ts * 1e9).astype(np.int64), acc
+
+
+def _collect(aligner: StreamAligner) -> tuple[list[AlignedBlock], list[Event]]:
+    blocks, events = [], []
+    for item in aligner.pull():
+        (events if isinstance(item, Event) else blocks).append(item)
+    return blocks, events
+
+
+def _grid(blocks: list[AlignedBlock]) -> tuple[np.ndarray, np.ndarray]:
+    k = np.concatenate([b.k0 + np.arange(b.values.shape[0]) for b in blocks])
+    v = np.concatenate([b.values for b in blocks])
+    return k, v
+
+
+def test_cubic_interpolation_of_jittered_streams_is_accurate():
+    cfg = AlignConfig(fs=200.0)
+    al = StreamAligner(cfg, ['a', 'b'])
+    ta, va = _sine_stream(250.0, 10.0, jitter=5e-5, seed=1)
+    tb, vb = _sine_stream(400.0, 10.0, offset=0.0013, jitter=5e-5, seed=2)
+    al.push('a', ta, va)
+    al.push('b', tb, vb)
+    blocks, events = _collect(al)
+    k, v = _grid(blocks)
+    t = (np.round(k * 1e9 / 200.0).astype(np.int64) - T0) * 1e-9
+    truth = np.stack([np.sin(2 * np.pi * 3 * t), np.cos(2 * np.pi * 3 * t),
+                      9.81 + 0.5 * np.sin(2 * np.pi * 6 * t)], axis=1)
+    assert np.max(np.abs(v[:, :3] - truth)) < 2e-4
+    assert np.max(np.abs(v[:, 3:] - truth)) < 5e-5
+    assert np.all(np.diff(k) == 1)
+    assert not [e for e in events if e.kind == 'restart']
+
+
+@pytest.mark.parametrize('seed', [0, 1, 2])
+def test_output_does_not_depend_on_splits_or_interleaving(seed):
+    ta, va = _sine_stream(250.0, 6.0, jitter=1e-4, seed=1)
+    tb, vb = _sine_stream(400.0, 6.0, offset=0.002, jitter=1e-4, seed=2)
+    ref = StreamAligner(AlignConfig(fs=200.0), ['a', 'b'])
+    ref.push('a', ta, va)
+    ref.push('b', tb, vb)
+    k_ref, v_ref = _grid(_collect(ref)[0])
+    rng = np.random.default_rng(seed)
+    al = StreamAligner(AlignConfig(fs=200.0), ['a', 'b'])
+    blocks = []
+    ia = ib = 0
+    while ia < ta.size or ib < tb.size:
+        if rng.random() < 0.5 and ia < ta.size:
+            n = int(rng.integers(1, 40))
+            al.push('a', ta[ia:ia + n], va[ia:ia + n])
+            ia += n
+        elif ib < tb.size:
+            n = int(rng.integers(1, 60))
+            al.push('b', tb[ib:ib + n], vb[ib:ib + n])
+            ib += n
+        blocks += _collect(al)[0]
+    k, v = _grid(blocks)
+    assert_array_equal(k, k_ref)
+    assert_array_equal(v, v_ref)
+
+
+def _pipeline(**kw: object) -> TransmissibilityPipeline:
+    cfg = PipelineConfig(fs=100.0, segments=('head',), nperseg=64, noverlap=32, **kw)
+    return TransmissibilityPipeline(cfg)
+
+
+def _pair(duration: float = 20.0) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Broadband platform noise and a head that lags and scales it (both at 100 Hz)."""
+    rng = np.random.default_rng(3)
+    n = int(duration * 100)
+    t = T0 + np.arange(n) * 10_000_000
+    plat = rng.standard_normal((n, 3)) + [0.0, 0.0, 9.81]
+    head = 1.5 * np.roll(plat, 2, axis=0) + 0.1 * rng.standard_normal((n, 3))
+    return {'platform': (t, plat), 'head': (t + 3_000_000, head)}
+
+
+def _feed(pl: TransmissibilityPipeline, streams: dict) -> None:
+    for name, (t, a) in streams.items():
+        pl.push(name, t, a)
+
+
+def _counters(pl: TransmissibilityPipeline, name: str) -> dict:
+    return pl.health()['streams'][name]
+
+
+def test_duplicate_stamps_are_dropped_and_counted():
+    s = _pair()
+    t, a = s['head']
+    idx = np.arange(100, 200, 10)
+    t2 = np.insert(t, idx + 1, t[idx])  # the later copy is the one dropped
+    a2 = np.insert(a, idx + 1, a[idx] + 5.0, axis=0)
+    ref, pl = _pipeline(), _pipeline()
+    _feed(ref, s)
+    _feed(pl, {'platform': s['platform'], 'head': (t2, a2)})
+    c = _counters(pl, 'head')
+    assert c['duplicates'] == idx.size and c['accepted'] == t.size
+    assert_array_equal(pl.cross_spectra().gxy, ref.cross_spectra().gxy)
+
+
+def test_out_of_order_stamps_are_dropped_and_counted():
+    s = _pair()
+    t, a = s['platform']
+    t2, a2 = t.copy(), a.copy()
+    t2[500], t2[501] = t[501], t[500]  # swapped pair: the older one arrives late
+    pl = _pipeline()
+    _feed(pl, {'platform': (t2, a2), 'head': s['head']})
+    c = _counters(pl, 'platform')
+    assert c['out_of_order'] == 1 and c['accepted'] == t.size - 1
+    assert c['breaks'] == 0  # a one-sample hole is bridged
+
+
+def test_non_finite_samples_are_dropped_and_the_hole_bridged():
+    s = _pair()
+    t, a = s['head']
+    a2 = a.copy()
+    a2[300, 1] = np.nan
+    a2[301, 2] = np.inf
+    pl, ref = _pipeline(), _pipeline()
+    _feed(pl, {'platform': s['platform'], 'head': (t, a2)})
+    _feed(ref, s)
+    c = _counters(pl, 'head')
+    assert c['non_finite'] == 2 and c['bridged_gaps'] == 1 and c['breaks'] == 0
+    assert pl.health()['aligned_samples'] == ref.health()['aligned_samples']
+    assert np.all(np.isfinite(pl.estimate().h1[1:]))
+
+
+def test_saturated_samples_are_dropped():
+    s = _pair()
+    t, a = s['platform']
+    a2 = a.copy()
+    a2[400:403, 2] = 156.9  # clipped at the sensor range
+    pl = _pipeline(saturation_mps2=156.9)
+    _feed(pl, {'platform': (t, a2), 'head': s['head']})
+    c = _counters(pl, 'platform')
+    assert c['saturated'] == 3 and c['accepted'] == t.size - 3 and c['bridged_gaps'] == 1
+
+
+def test_long_gap_breaks_the_stream_and_discards_the_partial_segment():
+    s = _pair(30.0)
+    t, a = s['head']
+    keep = (t < T0 + int(10.3e9)) | (t > T0 + int(11.3e9))  # one second missing
+    pl = _pipeline(max_bridge_s=0.05)
+    _feed(pl, {'platform': s['platform'], 'head': (t[keep], a[keep])})
+    c = _counters(pl, 'head')
+    h = pl.health()
+    assert c['breaks'] == 1
+    assert h['discarded_samples'] > 0
+    # No grid sample inside the gap, and segments only from continuous data.
+    ref = _pipeline()
+    _feed(ref, s)
+    assert h['aligned_samples'] <= ref.health()['aligned_samples'] - 100
+    assert pl.n_segments < ref.n_segments
+
+
+def test_rate_change_restarts_the_averages():
+    t1, a1 = _sine_stream(100.0, 10.0, seed=5)
+    n2 = 1000
+    t2 = t1[-1] + np.round((np.arange(1, n2 + 1) / 50.0) * 1e9).astype(np.int64)  # 100 → 50 Hz
+    a2 = np.stack([np.sin(np.arange(n2)), np.cos(np.arange(n2)), np.full(n2, 9.8)], axis=1)
+    t_head, a_head = _sine_stream(100.0, 31.0, offset=0.002, seed=6)
+    pl = _pipeline(max_bridge_s=0.05)
+    pl.push('platform', np.concatenate([t1, t2]), np.concatenate([a1, a2]))
+    pl.push('head', t_head, a_head)
+    c = _counters(pl, 'platform')
+    assert c['rate_changes'] == 1
+    assert pl.health()['restarts'] == 1
+    assert c['rate_hz'] == pytest.approx(50.0, rel=1e-3)
+    # Averages restarted: fewer segments than the whole record holds.
+    assert pl.n_segments < (pl.samples - 64) // 32 + 1
+
+
+def test_silent_stream_bounds_the_buffer_of_the_others():
+    t, a = _sine_stream(100.0, 50.0, seed=7)
+    pl = _pipeline(max_lag_s=5.0)
+    pl.push('head', t[:10], a[:10])  # then the head IMU goes silent
+    for i in range(0, t.size, 100):
+        pl.push('platform', t[i:i + 100], a[i:i + 100])
+    c = _counters(pl, 'platform')
+    assert c['overflow'] > 3000
+
+
+def test_unknown_stream_and_shape_errors():
+    al = StreamAligner(AlignConfig(fs=100.0), ['a'])
+    with pytest.raises(DataError, match="unknown stream 'b'"):
+        al.push('b', [1], [[0, 0, 0]])
+    with pytest.raises(DataError, match='stamps but'):
+        al.push('a', [1, 2], [[0, 0, 0]])
+    with pytest.raises(ConfigError, match='max_bridge_s'):
+        AlignConfig(fs=100.0, max_bridge_s=0.0)
+    with pytest.raises(ConfigError, match='gap_factor'):
+        AlignConfig(fs=100.0, gap_factor=1.0)
