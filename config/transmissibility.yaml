@@ -7,8 +7,8 @@
   ros__parameters:
     segments: [head, sternum, pelvis]
     fs_hz: 200.0
-    input_axes: [x, y, z]
-    output_axes: [x, y, z]
+    input_axes: ['x', 'y', 'z']  # quoted: YAML 1.1 reads a bare y as a boolean
+    output_axes: ['x', 'y', 'z']
     band_hz: [0.5, 20.0]
     publish_period_s: 0.5
     diagnostics_period_s: 1.0

@@ -4,8 +4,8 @@
   ros__parameters:
     segments: [head, sternum, pelvis]
     fs_hz: 250.0
-    input_axes: [z]
-    output_axes: [z]
+    input_axes: ['z']
+    output_axes: ['z']
     welch:
       nperseg: 1024
       overlap: 0.5

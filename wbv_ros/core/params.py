@@ -117,7 +117,8 @@ def check_ranges(table: Sequence[Param], vals: Mapping[str, Any]) -> None:
     """Raise ConfigError for a value outside its declared range or of the wrong kind."""
     for p in table:
         v = vals[p.name]
-        if isinstance(p.default, list) and not isinstance(v, (list, tuple)):
+        # Runtime values of array parameters arrive as array.array: any sequence will do.
+        if isinstance(p.default, list) and (isinstance(v, str) or not isinstance(v, Sequence)):
             raise ConfigError(f'{p.name}={v!r} must be a list')
         if p.lo is not None and p.hi is not None and not isinstance(p.default, (list, str)):
             if not isinstance(v, (int, float)) or not p.lo <= v <= p.hi:
@@ -150,3 +151,112 @@ def pipeline_config(vals: Mapping[str, Any]) -> PipelineConfig:
         saturation_mps2=float(vals['align.saturation_mps2']),
         rate_tolerance=float(vals['align.rate_tolerance']),
         max_lag_s=float(vals['align.max_lag_s']), band_hz=(float(band[0]), float(band[1])))
+
+
+DEFAULT_FLOAT_TOPICS = ['aw_x', 'aw_y', 'aw_z', 'running_rms_x', 'running_rms_y',
+                        'running_rms_z', 'vdv_x', 'vdv_y', 'vdv_z', 'vector_sum', 'a8',
+                        'seat_aw_z']
+
+COMFORT_PARAMS: tuple[Param, ...] = (
+    Param('segments', ['head', 'sternum', 'pelvis'],
+          'Body segments; each has an IMU on body_topic with {segment} filled in'),
+    Param('predicted', True,
+          'Also meter the predicted IMUs on predicted_topic (optional: used when published)'),
+    Param('platform_topic', '/wbv/platform/imu', 'Platform (excitation) IMU topic',
+          read_only=True),
+    Param('body_topic', '/wbv/body/{segment}/imu', 'Body IMU topic pattern', read_only=True),
+    Param('predicted_topic', '/wbv/predicted/{segment}/imu', 'Predicted IMU topic pattern',
+          read_only=True),
+    Param('output_prefix', '/wbv/comfort', 'DiagnosticArray topic and prefix of the Float64 '
+          'topics <prefix>/<location>/<metric>', read_only=True),
+    Param('posture', 'seated', 'ISO 2631-1 preset of every location: seated, standing or '
+          'recumbent'),
+    Param('location', '', "Preset location within the posture ('' = its default: seat, "
+          'floor, pelvis; also backrest, feet, head)'),
+    Param('fs_hz', 0.0, 'Sensor rate [Hz]; 0 = measured from the first 64 header-stamp '
+          'intervals of each stream', 0.0, 100000.0),
+    Param('running.method', 'linear', 'Running r.m.s. / MTVV integration: linear or '
+          'exponential'),
+    Param('running.tau_s', 1.0, 'Running r.m.s. time constant [s] (ISO: 1 s)', 0.01, 3600.0),
+    Param('exposure.daily_duration_s', 0.0, 'Daily exposure A(8) and the VDV are projected '
+          'to [s]; 0 = the exposure measured since the last reset', 0.0, 86400.0),
+    Param('exposure.reference_s', 28800.0, 'Reference duration T0 of A(T0) [s]: 8 h per '
+          'Directive 2002/44/EC; shorter only for tests and demos', 1.0, 86400.0),
+    Param('motion_sickness', True, 'Also compute MSDV_z (Wf; reported after 100 s)'),
+    Param('dc_window_s', 1.0, 'Start segment whose mean primes the weighting filters '
+          '(gravity) [s]', 0.0, 60.0),
+    Param('thresholds.comfort_warn_mps2', 0.8, 'Vector sum from which a location is WARN '
+          "(0.8: Annex C 'uncomfortable'); 0 = off [m/s^2]", 0.0, 1000.0),
+    Param('thresholds.comfort_error_mps2', 2.0, 'Vector sum from which a location is ERROR '
+          "(2.0: 'extremely uncomfortable'); 0 = off [m/s^2]", 0.0, 1000.0),
+    Param('publish_period_s', 0.2, 'Period of /wbv/comfort and the Float64 topics [s]',
+          0.01, 3600.0),
+    Param('float_topics', list(DEFAULT_FLOAT_TOPICS),
+          'Metrics also published as std_msgs/Float64 on <prefix>/<location>/<metric>'),
+    Param('transmissibility.enabled', True,
+          'Weighted transmissibility of each body location (own aligner + Welch)'),
+    Param('transmissibility.fs_hz', 200.0, 'Grid rate of the weighted transmissibility [Hz]',
+          10.0, 10000.0),
+    Param('transmissibility.nperseg', 1024, 'Welch segment length [samples]', 16, 1 << 20),
+    Param('diagnostics_period_s', 1.0, 'Period of /diagnostics health reports [s]', 0.05,
+          3600.0),
+)
+
+
+def comfort_config(vals: Mapping[str, Any]) -> Any:
+    """
+    Build and validate the comfort node's configuration from parameter values.
+
+    Returns
+    -------
+    wbv_ros.core.seat.ComfortConfig
+
+    Raises
+    ------
+    ConfigError
+        Naming the parameter and the reason.
+    """
+    from wbv_ros.core.seat import ComfortConfig, MeterSettings, NUMERIC_KEYS
+    check_ranges(COMFORT_PARAMS, vals)
+    segments = tuple(str(s) for s in vals['segments'])
+    bad = [s for s in segments if not s or not s.replace('_', '').isalnum()]
+    if bad or 'platform' in segments or 'predicted' in segments \
+            or len(set(segments)) != len(segments):
+        raise ConfigError(f'segments={list(segments)!r}: names must be distinct, '
+                          "alphanumeric and not 'platform' or 'predicted'")
+    posture = str(vals['posture'])
+    location = str(vals['location']) or None
+    fs = float(vals['fs_hz'])
+    daily = float(vals['exposure.daily_duration_s'])
+    try:
+        meter = MeterSettings(posture=posture, location=location, fs_hz=fs if fs > 0 else None,
+                              running=str(vals['running.method']),  # type: ignore[arg-type]
+                              tau_s=float(vals['running.tau_s']),
+                              exposure_duration_s=daily if daily > 0 else None,
+                              motion_sickness=bool(vals['motion_sickness']),
+                              dc_window_s=float(vals['dc_window_s']))
+    except ConfigError as err:
+        raise ConfigError(f'posture/location/running.method: {err}') from None
+    warn = float(vals['thresholds.comfort_warn_mps2'])
+    error = float(vals['thresholds.comfort_error_mps2'])
+    if warn > 0 and error > 0 and error < warn:
+        raise ConfigError(f'thresholds.comfort_error_mps2={error} is below '
+                          f'thresholds.comfort_warn_mps2={warn}')
+    floats = tuple(str(k) for k in vals['float_topics'])
+    unknown = [k for k in floats if k not in NUMERIC_KEYS]
+    if unknown:
+        raise ConfigError(f'float_topics: unknown metric(s) {unknown}; known: '
+                          f'{", ".join(NUMERIC_KEYS)}')
+    tr = None
+    if bool(vals['transmissibility.enabled']):
+        tfs = float(vals['transmissibility.fs_hz'])
+        nperseg = int(vals['transmissibility.nperseg'])
+        try:
+            tr = PipelineConfig(fs=tfs, segments=('body',), nperseg=nperseg,
+                                noverlap=nperseg // 2, band_hz=(0.5, min(20.0, 0.45 * tfs)))
+        except ConfigError as err:
+            raise ConfigError(f'transmissibility.*: {err}') from None
+    return ComfortConfig(meter=meter, segments=segments, predicted=bool(vals['predicted']),
+                         exposure_reference_s=float(vals['exposure.reference_s']),
+                         comfort_warn_mps2=warn, comfort_error_mps2=error,
+                         float_topics=floats, transmissibility=tr)

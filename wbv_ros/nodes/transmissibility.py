@@ -146,7 +146,8 @@ class TransmissibilityNode(Node):
             slow = self.pipeline.slowest_rate_hz()
             # Two samples of the slowest stream complete the interpolation stencil.
             self._due = due + int(2.5e9 / slow)
-        if new:
+        if new or self.pipeline.n_segments != self._published_segments:
+            # Also catches an update held back by publish_period_s.
             self._maybe_publish()
 
     def _maybe_publish(self) -> None:
@@ -201,7 +202,12 @@ class TransmissibilityNode(Node):
 
 
 def make_executor(kind: str) -> Any:
-    """'events' (rclpy.experimental.EventsExecutor, ≈3× cheaper per message) or 'single'."""
+    """
+    Make an executor: 'events' (``rclpy.experimental.EventsExecutor``) or 'single'.
+
+    'events' costs ≈3× less per message (perf_baselines.md) but in rclpy 7.1.6 it does not
+    serve services, so parameters cannot be changed at run time under it.
+    """
     if kind == 'events':
         try:
             from rclpy.experimental import EventsExecutor
@@ -221,7 +227,11 @@ def spin_node(factory: Callable[[], Node], args: list[str] | None = None,
     """
     argv = sys.argv if args is None else args
     parser = argparse.ArgumentParser(description=description)
-    parser.add_argument('--executor', choices=('events', 'single'), default='events')
+    # EventsExecutor is ≈3× cheaper per message but, in rclpy 7.1.6, does not answer service
+    # calls (parameter services included; fixed upstream in 7.1.11): opt-in for high rates.
+    parser.add_argument('--executor', choices=('events', 'single'), default='single',
+                        help="'events' for 4 IMUs at 1 kHz (runtime parameter changes are "
+                             "then unavailable with rclpy 7.1.6)")
     opts = parser.parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
     rclpy.init(args=argv)
     node = None

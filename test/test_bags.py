@@ -1,0 +1,185 @@
+# Copyright 2026 wbv_ros contributors
+# SPDX-License-Identifier: Apache-2.0
+"""Bags: CDR layout, sqlite3/mcap round trips, real third-party bags, CLI errors."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from rosbags.highlevel import AnyReader
+from rosbags.typesys import get_typestore, Stores
+
+from wbv_ros.core.errors import BagError
+from wbv_ros.core.rig import record, RigConfig
+from wbv_ros.offline.bag import (default_topics, imu_cdr, ImuSeries, read_imu_streams,
+                                 write_imu_bag)
+
+STORE = get_typestore(Stores.ROS2_JAZZY)
+PHIDGETS = 'imu_tools_phidgets'
+
+
+def _cli(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, '-m', 'wbv_ros.offline.cli', *args],
+                          capture_output=True, text=True, timeout=300, cwd=cwd)
+
+
+@pytest.mark.parametrize('frame', ['imu', 'head_imu', 'x', 'a' * 13])
+def test_imu_cdr_equals_rosbags_serialization(frame):
+    rng = np.random.default_rng(1)
+    t = np.sort(rng.integers(0, (2 ** 31 - 1) * 10 ** 9, 3))  # int32 seconds
+    acc = rng.standard_normal((3, 3))
+    for raw, ti, ai in zip(imu_cdr(t, acc, frame, 0.01), t, acc):
+        Imu = STORE.types['sensor_msgs/msg/Imu']
+        Header = STORE.types['std_msgs/msg/Header']
+        Time = STORE.types['builtin_interfaces/msg/Time']
+        Quat = STORE.types['geometry_msgs/msg/Quaternion']
+        Vec = STORE.types['geometry_msgs/msg/Vector3']
+        ocov = np.zeros(9)
+        ocov[0] = -1.0
+        msg = Imu(header=Header(stamp=Time(sec=int(ti // 10 ** 9), nanosec=int(ti % 10 ** 9)),
+                                frame_id=frame),
+                  orientation=Quat(x=0.0, y=0.0, z=0.0, w=1.0), orientation_covariance=ocov,
+                  angular_velocity=Vec(x=0.0, y=0.0, z=0.0),
+                  angular_velocity_covariance=np.zeros(9),
+                  linear_acceleration=Vec(x=ai[0], y=ai[1], z=ai[2]),
+                  linear_acceleration_covariance=np.diag([0.01] * 3).ravel())
+        assert bytes(STORE.serialize_cdr(msg, 'sensor_msgs/msg/Imu')) == raw
+
+
+@pytest.fixture(scope='module')
+def rig_streams():
+    rec = record(RigConfig(seed=2), 12.0, start_ns=1_700_000_000 * 10 ** 9)
+    topics = default_topics(RigConfig().segments)
+    return {topics[n]: ImuSeries(c.t_ns, c.acc, f'{n}_imu') for n, c in rec.items()}
+
+
+@pytest.mark.parametrize('storage', ['sqlite3', 'mcap'])
+def test_round_trip(tmp_path, rig_streams, storage):
+    path = write_imu_bag(tmp_path / 'bag', rig_streams, storage=storage)
+    roles = {t.split('/')[-2] if 'body' in t else 'platform': t for t in rig_streams}
+    back = read_imu_streams(path, roles)
+    for role, topic in roles.items():
+        assert np.array_equal(back[role].t_ns, rig_streams[topic].t_ns)
+        assert np.array_equal(back[role].acc, rig_streams[topic].acc)
+        assert back[role].frame_id == rig_streams[topic].frame_id
+    # The fast field picker agrees with rosbags' own deserializer.
+    with AnyReader([path]) as reader:
+        for conn, _, raw in reader.messages():
+            msg = reader.deserialize(raw, conn.msgtype)
+            break
+    role = 'platform' if conn.topic.endswith('platform/imu') else conn.topic.split('/')[-2]
+    assert msg.linear_acceleration.z == back[role].acc[0, 2]
+    with pytest.raises(BagError, match='exists'):
+        write_imu_bag(tmp_path / 'bag', rig_streams, storage=storage)
+
+
+def test_analyze_same_result_from_sqlite3_and_mcap(tmp_path, rig_streams):
+    docs = []
+    for storage in ('sqlite3', 'mcap'):
+        bag = write_imu_bag(tmp_path / storage, rig_streams, storage=storage)
+        out = tmp_path / f'{storage}.json'
+        r = _cli('analyze', str(bag), '--json', str(out), '--fs', '200', '--quiet')
+        assert r.returncode == 0, r.stderr
+        doc = json.loads(out.read_text())
+        docs.append(doc['channels'])
+    assert docs[0] == docs[1]
+    assert len(docs[0]) == 27
+
+
+def _phidgets(realdata: Path) -> dict[str, Path]:
+    d = realdata / PHIDGETS
+    return {'ros1': d / 'phidgets_imu_upside_down.bag',
+            'sqlite3': d / 'phidgets_imu_upside_down_rosbag2',
+            'mcap': d / 'phidgets_imu_upside_down_mcap'}
+
+
+def test_real_bag_reads_identically_as_ros1_sqlite3_and_mcap(realdata):
+    series = {k: read_imu_streams(p, {'platform': '/imu/data_raw'})['platform']
+              for k, p in _phidgets(realdata).items()}
+    ref = series['ros1']
+    assert ref.t_ns.size == 13964  # SOURCES.md
+    assert ref.acc[:, 2].mean() == pytest.approx(-9.88, abs=0.02)  # upside down
+    assert ref.frame_id == 'imu'
+    for k in ('sqlite3', 'mcap'):
+        assert np.array_equal(series[k].t_ns, ref.t_ns), k
+        assert np.array_equal(series[k].acc, ref.acc), k
+
+
+def test_real_bag_analysis_json_and_report(realdata, tmp_path):
+    """Same IMU as platform and head: H1 is exactly 1, the same in all three formats."""
+    docs = {}
+    for kind, path in _phidgets(realdata).items():
+        out = tmp_path / f'{kind}.json'
+        rep = tmp_path / f'report_{kind}'
+        r = _cli('analyze', str(path), '--topic', 'platform=/imu/data_raw', '--topic',
+                 'head=/imu/data_raw', '--nperseg', '512', '--json', str(out), '--report',
+                 str(rep), '--quiet')
+        assert r.returncode == 0, r.stderr
+        docs[kind] = json.loads(out.read_text())
+        assert (rep / 'transmissibility_head.png').stat().st_size > 10_000
+        assert (rep / 'index.html').exists()
+    doc = docs['ros1']
+    assert doc['schema'] == 'wbv_ros.analysis/1'
+    assert doc['welch']['fs_hz'] == 250.0
+    health = doc['health'][str(_phidgets(realdata)['ros1'])]['streams']['platform']
+    assert health['received'] == 13964
+    for ch in doc['channels']:
+        same = ch['output'].split('.')[1] == ch['input'].split('.')[1]
+        h = np.array([v for v in ch['h1_magnitude'][1:]], dtype=float)
+        np.testing.assert_allclose(h, 1.0 if same else 0.0, atol=1e-6)
+    for kind in ('sqlite3', 'mcap'):
+        assert docs[kind]['channels'] == doc['channels'], kind
+
+
+def test_low_rate_real_bag(realdata, tmp_path):
+    """The 50 Hz Jackal bag: the band is clipped below its 25 Hz Nyquist frequency."""
+    out = tmp_path / 'j.json'
+    r = _cli('analyze', str(realdata / 'robot_localization_jackal' / 'test2.bag'), '--topic',
+             'platform=/imu/data', '--topic', 'base=/imu/data', '--nperseg', '256',
+             '--json', str(out), '--quiet')
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(out.read_text())
+    assert doc['welch']['fs_hz'] == 50.0
+    assert doc['config']['band_hz'][1] <= 22.5
+
+
+def test_missing_topic_is_one_line_exit_2(tmp_path, rig_streams):
+    bag = write_imu_bag(tmp_path / 'b', rig_streams, storage='mcap')
+    r = _cli('analyze', str(bag), '--topic', 'platform=/nope/imu', '--topic',
+             'head=/wbv/body/head/imu')
+    assert r.returncode == 2
+    assert r.stderr.count('\n') == 1
+    assert '/nope/imu' in r.stderr and '/wbv/platform/imu' in r.stderr
+
+
+@pytest.mark.parametrize('damage', ['truncate', 'garbage', 'missing'])
+def test_malformed_bag_is_one_line_exit_2(tmp_path, rig_streams, damage):
+    bag = write_imu_bag(tmp_path / 'b', rig_streams, storage='sqlite3')
+    db = next(bag.glob('*.db3'))
+    if damage == 'truncate':
+        data = db.read_bytes()
+        db.write_bytes(data[:len(data) // 3])
+    elif damage == 'garbage':
+        (bag / 'metadata.yaml').write_text('rosbag2_bagfile_information: [unclosed\n')
+    else:
+        bag = tmp_path / 'not_there'
+    out = tmp_path / 'x.json'
+    r = _cli('analyze', str(bag), '--json', str(out))
+    assert r.returncode == 2, (r.returncode, r.stderr)
+    assert r.stderr.count('\n') == 1 and 'error' in r.stderr
+    assert not out.exists()
+    assert not list(tmp_path.glob('.x.json*'))  # no half-written file left behind
+
+
+def test_bad_option_is_one_line_exit_2(tmp_path, rig_streams):
+    bag = write_imu_bag(tmp_path / 'b', rig_streams, storage='mcap')
+    for args in (['--nperseg', '4'], ['--overlap', '1.5'], ['--band', '5,1'],
+                 ['--topic', 'platform'], ['--inputs', 'q'], ['--window', 'nope']):
+        r = _cli('analyze', str(bag), *args)
+        assert r.returncode == 2, (args, r.stderr)
+        assert r.stderr.count('\n') == 1, (args, r.stderr)
