@@ -36,7 +36,8 @@ from wbv_ros.nodes.messages import from_multiarray, imu_msg  # noqa: E402
 from wbv_ros.offline.analyze import feed  # noqa: E402
 from wbv_ros.offline.bag import default_topics, ImuSeries, write_imu_bag  # noqa: E402
 
-DOMAIN = 91
+# Concurrent runs of this suite on one machine must not hear each other: a domain per process.
+DOMAIN = 120 + 4 * (os.getpid() % 25)
 
 
 @pytest.fixture
