@@ -5,7 +5,7 @@
 from __future__ import annotations
 
 import numpy as np
-from numpy.testing import assert_allclose, assert_array_equal
+from numpy.testing import assert_array_equal
 import pytest
 
 from wbv_ros.core.align import AlignConfig, AlignedBlock, Event, StreamAligner

@@ -196,10 +196,9 @@ def test_single_input_h1_h2_coherence_identities():
                     rtol=1e-9)
     assert_allclose(tr.multiple_coherence[1:], tr.coherence[1:, :, 0], rtol=1e-9)
     # Against scipy.signal.coherence.
-    _, c = scipy.signal.coherence(x[:, 0], y[:, 1], **{k: v for k, v in cfg.scipy_kwargs()
-                                                        .items() if k not in ('average',
-                                                                              'return_onesided',
-                                                                              'scaling')})
+    skip = ('average', 'return_onesided', 'scaling')
+    kw = {k: v for k, v in cfg.scipy_kwargs().items() if k not in skip}
+    _, c = scipy.signal.coherence(x[:, 0], y[:, 1], **kw)
     assert_allclose(tr.coherence[:, 1, 0], c, rtol=1e-9, atol=1e-12)
 
 
