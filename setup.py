@@ -52,6 +52,7 @@ setup(
             'wbv-ros = wbv_ros.offline.cli:main',
             'transmissibility_node = wbv_ros.nodes.transmissibility:main',
             'simulated_rig_node = wbv_ros.nodes.rig:main',
+            'prediction_node = wbv_ros.nodes.prediction:main',
         ],
     },
 )

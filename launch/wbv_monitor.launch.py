@@ -13,9 +13,10 @@ from launch_ros.actions import Node
 
 
 def generate_launch_description():
-    """Transmissibility node with config/transmissibility.yaml; rig:=true adds the rig."""
+    """Transmissibility and prediction nodes; rig:=true adds the simulated rig."""
     share = get_package_share_directory('wbv_ros')
     params = os.path.join(share, 'config', 'transmissibility.yaml')
+    prediction = os.path.join(share, 'config', 'prediction.yaml')
     return LaunchDescription([
         DeclareLaunchArgument('rig', default_value='false',
                               description='also start the simulated rig'),
@@ -23,6 +24,11 @@ def generate_launch_description():
                               description='transmissibility node parameters'),
         Node(package='wbv_ros', executable='transmissibility_node',
              name='wbv_transmissibility', parameters=[LaunchConfiguration('params_file')],
+             output='screen'),
+        DeclareLaunchArgument('predict', default_value='true',
+                              description='also start the prediction node'),
+        Node(package='wbv_ros', executable='prediction_node', name='wbv_prediction',
+             parameters=[prediction], condition=IfCondition(LaunchConfiguration('predict')),
              output='screen'),
         Node(package='wbv_ros', executable='simulated_rig_node', name='wbv_simulated_rig',
              condition=IfCondition(LaunchConfiguration('rig')), output='screen'),

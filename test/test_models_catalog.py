@@ -199,8 +199,8 @@ def test_1dof_closed_form_transmissibility() -> None:
     j = p['i_c'] + p['m_kg'] * p['l0_m'] ** 2
     k_eff = p['k'] - p['m_kg'] * 9.81 * p['l0_m'] * math.cos(th)
     s = 2j * np.pi * F_BAND
-    tx = 1 - (p['l0_m'] * math.cos(th)) ** 2 * p['m_kg'] * s ** 2 / (j * s * s + p['c'] * s
-                                                                      + k_eff)
+    den = j * s * s + p['c'] * s + k_eff
+    tx = 1 - (p['l0_m'] * math.cos(th)) ** 2 * p['m_kg'] * s ** 2 / den
     h = m.state_space().frequency_response(F_BAND)
     assert_allclose(h[0, 0], tx, rtol=1e-9, atol=1e-12)
     # high-frequency limit M1-8: 1 - m l0^2 cos^2 / J = 0.4494 (pivot J, neutral)

@@ -4,7 +4,10 @@
 A simulated vibration rig: platform and body IMU streams from a known linear system.
 
 The body is a seated chain per axis (platform → pelvis → sternum → head; masses, springs and
-dampers), so its transmissibility is known in closed form. The platform moves with
+dampers), so its transmissibility is known in closed form, or any continuous catalog model
+(``RigConfig.model``: a ``StateSpace`` with inputs ``platform.<axis>`` and outputs
+``<segment>.<axis>``, e.g. ``build_model('supine_planar_rigid').state_space()``). Body axes
+the model does not describe move with the platform (transmissibility 1). The platform moves with
 band-limited random acceleration (0.5–20 Hz by default) in x, y and z. Each IMU samples the
 truth at its own rate and clock (offset, drift, jitter), adds white noise, a constant bias and
 gravity on z (REP-145 specific force), and stamps each sample with its sampling instant.
@@ -17,7 +20,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 import math
-from typing import Sequence
+from typing import Mapping, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -25,6 +28,7 @@ import scipy.linalg
 import scipy.signal
 
 from wbv_ros.core.errors import ConfigError
+from wbv_ros.core.models.statespace import BlockSimulator, StateSpace
 
 GRAVITY = 9.80665
 AXES = ('x', 'y', 'z')
@@ -108,6 +112,44 @@ DEFAULT_CHAIN = {
 }
 
 
+def chain_state_space(chain: Mapping[str, ChainAxis] | None = None) -> StateSpace:
+    """
+    The rig's chain as one continuous ``StateSpace`` (the prediction node's model 'rig').
+
+    Parameters
+    ----------
+    chain : mapping, optional
+        Axis → :class:`ChainAxis` (default :data:`DEFAULT_CHAIN`).
+
+    Returns
+    -------
+    StateSpace
+        18 states (6 per axis, block diagonal); inputs ``platform.x, platform.y, platform.z``
+        [m/s²]; outputs ``head.x … pelvis.z`` (absolute accelerations [m/s²]); name 'rig'.
+    """
+    chain = dict(DEFAULT_CHAIN if chain is None else chain)
+    n = 6 * len(AXES)
+    a = np.zeros((n, n))
+    b = np.zeros((n, 3))
+    segs = CHAIN[::-1]
+    c = np.zeros((3 * len(segs), n))
+    for ai, ax in enumerate(AXES):
+        aa, bb, cc, _ = chain[ax].state_space()
+        sl = slice(6 * ai, 6 * ai + 6)
+        a[sl, sl] = aa
+        b[sl, ai] = bb[:, 0]
+        for si, seg in enumerate(segs):
+            c[3 * si + ai, sl] = cc[CHAIN.index(seg)]
+    outputs = tuple(f'{seg}.{ax}' for seg in segs for ax in AXES)
+    return StateSpace(a, b, c, np.zeros((c.shape[0], 3)), 0.0,
+                      tuple(f'platform.{ax}' for ax in AXES), outputs, 'rig')
+
+
+def model_segments(model: StateSpace) -> tuple[str, ...]:
+    """Body segments of a model's outputs (``head.z`` → ``head``), in output order."""
+    return tuple(dict.fromkeys(lab.partition('.')[0] for lab in model.output_labels))
+
+
 @dataclass(frozen=True)
 class ImuSpec:
     """
@@ -156,6 +198,12 @@ class RigConfig:
         Rate of the continuous-time truth [Hz].
     seed : int
         Random seed.
+    chain : dict
+        Axis → :class:`ChainAxis` of the default body.
+    model : StateSpace, optional
+        A continuous catalog model used as the body instead of the chain (inputs
+        ``platform.<axis>``, outputs ``<segment>.<axis>``); must be stable. Segments must be
+        among its outputs' segments.
     """
 
     segments: tuple[str, ...] = ('head', 'sternum', 'pelvis')
@@ -170,11 +218,15 @@ class RigConfig:
     internal_rate_hz: float = 4000.0
     seed: int = 0
     chain: dict[str, ChainAxis] = field(default_factory=lambda: dict(DEFAULT_CHAIN))
+    model: StateSpace | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, 'segments', tuple(self.segments))
-        if any(s not in CHAIN for s in self.segments) or not self.segments:
-            raise ConfigError(f'segments={list(self.segments)!r} must be from {CHAIN}')
+        allowed = CHAIN if self.model is None else model_segments(self.model)
+        if any(s not in allowed for s in self.segments) or not self.segments:
+            raise ConfigError(f'segments={list(self.segments)!r} must be from {allowed}')
+        if self.model is not None:
+            _check_model(self.model)
         if len(self.body) < len(self.segments):
             raise ConfigError(f'{len(self.segments)} segments need as many body ImuSpec, '
                               f'got {len(self.body)}')
@@ -190,9 +242,23 @@ class RigConfig:
         """
         Analytic transmissibility ``{('head.z', 'platform.z'): H(f), ...}``.
 
-        Axes are decoupled: cross-axis pairs are zero and not listed.
+        Chain: axes are decoupled, cross-axis pairs are zero and not listed. Model: every
+        output against every input of the model, plus 1 for a body axis the model does not
+        describe against the same platform axis.
         """
         out = {}
+        if self.model is not None:
+            h = self.model.frequency_response(f_hz)
+            labels = self.model.output_labels
+            for seg in self.segments:
+                for a in AXES:
+                    lab = f'{seg}.{a}'
+                    if lab not in labels:
+                        out[(lab, f'platform.{a}')] = np.ones(np.size(f_hz), np.complex128)
+                        continue
+                    for j, inp in enumerate(self.model.input_labels):
+                        out[(lab, inp)] = h[labels.index(lab), j]
+            return out
         for a in AXES:
             h = self.chain[a].transmissibility(f_hz)
             for seg in self.segments:
@@ -233,8 +299,15 @@ class SimulatedRig:
         # Body truth: bilinear discretization at the internal rate, run in modal form (one
         # complex first-order recursion per mode): exact to rounding, where a transfer-function
         # or SOS route loses the low-frequency response of poles this close to z = 1.
-        self._body = {a: _ModalSim(*cont2discrete_bilinear(cfg.chain[a].state_space(), fi))
-                      for a in AXES}
+        if cfg.model is None:
+            self._body = {a: _ModalSim(*cont2discrete_bilinear(cfg.chain[a].state_space(), fi))
+                          for a in AXES}
+        else:
+            # A catalog model (MIMO, up to tens of states): bilinear at the internal rate, run
+            # in lifted blocks with carried state (numerically a state-space recursion).
+            self._model_sim = _LiftedSim(cfg.model.discretize(fi, 'bilinear'))
+            self._model_in = [AXES.index(lab.partition('.')[2])
+                              for lab in cfg.model.input_labels]
         self.start_ns = int(start_ns)
         self._n_internal = 0
         self._prev = None  # last internal sample (time s, values) for interpolation
@@ -266,6 +339,15 @@ class SimulatedRig:
         u = u * (self._gain * np.asarray(cfg.rms_mps2)[:, None])
         out = np.empty((n, 3 * (1 + len(cfg.segments))))
         out[:, :3] = u.T
+        if cfg.model is not None:
+            y = self._model_sim.run(u[self._model_in].T)
+            labels = cfg.model.output_labels
+            for si, seg in enumerate(cfg.segments):
+                for ai, a in enumerate(AXES):
+                    lab = f'{seg}.{a}'
+                    out[:, 3 * (1 + si) + ai] = y[:, labels.index(lab)] if lab in labels \
+                        else u[ai]
+            return out
         for ai, a in enumerate(AXES):
             y = self._body[a].run(u[ai])
             for si, seg in enumerate(cfg.segments):
@@ -349,6 +431,72 @@ class _ModalSim:
             modes[i, 1:] = nxt[:-1]
             self._x[i] = nxt[-1]
         return np.real(self._cv @ modes).T + u[:, None] * self._d[None, :]
+
+
+def _check_model(model: StateSpace) -> None:
+    if model.isdiscrete:
+        raise ConfigError('the rig model must be continuous (dt = 0)')
+    for lab in model.input_labels:
+        head, _, axis = lab.partition('.')
+        if head != 'platform' or axis not in AXES:
+            raise ConfigError(f'rig model input {lab!r} must be platform.<axis>')
+    for lab in model.output_labels:
+        if lab.partition('.')[2] not in AXES:
+            raise ConfigError(f'rig model output {lab!r} must be <segment>.<axis>')
+    if not model.is_stable():
+        raise ConfigError(f'rig model {model.name or ""} is unstable (max Re(pole) = '
+                          f'{float(np.max(model.poles().real)):.4g} 1/s): refusing to simulate it')
+
+
+class _LiftedSim:
+    """
+    A discrete MIMO system over chunks with carried state, in lifted blocks.
+
+    With L = ``block``: ``x_{b+1} = A^L x_b + R u_b`` over block boundaries and one GEMM
+    ``Y_b = O x_b + T u_b`` for the outputs (as ``statespace.simulate``); the tail of a chunk
+    that does not fill a block runs sample by sample.
+    """
+
+    def __init__(self, sys_d: StateSpace, block: int = 40) -> None:
+        self.sys = sys_d
+        n, m, p = sys_d.nstates, sys_d.ninputs, sys_d.noutputs
+        big_l = block
+        a, b, c, d = sys_d.a, sys_d.b, sys_d.c, sys_d.d
+        powers = [np.eye(n)]
+        for _ in range(big_l):
+            powers.append(powers[-1] @ a)
+        self._obs = np.vstack([c @ powers[i] for i in range(big_l)])
+        markov = [d] + [c @ powers[i] @ b for i in range(big_l - 1)]
+        toep = np.zeros((big_l * p, big_l * m))
+        for i in range(big_l):
+            for j in range(i + 1):
+                toep[i * p:(i + 1) * p, j * m:(j + 1) * m] = markov[i - j]
+        self._toep = toep
+        self._reach = np.hstack([powers[big_l - 1 - j] @ b for j in range(big_l)])
+        self._a_l = powers[big_l]
+        self._l = big_l
+        self.x = np.zeros(n)
+
+    def run(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Outputs (n, p) for inputs (n, m), continuing from the carried state."""
+        big_l, (m, p) = self._l, (self.sys.ninputs, self.sys.noutputs)
+        nblk = u.shape[0] // big_l
+        y = np.empty((u.shape[0], p))
+        x = self.x
+        if nblk:
+            ub = u[:nblk * big_l].reshape(nblk, big_l * m)
+            rub = ub @ self._reach.T
+            xb = np.empty((nblk, x.size))
+            for i in range(nblk):
+                xb[i] = x
+                x = self._a_l @ x + rub[i]
+            y[:nblk * big_l] = (xb @ self._obs.T + ub @ self._toep.T).reshape(-1, p)
+        if nblk * big_l < u.shape[0]:
+            sim = BlockSimulator(self.sys, x0=x)
+            y[nblk * big_l:] = sim.step(u[nblk * big_l:])
+            x = sim.x
+        self.x = x
+        return y
 
 
 def record(config: RigConfig | None = None, duration_s: float = 60.0, start_ns: int = 0,

@@ -4,8 +4,12 @@
 ``wbv-ros demo``: the live node graph on the simulated rig, and what a user would look at.
 
 The simulated rig node publishes platform and body IMUs over DDS; the transmissibility node
-subscribes and publishes H1 updates; a monitor subscribes to those updates. At the end the
-measured peaks are printed beside the rig's analytic ones.
+subscribes and publishes H1 updates; the prediction node (running the rig's own model)
+subscribes to the platform IMU and publishes the predicted body IMUs; a monitor subscribes to
+the updates and the predictions. At the end the measured peaks are printed beside the rig's
+analytic ones, and the measured body accelerations beside the predicted ones (r.m.s. of each
+and of their difference, after removing DC, aligned on their stamps). The measured samples are
+taken from the rig node in-process: exactly what it published.
 """
 
 from __future__ import annotations
@@ -31,8 +35,12 @@ def run_demo(args: argparse.Namespace) -> int:
     import rclpy.parameter
     from diagnostic_msgs.msg import DiagnosticArray
 
+    from sensor_msgs.msg import Imu
+
+    from wbv_ros.core.predict import RIG_MODEL
+    from wbv_ros.nodes.prediction import imu_sample, PredictionNode
     from wbv_ros.nodes.rig import SimulatedRigNode
-    from wbv_ros.nodes.transmissibility import make_executor, TransmissibilityNode
+    from wbv_ros.nodes.transmissibility import IMU_QOS, make_executor, TransmissibilityNode
 
     rclpy.init(args=None)
     nodes: list[Any] = []
@@ -40,13 +48,29 @@ def run_demo(args: argparse.Namespace) -> int:
         tn = TransmissibilityNode()
         rig = SimulatedRigNode(parameter_overrides=[
             rclpy.parameter.Parameter('speed', value=float(args.speed))])
+        # The prediction node runs the rig's body model (the chain: model 'rig').
+        pn = PredictionNode(parameter_overrides=[
+            rclpy.parameter.Parameter('model', value=RIG_MODEL)])
         monitor = rclpy.create_node('wbv_demo_monitor')
-        nodes = [tn, rig, monitor]
+        nodes = [tn, rig, pn, monitor]
         updates: list[Any] = []
         diags: list[Any] = []
         monitor.create_subscription(DiagnosticArray, '/wbv/transmissibility/summary',
                                     updates.append, 10)
         monitor.create_subscription(DiagnosticArray, '/diagnostics', diags.append, 10)
+        measured: dict[str, list[Any]] = {s: [] for s in rig.rig_config.segments}
+        predicted: dict[str, list[tuple[int, float, float, float]]] = \
+            {s: [] for s in pn.predictor.segments if s in measured}
+
+        def tap(name: str, chunk: Any) -> None:
+            if name in measured:
+                measured[name].append(chunk)
+        rig.taps.append(tap)
+        for seg, rows in predicted.items():
+            def on_pred(raw: bytes, rows: list[Any] = rows) -> None:
+                rows.append(imu_sample(raw))
+            monitor.create_subscription(Imu, f'/wbv/predicted/{seg}/imu', on_pred, IMU_QOS,
+                                        raw=True)
         ex = make_executor('events')
         for n in nodes:
             ex.add_node(n)
@@ -62,6 +86,7 @@ def run_demo(args: argparse.Namespace) -> int:
                 next_print += 10.0
         tn._drain()
         summary = _summary(tn, rig, updates)
+        summary['prediction'] = _prediction_summary(pn, measured, predicted)
     finally:
         for n in nodes:
             n.destroy_node()
@@ -120,3 +145,60 @@ def _print(s: dict[str, Any]) -> None:
               f"{json.dumps(bad) if bad else 'no problems'}")
     print()
     print(f'Largest peak deviation from the analytic transmissibility: {worst:.1f} %')
+    if 'prediction' in s:
+        _print_prediction(s['prediction'])
+
+
+def _prediction_summary(pn: Any, measured: dict[str, list[Any]],
+                        predicted: dict[str, list[tuple[int, float, float, float]]]
+                        ) -> dict[str, Any]:
+    """Measured vs predicted body acceleration r.m.s. per segment and axis (DC removed)."""
+    from wbv_ros.core.align import AlignConfig, AlignedBlock, StreamAligner
+    p = pn.predictor
+    fs = p.rate_hz if math.isfinite(p.rate_hz) else 200.0
+    rows = []
+    for seg, pred in predicted.items():
+        if not pred or not measured[seg]:
+            continue
+        # The whole record goes in at once: no lag limit.
+        al = StreamAligner(AlignConfig(fs=round(fs), max_lag_s=1e6),
+                           ('measured', 'predicted'))
+        al.push('measured', np.concatenate([c.t_ns for c in measured[seg]]),
+                np.concatenate([c.acc for c in measured[seg]]))
+        arr = np.array(pred)
+        # Axes the model does not predict are NaN: the aligner would drop those samples.
+        al.push('predicted', arr[:, 0].astype(np.int64), np.nan_to_num(arr[:, 1:], nan=0.0))
+        blocks = [b.values for b in al.pull() if isinstance(b, AlignedBlock)]
+        if not blocks:
+            continue
+        vals = np.concatenate(blocks)
+        for ai, ax in enumerate('xyz'):
+            if ax not in p.axes[seg]:
+                continue
+            m = vals[:, ai] - vals[:, ai].mean()
+            q = vals[:, 3 + ai] - vals[:, 3 + ai].mean()
+            rm, rq, rd = (float(np.sqrt(np.mean(v * v))) for v in (m, q, m - q))
+            rows.append({'output': f'{seg}.{ax}', 'measured_rms': rm, 'predicted_rms': rq,
+                         'residual_rms': rd, 'relative_residual': rd / rm if rm else None,
+                         'n_samples': int(m.size)})
+    return {'model': p.model_name, 'rate_hz': p.rate_hz, 'method': p.config.method,
+            'channels': rows, 'published': pn.published, 'counters': p.counters.as_dict()}
+
+
+def _print_prediction(pr: dict[str, Any]) -> None:
+    print()
+    n = max((r['n_samples'] for r in pr['channels']), default=0)
+    c = pr['counters']
+    print(f"Measured vs predicted body acceleration (model {pr['model']!r}, "
+          f"{pr['rate_hz']:.2f} Hz {pr['method']}, {n} aligned samples, DC removed; "
+          f"{pr['published']} predicted IMU messages, resets {c['resets']}, gaps "
+          f"{c['gaps']}, rate changes {c['rate_changes']})")
+    print(f"{'channel':<12}{'measured':>10}{'predicted':>11}{'residual':>10}{'rel':>8}"
+          '   [m/s² r.m.s.]')
+    worst = 0.0
+    for r in pr['channels']:
+        rel = 100 * (r['relative_residual'] or 0.0)
+        worst = max(worst, rel)
+        print(f"{r['output']:<12}{r['measured_rms']:>10.4f}{r['predicted_rms']:>11.4f}"
+              f"{r['residual_rms']:>10.4f}{rel:>7.1f}%")
+    print(f'Largest residual relative to the measured r.m.s.: {worst:.1f} %')

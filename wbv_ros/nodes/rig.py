@@ -1,24 +1,42 @@
 # Copyright 2026 wbv_ros contributors
 # SPDX-License-Identifier: Apache-2.0
-"""Simulated rig node: publishes platform and body IMU streams of a known linear system."""
+"""
+Simulated rig node: publishes platform and body IMU streams of a known linear system.
+
+The body is the rig's seated chain (``model`` = '') or any catalog model / model file, with
+the same subject options as the prediction node.
+"""
 
 from __future__ import annotations
 
 import sys
-from typing import Any
+from typing import Any, Callable
 
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import Imu
 
-from wbv_ros.core.rig import RigConfig, SimulatedRig
+from wbv_ros.core.errors import ConfigError, ModelError
+from wbv_ros.core.predict import parse_overrides, prediction_system, RIG_MODEL
+from wbv_ros.core.rig import ImuChunk, model_segments, RigConfig, SimulatedRig
 from wbv_ros.nodes.messages import imu_msg
 from wbv_ros.core.params import Param
 from wbv_ros.nodes.params import declare, values
 from wbv_ros.nodes.transmissibility import spin_node
 
+MAX_STEPS_PER_TICK = 15
 RIG_PARAMS = (
-    Param('segments', ['head', 'sternum', 'pelvis'], 'Body IMUs to simulate'),
+    Param('segments', ['head', 'sternum', 'pelvis'],
+          'Body IMUs to simulate (with a model: those of its segments that are listed)'),
+    Param('model', '', "Body model: '' or 'rig' = the seated chain, else a catalog name or a "
+          'model file path', read_only=True),
+    Param('mass_kg', 0.0, 'Subject body mass [kg] (0 = the model default)', 0.0, 500.0,
+          read_only=True),
+    Param('height_m', 0.0, 'Subject stature [m] (0 = the model default)', 0.0, 3.0,
+          read_only=True),
+    Param('posture', '', "Seated posture ('' = the model default)", read_only=True),
+    Param('set', '', 'Model parameter/option overrides, name=value separated by commas',
+          read_only=True),
     Param('seed', 0, 'Random seed of excitation and noise', 0, 2 ** 31 - 1),
     Param('rms_mps2', [0.5, 0.5, 1.0], 'Platform acceleration r.m.s. x, y, z [m/s^2]'),
     Param('step_s', 0.02, 'Publishing period: samples of this much time go out at once [s]',
@@ -37,8 +55,7 @@ class SimulatedRigNode(Node):
         super().__init__('wbv_simulated_rig', **kwargs)
         declare(self, RIG_PARAMS)
         v = values(self, RIG_PARAMS)
-        self.rig_config = RigConfig(segments=tuple(v['segments']), seed=int(v['seed']),
-                                    rms_mps2=tuple(float(x) for x in v['rms_mps2']))
+        self.rig_config = rig_config_from_params(v)  # ConfigError: refuse
         self.rig = SimulatedRig(self.rig_config,
                                 start_ns=self.get_clock().now().nanoseconds)
         qos = QoSProfile(depth=200)
@@ -51,18 +68,57 @@ class SimulatedRigNode(Node):
         self._speed = float(v['speed'])
         self._t0 = self.get_clock().now().nanoseconds
         self.published = 0
+        # In-process observers of every chunk published: callables (stream name, ImuChunk).
+        self.taps: list[Callable[[str, ImuChunk], None]] = []
         self._timer = self.create_timer(self._step, self._tick)
 
     def _tick(self) -> None:
-        # Catch up with the clock: the rig time follows wall (or sim) time.
+        # Catch up with the clock: the rig time follows wall (or sim) time. A tick publishes
+        # at most MAX_STEPS_PER_TICK steps: when the process cannot keep up, the rig falls
+        # behind (stamps are rig time) instead of sending bursts that overflow the queues.
         elapsed = (self.get_clock().now().nanoseconds - self._t0) * self._speed
-        while self.rig.time_s * 1e9 < elapsed:
+        steps = 0
+        while self.rig.time_s * 1e9 < elapsed and steps < MAX_STEPS_PER_TICK:
+            steps += 1
             for name, chunk in self.rig.step(self._step).items():
                 pub = self._pubs[name]
-                frame = f'{name}_imu'
-                for t, a in zip(chunk.t_ns.tolist(), chunk.acc.tolist()):
-                    pub.publish(imu_msg(t, a, frame))
+                # One message object per stream, refilled: publish() serializes it at once.
+                msg = imu_msg(0, (0.0, 0.0, 0.0), f'{name}_imu')
+                st, la = msg.header.stamp, msg.linear_acceleration
+                for t, (x, y, z) in zip(chunk.t_ns.tolist(), chunk.acc.tolist()):
+                    st.sec, st.nanosec = t // 1_000_000_000, t % 1_000_000_000
+                    la.x, la.y, la.z = x, y, z
+                    pub.publish(msg)
                 self.published += chunk.t_ns.size
+                for tap in self.taps:
+                    tap(name, chunk)
+
+
+def rig_config_from_params(v: dict[str, Any]) -> RigConfig:
+    """
+    The rig configuration of the node's parameter values.
+
+    Raises
+    ------
+    ConfigError
+        Unknown or unstable model, no listed segment in the model, bad values.
+    """
+    model = None
+    segments = tuple(v['segments'])
+    if v['model'] not in ('', RIG_MODEL):
+        try:
+            model = prediction_system(str(v['model']), float(v['mass_kg']) or None,
+                                      float(v['height_m']) or None, str(v['posture']) or None,
+                                      parse_overrides(str(v['set'])))
+        except ModelError as err:
+            raise ConfigError(f"model {v['model']!r}: {err}") from err
+        have = model_segments(model)
+        segments = tuple(s for s in segments if s in have)
+        if not segments:
+            raise ConfigError(f"model {v['model']!r} has segments {list(have)}, none of "
+                              f"segments={list(v['segments'])}")
+    return RigConfig(segments=segments, seed=int(v['seed']),
+                     rms_mps2=tuple(float(x) for x in v['rms_mps2']), model=model)
 
 
 def main(args: list[str] | None = None) -> None:

@@ -240,7 +240,10 @@ def spin_node(factory: Callable[[], Node], args: list[str] | None = None,
         node = factory()
         executor = make_executor(opts.executor)
         executor.add_node(node)
-        executor.spin()
+        # spin_once in a loop: EventsExecutor.spin() of rclpy 7.1.6 runs no timers and takes
+        # no messages here, while spin_once does (the demo runs on it).
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
     except ConfigError as err:
         print(f'error: invalid parameter: {err}', file=sys.stderr)
         code = 2

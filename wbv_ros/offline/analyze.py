@@ -1,11 +1,16 @@
 # Copyright 2026 wbv_ros contributors
 # SPDX-License-Identifier: Apache-2.0
 """
-Offline analysis of recordings through the same pipeline the live node runs.
+Offline analysis of recordings through the same core objects the live nodes run.
 
 Streams are fed to :class:`~wbv_ros.core.pipeline.TransmissibilityPipeline` in stamp order
 (chunks of ``chunk_s`` of stamp time, every stream in turn), as a live graph would deliver
-them; the aligner makes the result independent of the chunking.
+them; the aligner makes the result independent of the chunking. Comfort metrics come from one
+:class:`~wbv_ros.core.seat.LocationMeter` per location, as in the comfort node.
+
+Plain accelerometer files (CSV / text) are read by :func:`read_accel_file`: one column name
+per column (``platform.x``, ``head.z``, ``t`` for a time column in seconds, ``-`` to skip),
+delimiter comma, tab or blanks (detected), an optional header line, ``#`` comments.
 """
 
 from __future__ import annotations
@@ -17,8 +22,13 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from wbv_ros.core.comfort import (comfort_label, comfort_labels, daily_exposure, EAV_A8, EAV_VDV,
+                                  ELV_A8, ELV_VDV, time_to_a8, time_to_vdv, vdv_for_exposure,
+                                  vector_sum)
 from wbv_ros.core.errors import BagError, ConfigError
-from wbv_ros.core.pipeline import PipelineConfig, summarize, TransmissibilityPipeline
+from wbv_ros.core.pipeline import AXES, PipelineConfig, summarize, TransmissibilityPipeline
+from wbv_ros.core.seat import (InputSpectrum, LocationMeter, MeterSettings, metrics_dict,
+                               seat_values, weighted_transmissibilities)
 from wbv_ros.core.spectral import geometric_mean, Transmissibility
 from wbv_ros.offline.bag import bag_topics, default_topics, ImuSeries, IMU_TYPE, \
     read_imu_streams
@@ -85,33 +95,251 @@ def auto_fs(streams: Mapping[str, ImuSeries]) -> float:
     return float(round(min(rates)))
 
 
+PLAIN_SUFFIXES_NOT = ('.bag', '.db3', '.mcap', '.yaml', '.yml')
+
+
+def is_plain_file(path: Path) -> bool:
+    """True for a plain accelerometer file (a regular file that is not a bag)."""
+    path = Path(path)
+    return path.is_file() and path.suffix.lower() not in PLAIN_SUFFIXES_NOT
+
+
+def parse_columns(spec: str | Sequence[str]) -> list[str]:
+    """
+    Check a column map: ``location.axis``, ``t`` (time [s]) or ``-`` (skip), one per column.
+
+    Raises
+    ------
+    ConfigError
+        Naming the bad entry.
+    """
+    names = [c.strip() for c in (spec.split(',') if isinstance(spec, str) else spec)]
+    seen = set()
+    for name in names:
+        if name in ('-', ''):
+            if name == '':
+                raise ConfigError(f'--columns {",".join(names)!r}: empty column name (use - '
+                                  'to skip a column)')
+            continue
+        if name == 't':
+            pass
+        else:
+            loc, dot, axis = name.rpartition('.')
+            if not dot or axis not in AXES or not loc or not loc.replace('_', '').isalnum():
+                raise ConfigError(f'--columns: {name!r} is not location.axis (e.g. '
+                                  "platform.z), 't' or '-'")
+        if name in seen:
+            raise ConfigError(f'--columns: {name!r} appears twice')
+        seen.add(name)
+    if not any(n not in ('-', 't') for n in names):
+        raise ConfigError('--columns names no acceleration column (e.g. platform.z)')
+    return names
+
+
+def _is_number(token: str) -> bool:
+    try:
+        float(token)
+    except ValueError:
+        return False
+    return True
+
+
+@dataclass(frozen=True)
+class AccelFile:
+    """A plain accelerometer file read into streams."""
+
+    streams: dict[str, ImuSeries]
+    axes: dict[str, tuple[str, ...]]
+    columns: list[str]
+    delimiter: str
+    header: bool
+    time_column: bool
+
+
+def read_accel_file(path: Path, columns: str | Sequence[str] | None,
+                    fs: float | None) -> AccelFile:
+    """
+    Read a plain accelerometer file (CSV or text) into one stream per location.
+
+    Parameters
+    ----------
+    path : Path
+        The file.
+    columns : str or sequence of str, optional
+        Column map (:func:`parse_columns`); None takes it from a header line that holds
+        such names.
+    fs : float, optional
+        Sample rate [Hz] when there is no ``t`` column (stamps ``i / fs``).
+
+    Returns
+    -------
+    AccelFile
+        Streams (missing axes of a location are zero and left out of ``axes``).
+
+    Raises
+    ------
+    BagError
+        The file cannot be read or does not match the column map.
+    ConfigError
+        Bad column map or rate.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding='utf-8', errors='replace')
+    except OSError as err:
+        raise BagError(f'cannot read {path}: {err.strerror or err}') from None
+    lines = [(k + 1, ln.split('#', 1)[0].strip()) for k, ln in enumerate(text.splitlines())]
+    lines = [(k, ln) for k, ln in lines if ln]
+    if not lines:
+        raise BagError(f'{path}: no data lines')
+    first = lines[0][1]
+    delim = ',' if ',' in first else ('\t' if '\t' in first else ' ')
+
+    def split(line: str) -> list[str]:
+        return [x.strip() for x in line.split(delim)] if delim != ' ' else line.split()
+
+    header = not all(_is_number(x) for x in split(first))
+    if header:
+        head_names = split(first)
+        lines = lines[1:]
+        if columns is None:
+            try:
+                columns = parse_columns(head_names)
+            except ConfigError:
+                raise ConfigError(f'{path}: header {" ".join(head_names)!r} does not name '
+                                  'the columns: give --columns (e.g. platform.x,platform.y,'
+                                  'platform.z)') from None
+    if columns is None:
+        raise ConfigError(f'{path}: no header naming the columns: give --columns (e.g. '
+                          't,platform.x,platform.y,platform.z)')
+    names = parse_columns(columns)
+    if not lines:
+        raise BagError(f'{path}: header only, no samples')
+    rows = []
+    for k, ln in lines:
+        tokens = split(ln)
+        if len(tokens) != len(names):
+            raise BagError(f'{path}: line {k} has {len(tokens)} columns, --columns names '
+                           f'{len(names)}')
+        try:
+            rows.append([float(x) for x in tokens])
+        except ValueError:
+            bad = next(x for x in tokens if not _is_number(x))
+            raise BagError(f'{path}: line {k}: {bad!r} is not a number') from None
+    data = np.array(rows, dtype=np.float64)
+    used = [i for i, n in enumerate(names) if n != '-']
+    if not np.all(np.isfinite(data[:, used])):
+        r = int(np.nonzero(~np.all(np.isfinite(data[:, used]), axis=1))[0][0])
+        raise BagError(f'{path}: line {lines[r][0]}: non-finite value')
+    if data.shape[0] < 2:
+        raise BagError(f'{path}: {data.shape[0]} sample: too short')
+    if 't' in names:
+        t = data[:, names.index('t')]
+        dt = np.diff(t)
+        if np.any(dt <= 0):
+            r = int(np.nonzero(dt <= 0)[0][0]) + 1
+            raise BagError(f'{path}: line {lines[r][0]}: time column not increasing '
+                           f'({t[r - 1]!r} then {t[r]!r})')
+        t_ns = np.round(t * 1e9).astype(np.int64)
+    else:
+        if fs is None:
+            raise ConfigError(f'{path}: no time column (t): give the sample rate with --fs')
+        if not (math.isfinite(fs) and fs > 0):
+            raise ConfigError(f'--fs {fs!r} must be a positive rate [Hz]')
+        t_ns = np.round(np.arange(data.shape[0]) * (1e9 / fs)).astype(np.int64)
+    locations = list(dict.fromkeys(n.rpartition('.')[0] for n in names if n not in ('-', 't')))
+    streams, axes = {}, {}
+    for loc in locations:
+        acc = np.zeros((data.shape[0], 3))
+        present = []
+        for j, a in enumerate(AXES):
+            if f'{loc}.{a}' in names:
+                acc[:, j] = data[:, names.index(f'{loc}.{a}')]
+                present.append(a)
+        streams[loc] = ImuSeries(t_ns, acc, path.stem)
+        axes[loc] = tuple(present)
+    return AccelFile(streams, axes, names, {',': 'comma', '\t': 'tab', ' ': 'blank'}[delim],
+                     header, 't' in names)
+
+
 @dataclass
 class RecordingResult:
-    """Analysis of one recording."""
+    """Analysis of one recording (``pipeline`` and ``transmissibility`` None without body)."""
 
     path: str
-    pipeline: TransmissibilityPipeline
-    transmissibility: Transmissibility
+    pipeline: TransmissibilityPipeline | None
+    transmissibility: Transmissibility | None
     streams: dict[str, ImuSeries] = field(default_factory=dict)
+    meters: dict[str, LocationMeter] = field(default_factory=dict)
+    axes: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    input_gxx: np.ndarray | None = None
 
 
-def analyze_recording(path: Path, topics: Mapping[str, str], config: PipelineConfig,
-                      chunk_s: float = 1.0) -> RecordingResult:
-    """Read one bag and run the pipeline over it."""
-    streams = read_imu_streams(path, topics)
+def analyze_streams(path: str, streams: Mapping[str, ImuSeries],
+                    config: PipelineConfig | None, chunk_s: float = 1.0,
+                    settings: MeterSettings | None = None,
+                    axes: Mapping[str, Sequence[str]] | None = None) -> RecordingResult:
+    """
+    Run the transmissibility pipeline (when ``config`` is given) and the comfort meters.
+
+    Parameters
+    ----------
+    path : str
+        Name of the recording (for messages and the JSON).
+    streams : mapping
+        Location -> samples; 'platform' is the input.
+    config : PipelineConfig or None
+        Pipeline settings; None: comfort only.
+    chunk_s : float
+        Feeding chunk [s].
+    settings : MeterSettings, optional
+        Comfort meter settings (default seated).
+    axes : mapping, optional
+        Axes really measured per location (default all three).
+    """
+    settings = settings if settings is not None else MeterSettings()
+    meters = {}
+    for name, s in streams.items():
+        meter = LocationMeter(name, settings)
+        meter.push(s.t_ns, s.acc)
+        meters[name] = meter
+    result = RecordingResult(path, None, None, dict(streams), meters,
+                             {k: tuple(axes.get(k, AXES)) if axes else AXES
+                              for k in streams})
+    if config is None:
+        return result
     pipeline = TransmissibilityPipeline(config)
+    spectrum = InputSpectrum(pipeline)
     feed(pipeline, streams, chunk_s)
+    spectrum.sync()
     if not pipeline.ready:
         raise BagError(f'{path}: not one Welch segment of {config.nperseg} aligned samples '
                        f'({pipeline.samples} aligned); record longer or lower --nperseg')
-    return RecordingResult(str(path), pipeline, pipeline.estimate(), streams)
+    result.pipeline = pipeline
+    result.transmissibility = pipeline.estimate()
+    result.input_gxx = spectrum.gxx() if spectrum.ready else None
+    return result
 
 
-def combine(results: Sequence[RecordingResult]) -> Transmissibility:
+def analyze_recording(path: Path, topics: Mapping[str, str], config: PipelineConfig | None,
+                      chunk_s: float = 1.0, settings: MeterSettings | None = None
+                      ) -> RecordingResult:
+    """Read one bag and run the pipeline and the comfort meters over it."""
+    return analyze_streams(str(path), read_imu_streams(path, topics), config, chunk_s,
+                           settings)
+
+
+def combine(results: Sequence[RecordingResult]) -> Transmissibility | None:
     """One transmissibility over recordings: the geometric mean (thesis Eq. 2.3)."""
+    with_tr = [r for r in results if r.transmissibility is not None]
+    if not with_tr:
+        return None
+    if len(with_tr) != len(results):
+        raise ConfigError('some recordings have body streams and some do not: analyse them '
+                          'separately')
     if len(results) == 1:
         return results[0].transmissibility
-    trs = [r.transmissibility for r in results]
+    trs = [r.transmissibility for r in results if r.transmissibility is not None]
     f0 = trs[0].f
     if any(t.f.shape != f0.shape or not np.allclose(t.f, f0) for t in trs):
         raise ConfigError('recordings give different frequency grids: use one --fs for all')
@@ -125,45 +353,189 @@ def combine(results: Sequence[RecordingResult]) -> Transmissibility:
         extra={'combined': 'geometric_mean', 'records': len(trs)})
 
 
-def _finite(x: float) -> float | None:
-    return float(x) if math.isfinite(x) else None
+def _finite(x: float | None) -> float | None:
+    return float(x) if x is not None and math.isfinite(x) else None
 
 
 def _floats(a: np.ndarray) -> list[float | None]:
     return [_finite(v) for v in np.asarray(a, dtype=float).tolist()]
 
 
-def analysis_json(results: Sequence[RecordingResult], tr: Transmissibility,
-                  config: PipelineConfig, comfort: Mapping[str, Any] | None = None
-                  ) -> dict[str, Any]:
-    """The ``wbv_ros.analysis/1`` document (DESIGN.md) for recordings and their estimate."""
+def recording_comfort(r: RecordingResult) -> dict[str, Any]:
+    """
+    The comfort block of one recording: metrics per location, SEAT and T_w per body location.
+
+    Returns
+    -------
+    dict
+        location -> :func:`~wbv_ros.core.seat.metrics_dict` plus, for body locations,
+        ``seat`` ``{"aw": {x, y, z}, "vdv": {...}, "weightings_match": bool}`` and
+        ``weighted_transmissibility`` ``{x, y, z}``; ``samples`` and ``gaps`` counters.
+    """
+    out: dict[str, Any] = {}
+    plat = r.meters.get('platform')
+    plat_m = plat.metrics() if plat is not None else None
+    tw: dict[str, float] = {}
+    if r.transmissibility is not None and r.input_gxx is not None and plat_m is not None:
+        tw = weighted_transmissibilities(r.transmissibility, r.input_gxx,
+                                         dict(zip(AXES, plat_m.preset.weightings)))
+    for name, meter in r.meters.items():
+        m = meter.metrics()
+        axes = r.axes.get(name, AXES)
+        d = metrics_dict(m, reason=meter.refused or meter.status(),
+                         posture=meter.settings.posture, axes=axes)
+        d['samples'] = meter.counters.accepted
+        d['gaps'] = meter.counters.gaps
+        if name != 'platform' and m is not None and plat_m is not None:
+            sv = seat_values(m, plat_m)
+            d['seat'] = {'aw': {a: _finite(v) if a in axes else None
+                                for a, v in zip(AXES, sv.aw)},
+                         'vdv': {a: _finite(v) if a in axes else None
+                                 for a, v in zip(AXES, sv.vdv)},
+                         'weightings_match': sv.weightings_match}
+        if name != 'platform' and r.transmissibility is not None:
+            d['weighted_transmissibility'] = {a: _finite(tw.get(f'{name}.{a}'))
+                                              for a in AXES}
+        out[name] = d
+    return out
+
+
+def combine_comfort(blocks: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """
+    Comfort over several recordings of the same locations (ISO 2631-1 combinations).
+
+    a_w: energy-equivalent ``sqrt(sum(a_i**2 T_i) / sum(T_i))`` (Annex B.3); VDV:
+    ``(sum VDV_i**4)**0.25``; MTVV and peak: the maximum; crest factor: peak / a_w; vector sum
+    and label from the combined a_w; A(8) and the VDV exposure from the combined values over
+    the total duration. SEAT and weighted transmissibility are duration-weighted means.
+    """
+    if len(blocks) == 1:
+        return dict(blocks[0])
+    out: dict[str, Any] = {}
+    for loc in dict.fromkeys(k for b in blocks for k in b):
+        items = [b[loc] for b in blocks if loc in b and b[loc].get('label') is not None]
+        if not items:
+            out[loc] = dict(next(b[loc] for b in blocks if loc in b))
+            continue
+        base = dict(items[0])
+        dur = np.array([float(it['duration_s']) for it in items])
+        total = float(dur.sum())
+
+        def axis(key: str, fn: Any) -> dict[str, float | None]:
+            res = {}
+            for a in AXES:
+                vals = [it[key][a] for it in items]
+                res[a] = None if any(v is None for v in vals) else _finite(fn(np.array(vals)))
+            return res
+        aw = axis('aw', lambda v: math.sqrt(float(np.sum(v ** 2 * dur)) / total))
+        vdv = axis('vdv', lambda v: float(np.sum(v ** 4)) ** 0.25)
+        peak = axis('peak', lambda v: float(np.max(v)))
+        base.update({'duration_s': total, 'aw': aw, 'vdv': vdv, 'peak': peak,
+                     'mtvv': axis('mtvv', lambda v: float(np.max(v))),
+                     'samples': sum(int(it.get('samples', 0)) for it in items),
+                     'combined': 'energy_equivalent', 'recordings': len(items)})
+        base['crest_factor'] = {a: (_finite(peak[a] / aw[a]) if peak[a] is not None
+                                    and aw[a] else None) for a in AXES}
+        aw_arr = np.array([aw[a] or 0.0 for a in AXES])
+        vdv_arr = np.array([vdv[a] or 0.0 for a in AXES])
+        k = np.array(list(base.get('k_comfort', {'x': 1, 'y': 1, 'z': 1}).values()), float)
+        base['vector_sum'] = vector_sum(aw_arr, k)
+        base['label'] = comfort_label(base['vector_sum'])
+        base['labels'] = list(comfort_labels(base['vector_sum']))
+        for key in ('mtvv_ratio', 'vdv_ratio', 'additional_methods_advised', 'msdv_z',
+                    'vomiting_percent'):
+            base.pop(key, None)
+        if base.get('health') is not None and base.get('k_health') is not None:
+            kh = np.array([base['k_health'][a] for a in AXES], float)
+            ka, kv = kh * aw_arr, kh * vdv_arr
+            ia, iv = int(np.argmax(ka)), int(np.argmax(kv))
+            a8 = daily_exposure(float(ka[ia]), total)
+            vdv_e = vdv_for_exposure(float(kv[iv]), total, total)
+            base['health'] = {
+                'exposure_duration_s': total, 'a8': a8, 'a8_axis': AXES[ia],
+                'a8_basis': float(ka[ia]),
+                'time_to_eav_s': _finite(time_to_a8(float(ka[ia]), EAV_A8)),
+                'time_to_elv_s': _finite(time_to_a8(float(ka[ia]), ELV_A8)),
+                'vdv_axis': AXES[iv], 'vdv_exposure': vdv_e,
+                'time_to_vdv_eav_s': _finite(time_to_vdv(float(kv[iv]), total, EAV_VDV)),
+                'time_to_vdv_elv_s': _finite(time_to_vdv(float(kv[iv]), total, ELV_VDV)),
+                'eav_exceeded': a8 > EAV_A8 or vdv_e > EAV_VDV,
+                'elv_exceeded': a8 > ELV_A8 or vdv_e > ELV_VDV}
+        for key in ('seat', 'weighted_transmissibility'):
+            if all(key in it for it in items):
+                sub = [it[key] for it in items]
+                if key == 'seat':
+                    base[key] = {part: _weighted_mean([s[part] for s in sub], dur)
+                                 for part in ('aw', 'vdv')}
+                    base[key]['weightings_match'] = all(s['weightings_match'] for s in sub)
+                else:
+                    base[key] = _weighted_mean(sub, dur)
+        out[loc] = base
+    return out
+
+
+def _weighted_mean(dicts: Sequence[Mapping[str, float | None]], w: np.ndarray
+                   ) -> dict[str, float | None]:
+    res = {}
+    for a in AXES:
+        vals = [d.get(a) for d in dicts]
+        res[a] = None if any(v is None for v in vals) else \
+            _finite(float(np.sum(np.array(vals, float) * w) / np.sum(w)))
+    return res
+
+
+def analysis_json(results: Sequence[RecordingResult], tr: Transmissibility | None,
+                  config: PipelineConfig | None, comfort: Mapping[str, Any] | None = None,
+                  welch: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """
+    The ``wbv_ros.analysis/1`` document (DESIGN.md) for recordings and their estimate.
+
+    ``comfort`` defaults to the comfort of the recordings (:func:`recording_comfort`,
+    combined with :func:`combine_comfort`); ``comfort_by_recording`` holds each recording's
+    when there are several. Without a transmissibility (``tr`` None: no body stream),
+    ``channels`` is empty and ``welch`` (fs, nperseg, ... with ``n_averages`` 0) is taken
+    from ``welch``.
+    """
     channels = []
-    for s in summarize(tr, config.band_hz):
-        j = tr.output_labels.index(s.output)
-        i = tr.input_labels.index(s.input)
-        channels.append({
-            'output': s.output, 'input': s.input,
-            'frequency_hz': _floats(tr.f),
-            'h1_magnitude': _floats(np.abs(tr.h1[:, j, i])),
-            'h1_phase_rad': _floats(np.angle(tr.h1[:, j, i])),
-            'h2_magnitude': _floats(np.abs(tr.h2[:, j, i])),
-            'coherence': _floats(tr.coherence[:, j, i]),
-            'multiple_coherence': _floats(tr.multiple_coherence[:, j]),
-            'peaks': [{'frequency_hz': p.frequency_hz, 'magnitude': p.magnitude}
-                      for p in s.peaks],
-            'mean_coherence': _finite(s.mean_coherence),
-        })
+    if tr is not None and config is not None:
+        for s in summarize(tr, config.band_hz):
+            j = tr.output_labels.index(s.output)
+            i = tr.input_labels.index(s.input)
+            channels.append({
+                'output': s.output, 'input': s.input,
+                'frequency_hz': _floats(tr.f),
+                'h1_magnitude': _floats(np.abs(tr.h1[:, j, i])),
+                'h1_phase_rad': _floats(np.angle(tr.h1[:, j, i])),
+                'h2_magnitude': _floats(np.abs(tr.h2[:, j, i])),
+                'coherence': _floats(tr.coherence[:, j, i]),
+                'multiple_coherence': _floats(tr.multiple_coherence[:, j]),
+                'peaks': [{'frequency_hz': p.frequency_hz, 'magnitude': p.magnitude}
+                          for p in s.peaks],
+                'mean_coherence': _finite(s.mean_coherence),
+            })
+    if config is not None and tr is not None:
+        welch_doc = {'fs_hz': config.fs, 'nperseg': config.nperseg,
+                     'noverlap': config.noverlap, 'window': config.window,
+                     'detrend': config.detrend, 'averaging': config.averaging.value,
+                     'n_averages': tr.n_averages}
+    else:
+        welch_doc = dict(welch or {})
+        welch_doc['n_averages'] = 0
     doc: dict[str, Any] = {
         'schema': SCHEMA,
         'recordings': [r.path for r in results],
-        'welch': {'fs_hz': config.fs, 'nperseg': config.nperseg, 'noverlap': config.noverlap,
-                  'window': config.window, 'detrend': config.detrend,
-                  'averaging': config.averaging.value, 'n_averages': tr.n_averages},
+        'welch': welch_doc,
         'combined': 'geometric_mean' if len(results) > 1 else 'none',
         'channels': channels,
-        'health': {r.path: r.pipeline.health() for r in results},
-        'config': config.as_dict(),
+        'health': {r.path: (r.pipeline.health() if r.pipeline is not None else
+                            {'streams': {n: m.counters.as_dict() for n, m in r.meters.items()}})
+                   for r in results},
+        'config': config.as_dict() if config is not None else None,
     }
-    if comfort is not None:
-        doc['comfort'] = dict(comfort)
+    blocks = [recording_comfort(r) for r in results]
+    if comfort is None:
+        comfort = combine_comfort(blocks) if blocks else {}
+    doc['comfort'] = dict(comfort)
+    if len(blocks) > 1:
+        doc['comfort_by_recording'] = {r.path: b for r, b in zip(results, blocks)}
     return doc

@@ -63,11 +63,17 @@ def parse_topic_overrides(items: Iterable[str]) -> dict[str, str]:
 
 @dataclass(frozen=True)
 class ImuSeries:
-    """One IMU stream: stamps [ns] (header.stamp) and linear acceleration [m/s²] (n, 3)."""
+    """
+    One IMU stream: stamps [ns] (header.stamp) and linear acceleration [m/s²] (n, 3).
+
+    ``record_ns`` is the bag's receive time of each message when it differs from the stamp
+    (a driver that delivers late or out of order); None means "received at the stamp".
+    """
 
     t_ns: NDArray[np.int64]
     acc: NDArray[np.float64]
     frame_id: str = ''
+    record_ns: NDArray[np.int64] | None = None
 
 
 def _anyreader(paths: Sequence[Path]):  # type: ignore[no-untyped-def]
@@ -236,7 +242,7 @@ def imu_cdr(t_ns: NDArray[np.int64], acc: NDArray[np.float64], frame_id: str = '
 def write_imu_bag(path: Path, streams: Mapping[str, ImuSeries], storage: str = 'sqlite3',
                   overwrite: bool = False) -> Path:
     """
-    Write IMU streams to a rosbag2 bag (Jazzy typestore), messages in stamp order.
+    Write IMU streams to a rosbag2 bag (Jazzy typestore), in receive-time order.
 
     The bag is written to a temporary directory beside ``path`` and renamed at the end, so a
     failure never leaves a half-written bag.
@@ -271,7 +277,8 @@ def write_imu_bag(path: Path, streams: Mapping[str, ImuSeries], storage: str = '
             for ci, (topic, s) in enumerate(streams.items()):
                 conns.append(writer.add_connection(topic, IMU_TYPE, typestore=store))
                 datas.extend(imu_cdr(s.t_ns, s.acc, s.frame_id or 'imu'))
-                stamps.append(np.asarray(s.t_ns, np.int64))
+                stamps.append(np.asarray(s.t_ns if s.record_ns is None else s.record_ns,
+                                         np.int64))
                 which.append(np.full(len(s.t_ns), ci))
             t_all = np.concatenate(stamps) if stamps else np.empty(0, np.int64)
             w_all = np.concatenate(which) if which else np.empty(0, int)

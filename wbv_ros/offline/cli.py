@@ -96,6 +96,9 @@ def main(argv: Sequence[str] | None = None) -> None:
         code = 2
     except KeyboardInterrupt:
         code = 130
+    except BrokenPipeError:  # output piped into head & co.
+        sys.stderr.close()
+        code = 0
     sys.exit(code)
 
 

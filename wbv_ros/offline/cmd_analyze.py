@@ -1,6 +1,12 @@
 # Copyright 2026 wbv_ros contributors
 # SPDX-License-Identifier: Apache-2.0
-"""``wbv-ros analyze``: transmissibility (and more) of recordings, as JSON and a report."""
+"""
+``wbv-ros analyze``: transmissibility and ISO 2631-1 comfort of recordings, as JSON and a report.
+
+Inputs are bags (rosbag2 sqlite3 / mcap, ROS 1) or plain accelerometer files (CSV / text):
+``wbv-ros analyze FILE.csv --fs 500 --columns platform.x,platform.y,platform.z``. A file with
+only platform columns gives comfort metrics only (``channels: []``).
+"""
 
 from __future__ import annotations
 
@@ -15,7 +21,8 @@ def _add_pipeline_options(p: argparse.ArgumentParser) -> None:
                    help='node parameter YAML (/**: ros__parameters:) to take settings from')
     p.add_argument('--fs', default=None,
                    help="grid rate [Hz], or 'auto' (slowest stream's rate); default: from "
-                        'the params file, else auto')
+                        'the params file, else auto; also the sample rate of plain files '
+                        'without a time column')
     p.add_argument('--nperseg', type=int, help='Welch segment length [samples]')
     p.add_argument('--overlap', type=float, help='Welch overlap fraction (default 0.5)')
     p.add_argument('--window', help="Welch window (default 'hann')")
@@ -60,38 +67,90 @@ def _float(text: str, name: str) -> float:
 
 
 def cmd_analyze(args: argparse.Namespace) -> int:
-    """Transmissibility of recordings (JSON and report)."""
+    """Transmissibility and comfort of recordings (JSON and report)."""
+    from wbv_ros.core.errors import BagError
     from wbv_ros.core.params import pipeline_config
+    from wbv_ros.core.seat import MeterSettings
     from wbv_ros.offline import analyze as A
     from wbv_ros.offline.bag import parse_topic_overrides, read_imu_streams
     from wbv_ros.offline.report import write_json, write_report
     overrides = parse_topic_overrides(args.topic)
     vals = _pipeline_values(args)
+    settings = MeterSettings(posture=args.posture)
+    columns = A.parse_columns(args.columns) if args.columns else None
+    file_fs = None if args.fs in (None, 'auto') else _float(args.fs, '--fs')
     results = []
     config = None
-    for bag in args.bags:
-        segments, topics = A.discover_segments(Path(bag), overrides)
-        v = dict(vals, segments=segments)
-        if v['fs_hz'] == 'auto':
-            v['fs_hz'] = A.auto_fs(read_imu_streams(Path(bag), topics))
-            hi = min(float(v['band_hz'][1]), 0.45 * v['fs_hz'])
-            v['band_hz'] = [float(v['band_hz'][0]), hi]
-        config = pipeline_config(v)
-        results.append(A.analyze_recording(Path(bag), topics, config))
-    assert config is not None
+    sources = []
+    for item in args.bags:
+        path = Path(item)
+        if columns is not None or A.is_plain_file(path):
+            if not path.is_file():
+                raise BagError(f'no such file: {path}')
+            acc_file = A.read_accel_file(path, columns, file_fs)
+            streams, axes = acc_file.streams, acc_file.axes
+            segments = [s for s in streams if s != 'platform']
+            with_body = bool(segments) and 'platform' in streams
+        else:
+            segments, topics = A.discover_segments(path, overrides)
+            streams = read_imu_streams(path, topics)
+            axes = {k: ('x', 'y', 'z') for k in streams}
+            with_body = True
+        cfg = None
+        if with_body:
+            v = dict(vals, segments=segments)
+            if v['fs_hz'] == 'auto':
+                v['fs_hz'] = A.auto_fs({k: streams[k] for k in ('platform', *segments)})
+                hi = min(float(v['band_hz'][1]), 0.45 * v['fs_hz'])
+                v['band_hz'] = [float(v['band_hz'][0]), hi]
+            cfg = config = pipeline_config(v)
+        results.append(A.analyze_streams(str(path), streams, cfg, settings=settings,
+                                         axes=axes))
+        if args.report:
+            for loc, s in streams.items():
+                meter = results[-1].meters[loc]
+                if meter.meter is not None:
+                    tag = loc if len(args.bags) == 1 else f'{len(results)}_{loc}'
+                    sources.append((tag, loc, s.acc, float(meter.fs or 0.0), settings,
+                                    axes.get(loc, ('x', 'y', 'z'))))
     tr = A.combine(results)
-    doc = A.analysis_json(results, tr, config)
+    welch = {'fs_hz': file_fs, 'nperseg': int(vals['welch.nperseg']),
+             'noverlap': int(round(float(vals['welch.overlap']) * int(vals['welch.nperseg']))),
+             'window': str(vals['welch.window'])}
+    doc = A.analysis_json(results, tr, config, welch=welch)
     if args.json:
         write_json(args.json, doc)
     if args.report:
-        write_report(args.report, doc, tr)
+        write_report(args.report, doc, tr, comfort_sources=sources)
     if not args.quiet:
         _print_channels(doc)
+        _print_comfort(doc)
     return 0
+
+
+def _print_comfort(doc: dict[str, Any]) -> None:
+    comfort = doc.get('comfort') or {}
+    if not comfort:
+        return
+    print(f"{'location':<16}{'a_w x':>8}{'a_w y':>8}{'a_w z':>8}{'a_v':>8}{'VDV z':>8}"
+          f"{'A(8)':>8}  label")
+    for loc, d in comfort.items():
+        if d.get('label') is None:
+            print(f"{loc:<16}  refused: {d.get('refused')}")
+            continue
+
+        def n(v: Any) -> str:
+            return f'{v:>8.3f}' if v is not None else f"{'-':>8}"
+        a8 = (d.get('health') or {}).get('a8')
+        print(f"{loc:<16}{n(d['aw']['x'])}{n(d['aw']['y'])}{n(d['aw']['z'])}"
+              f"{n(d['vector_sum'])}{n(d['vdv']['z'])}{n(a8)}  {d['label']}")
 
 
 def _print_channels(doc: dict[str, Any]) -> None:
     w = doc['welch']
+    if not doc['channels']:
+        print(f"{len(doc['recordings'])} recording(s): no body stream, comfort only")
+        return
     print(f"{len(doc['recordings'])} recording(s), fs {w['fs_hz']:g} Hz, nperseg "
           f"{w['nperseg']}, {w['n_averages']:.0f} averages")
     print(f"{'output':<12}{'input':<13}{'peak Hz':>9}{'|H1|':>8}{'coh':>7}")
@@ -108,8 +167,19 @@ def _print_channels(doc: dict[str, Any]) -> None:
 
 def register(sub: Any) -> None:
     """Add the ``analyze`` subcommand."""
-    p = sub.add_parser('analyze', help='transmissibility of bags (JSON, report)')
-    p.add_argument('bags', nargs='+', metavar='BAG')
+    p = sub.add_parser(
+        'analyze', help='transmissibility and comfort of bags or accelerometer files',
+        description='Transmissibility (H1, H2, coherence) and ISO 2631-1 comfort metrics of '
+        'bags or plain accelerometer files (CSV / text: delimiter comma, tab or blanks, '
+        'optional header line).')
+    p.add_argument('bags', nargs='+', metavar='BAG|FILE')
+    p.add_argument('--columns', metavar='NAMES',
+                   help='plain files: one name per column, e.g. t,platform.x,platform.y,'
+                        "platform.z (location.axis, 't' = time [s], '-' = skip; write "
+                        "--columns=-,... when the first is skipped); without a 't' column "
+                        '--fs is the sample rate')
+    p.add_argument('--posture', default='seated', choices=('seated', 'standing', 'recumbent'),
+                   help='ISO 2631-1 weightings and factors of every location (default seated)')
     p.add_argument('--json', type=Path, help='write wbv_ros.analysis/1 JSON here')
     p.add_argument('--report', type=Path, help='write PNG plots and index.html here')
     p.add_argument('--quiet', action='store_true', help='print nothing on success')

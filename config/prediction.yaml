@@ -1,0 +1,17 @@
+# Copyright 2026 wbv_ros contributors
+# SPDX-License-Identifier: Apache-2.0
+# Parameters of the prediction node (wbv_ros/nodes/prediction.py; README "Prediction node").
+/**:
+  ros__parameters:
+    # Catalog name, 'rig' (the simulated rig's chain) or a model file (config/models/*.yaml).
+    model: supine_planar_rigid
+    mass_kg: 0.0          # subject body mass [kg]; 0 = the model's default subject
+    height_m: 0.0         # stature [m]; 0 = the model's default
+    posture: ''           # seated models: neutral | flexion | lateral_flexion | rotation
+    set: ''               # overrides, e.g. 'k1=55000, c1=170'
+    method: foh           # foh (first-order hold) | zoh
+    rate_window: 32       # intervals per rate estimate
+    rate_tolerance: 0.05  # relative rate change that re-discretises the model
+    gap_factor: 2.5       # interval / period ratio that resets the state
+    batch: 1              # platform messages per prediction step
+    diagnostics_period_s: 1.0

@@ -1,0 +1,264 @@
+# Copyright 2026 wbv_ros contributors
+# SPDX-License-Identifier: Apache-2.0
+"""The streaming Predictor against scipy references: splits, gaps, rate changes, refusals."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from numpy.testing import assert_allclose
+import pytest
+import scipy.signal
+
+from wbv_ros.core.errors import ConfigError, DataError, ModelError
+from wbv_ros.core.params import load_params_file
+from wbv_ros.core.models import build_model, save_model_file
+from wbv_ros.core.predict import (
+    PREDICTION_PARAMS,
+    load_model,
+    parse_overrides,
+    prediction_system,
+    Predictor,
+    predictor_from_params,
+    PredictorConfig,
+)
+from wbv_ros.core.rig import chain_state_space, GRAVITY, RigConfig
+
+REPO = Path(__file__).resolve().parents[1]
+T0 = 1_700_000_000 * 10 ** 9
+FS = 200.0
+
+
+def _platform(n: int, seed: int = 0, jitter_ns: int = 0, fs: float = FS
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """Band-limited random platform specific force (gravity on z) with jittered stamps."""
+    rng = np.random.default_rng(seed)
+    sos = scipy.signal.butter(4, [0.5, 20.0], btype='bandpass', fs=fs, output='sos')
+    acc = scipy.signal.sosfilt(sos, rng.standard_normal((n, 3)), axis=0)
+    acc[:, 2] += GRAVITY
+    t = T0 + np.round(np.arange(n) * 1e9 / fs).astype(np.int64)
+    if jitter_ns:
+        t = t + rng.integers(-jitter_ns, jitter_ns + 1, n)
+    return t, acc
+
+
+def _stack(out: dict, labels: tuple[str, ...]) -> np.ndarray:
+    cols = []
+    for lab in labels:
+        seg, _, ax = lab.partition('.')
+        cols.append(out[seg].acc[:, 'xyz'.index(ax)])
+    return np.stack(cols, axis=1)
+
+
+@pytest.fixture(scope='module')
+def supine():
+    return build_model('supine_planar_rigid').state_space()
+
+
+@pytest.mark.parametrize('system', ['rig', 'supine'])
+def test_any_block_split_is_bit_identical_to_one_shot(system, supine):
+    ss = chain_state_space() if system == 'rig' else supine
+    t, acc = _platform(3000, seed=1, jitter_ns=50_000)
+    one = Predictor(ss).predict(t, acc)
+    rng = np.random.default_rng(2)
+    p = Predictor(ss)
+    parts, i = [], 0
+    while i < t.size:
+        k = int(rng.choice([1, 1, 2, 7, 31, 200]))
+        parts.append(p.push(t[i:i + k], acc[i:i + k]))
+        i += k
+    parts.append(p.flush())
+    for seg in one:
+        np.testing.assert_array_equal(np.concatenate([q[seg].t_ns for q in parts]),
+                                      one[seg].t_ns)
+        np.testing.assert_array_equal(np.concatenate([q[seg].acc for q in parts]),
+                                      one[seg].acc)
+    assert one[ss.output_labels[0].partition('.')[0]].t_ns.size == t.size
+    assert p.counters.resets == 1 and p.counters.gaps == 0
+
+
+@pytest.mark.parametrize('method,interp', [('foh', True), ('zoh', False)])
+def test_matches_scipy_lsim_and_dlsim_from_the_steady_state(method, interp, supine):
+    t, acc = _platform(2000, seed=3)
+    p = Predictor(supine, PredictorConfig(method=method))
+    y = _stack(p.predict(t, acc), supine.output_labels)
+    u = acc[:, 2:3]
+    x0 = np.linalg.solve(supine.a, -supine.b @ u[0])
+    _, ref, _ = scipy.signal.lsim((supine.a, supine.b, supine.c, supine.d), u[:, 0],
+                                  (t - t[0]) * 1e-9, X0=x0, interp=interp)
+    assert_allclose(y, ref, rtol=0, atol=1e-11 * np.abs(ref).max())
+    # The discrete system the predictor runs, through scipy.signal.dlsim (xi = x - G u).
+    sd = p.discrete
+    assert sd is not None and sd.dt == pytest.approx(1 / FS)
+    g = p._disc.g  # noqa: SLF001 (the foh feed-through, 0 for zoh)
+    _, ref_d, _ = scipy.signal.dlsim((sd.a, sd.b, sd.c, sd.d, sd.dt), u, x0=x0 - g @ u[0])
+    assert_allclose(y, ref_d, rtol=0, atol=1e-11 * np.abs(ref).max())
+
+
+def test_constant_input_gives_gravity_without_transient(supine):
+    t = T0 + np.arange(400) * 5_000_000
+    acc = np.tile([0.02, -0.01, GRAVITY + 0.03], (400, 1))
+    out = Predictor(supine).predict(t, acc)
+    for seg in ('head', 'sternum', 'pelvis'):
+        assert_allclose(out[seg].acc[:, 2], GRAVITY + 0.03, rtol=1e-12)
+        assert np.all(np.isnan(out[seg].acc[:, :2]))  # x, y: not in this model
+
+
+def test_realization_with_negative_static_gain_still_outputs_plus_g():
+    model = build_model('seated_headneck_1dof_muscle')
+    p = Predictor(model)
+    assert_allclose(np.diag(p.static_gain), -1.0, atol=1e-9)  # all-pass realization
+    t = T0 + np.arange(300) * 5_000_000
+    out = p.predict(t, np.tile([0.1, 0.0, GRAVITY], (300, 1)))
+    assert_allclose(out['head'].acc[:, [0, 2]], np.tile([0.1, GRAVITY], (300, 1)), atol=1e-9)
+    # The fix is static only: the dynamic response is the realization's.
+    t2, acc2 = _platform(1000, seed=4)
+    base = Predictor(model).predict(t2, acc2)['head'].acc
+    lin = Predictor(model).predict(t2, acc2 * 2.0)['head'].acc
+    assert_allclose(lin[:, [0, 2]], 2 * base[:, [0, 2]], rtol=1e-9, atol=1e-9)
+
+
+def test_gap_resets_the_state_and_counts(supine):
+    t, acc = _platform(1200, seed=5)
+    t = t.copy()
+    t[600:] += 500_000_000  # 0.5 s without samples
+    p = Predictor(supine)
+    out = p.predict(t, acc)
+    assert p.counters.gaps == 1 and p.counters.resets == 2
+    fresh = Predictor(supine, PredictorConfig(rate_hz=p.rate_hz)).predict(t[600:], acc[600:])
+    for seg in out:
+        np.testing.assert_array_equal(out[seg].acc[600:], fresh[seg].acc)
+        np.testing.assert_array_equal(out[seg].t_ns, t)
+
+
+def test_short_hole_is_bridged_on_the_stamps(supine):
+    t, acc = _platform(800, seed=6)
+    keep = np.ones(t.size, bool)
+    keep[[300, 301, 500]] = False, False, False  # 2.0 and 1.5 periods: not gaps
+    keep[301] = True
+    p = Predictor(supine, PredictorConfig(rate_hz=FS))
+    out = _stack(p.predict(t[keep], acc[keep]), supine.output_labels)
+    assert p.counters.bridged == 2 and p.counters.gaps == 0
+    # FOH over the hole = the continuous response to the linearly interpolated input.
+    u = acc[:, 2].copy()
+    for i in (300, 500):
+        u[i] = 0.5 * (u[i - 1] + u[i + 1])
+    x0 = np.linalg.solve(supine.a, -supine.b[:, 0] * u[0])
+    _, ref, _ = scipy.signal.lsim((supine.a, supine.b, supine.c, supine.d), u,
+                                  (t - t[0]) * 1e-9, X0=x0, interp=True)
+    assert_allclose(out, ref[keep], atol=1e-10 * np.abs(ref).max())
+
+
+def test_rate_change_rediscretizes_and_carries_the_state(supine):
+    n1, n2 = 800, 2400
+    fs2 = 400.0
+    t400 = T0 + np.round(np.arange(2 * n1 + n2) * 1e9 / fs2).astype(np.int64)
+    _, acc400 = _platform(t400.size, seed=7, fs=fs2)
+    # 200 Hz for the first 4 s (every other 400 Hz sample), then 400 Hz.
+    idx = np.concatenate([np.arange(0, 2 * n1, 2), np.arange(2 * n1, t400.size)])
+    p = Predictor(supine, PredictorConfig(rate_window=16))
+    out = _stack(p.predict(t400[idx], acc400[idx]), supine.output_labels)
+    assert p.counters.rate_changes == 1 and p.counters.resets == 1
+    assert p.rate_hz == pytest.approx(fs2, rel=1e-9)
+    assert p.discrete.dt == pytest.approx(1 / fs2)
+    # Reference: the continuous model at 400 Hz with the 200 Hz part linearly interpolated
+    # (what first-order hold assumes).
+    u = np.interp(t400, t400[idx], acc400[idx, 2])
+    x0 = np.linalg.solve(supine.a, -supine.b[:, 0] * u[0])
+    _, ref, _ = scipy.signal.lsim((supine.a, supine.b, supine.c, supine.d), u,
+                                  (t400 - t400[0]) * 1e-9, X0=x0, interp=True)
+    ref = ref[idx]
+    scale = np.abs(ref - GRAVITY).max()
+    # Before the change: the same response (the 5 kHz real pole of this model limits how well
+    # expm agrees at 2.5 ms and 5 ms steps to ~1e-6).
+    assert_allclose(out[:n1], ref[:n1], atol=1e-5 * scale)
+    # The samples of the detecting group ran at the old rate: a small transient that decays.
+    settled = n1 + 16 + int(1.5 * fs2)
+    assert np.abs(out[settled:] - ref[settled:]).max() < 2e-3 * scale
+    assert np.abs(out[n1:] - ref[n1:]).max() < 0.5 * scale
+    assert np.abs(out[-400:] - ref[-400:]).max() < 1e-9 * scale
+
+
+def test_rate_is_measured_then_held_samples_come_out(supine):
+    t, acc = _platform(100, seed=8, jitter_ns=50_000)
+    p = Predictor(supine, PredictorConfig(rate_window=32))
+    first = p.push(t[:32], acc[:32])
+    assert first['head'].t_ns.size == 0 and p.counters.held == 32
+    second = p.push(t[32:33], acc[32:33])
+    assert second['head'].t_ns.size == 33 and p.counters.held == 0
+    assert p.rate_hz == pytest.approx(FS, rel=2e-3)
+    short = Predictor(supine)
+    assert short.push(t[:5], acc[:5])['head'].t_ns.size == 0
+    assert short.flush()['head'].t_ns.size == 5
+
+
+def test_bad_samples_are_dropped_and_counted(supine):
+    t, acc = _platform(200, seed=9)
+    t = t.copy()
+    acc = acc.copy()
+    acc[50, 1] = np.nan
+    t[100] = t[99]          # duplicate
+    t[150] = t[140]         # out of order
+    p = Predictor(supine, PredictorConfig(rate_hz=FS))
+    out = p.predict(t, acc)
+    c = p.counters
+    assert (c.non_finite, c.duplicates, c.out_of_order) == (1, 1, 1)
+    assert out['head'].t_ns.size == 197 == c.predicted
+    assert np.all(np.diff(out['head'].t_ns) > 0)
+    with pytest.raises(DataError):
+        p.push(t[:3], acc[:2])
+
+
+def test_unstable_models_are_refused_with_the_reason():
+    winter = build_model('seated_headneck_1dof_passive', overrides={'anthropometry': 'winter'})
+    with pytest.raises(ModelError, match=r'unstable.*max Re\(pole\) = 2\.1'):
+        Predictor(winter)
+    vals = {p.name: p.default for p in PREDICTION_PARAMS}
+    vals.update(model='seated_headneck_1dof_passive', set='anthropometry=winter')
+    with pytest.raises(ConfigError, match='unstable'):
+        predictor_from_params(vals)
+    with pytest.raises(ModelError, match='continuous'):
+        Predictor(chain_state_space().discretize(FS))
+
+
+def test_predictor_from_params_and_model_specs(tmp_path):
+    vals = {p.name: p.default for p in PREDICTION_PARAMS}
+    p = predictor_from_params(vals)
+    assert p.segments == ('head', 'sternum', 'pelvis') and p.axes['head'] == ('z',)
+    vals.update(model='seated_headneck_3d_passive', posture='flexion', mass_kg=70.0)
+    p = predictor_from_params(vals, rate_hz=250.0)
+    assert p.segments == ('head',) and p.rate_hz == 250.0
+    for bad, match in ((dict(model='nope'), 'unknown model'),
+                       (dict(method='tustin'), 'method'),
+                       (dict(set='k1'), 'name=value'),
+                       (dict(model='rig', mass_kg=70.0), 'no subject'),
+                       (dict(gap_factor=0.5), 'gap_factor')):
+        with pytest.raises(ConfigError, match=match):
+            predictor_from_params({**{q.name: q.default for q in PREDICTION_PARAMS}, **bad})
+    assert parse_overrides('k1=55000, c1=1.5e2 anthropometry=winter flag=true') == \
+        {'k1': 55000, 'c1': 150.0, 'anthropometry': 'winter', 'flag': True}
+    # A model file, with an override of a file parameter.
+    path = tmp_path / 'm.yaml'
+    save_model_file(build_model('supine_planar_rigid'), path)
+    m = load_model(str(path), mass_kg=70.0, overrides={'k1': 50000.0})
+    assert m.subject['mass_kg'] == 70.0 and m.params['k1'].value == 50000.0
+    assert prediction_system(str(path)).output_labels == ('head.z', 'sternum.z', 'pelvis.z')
+    with pytest.raises(ModelError, match='does not exist'):
+        load_model(str(tmp_path / 'missing.yaml'))
+
+
+def test_chain_state_space_is_the_rig_truth():
+    ss = chain_state_space()
+    f = np.linspace(0.5, 20.0, 40)
+    h = ss.frequency_response(f)
+    for (out, inp), ref in RigConfig().transmissibility(f).items():
+        assert_allclose(h[ss.output_labels.index(out), ss.input_labels.index(inp)], ref,
+                        rtol=1e-10)
+
+
+def test_shipped_parameter_file_is_valid():
+    vals = load_params_file(REPO / 'config' / 'prediction.yaml', PREDICTION_PARAMS,
+                            ('wbv_prediction',))
+    assert vals == {p.name: p.default for p in PREDICTION_PARAMS}
+    assert predictor_from_params(vals).model_name == 'supine_planar_rigid'

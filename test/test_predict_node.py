@@ -1,0 +1,165 @@
+# Copyright 2026 wbv_ros contributors
+# SPDX-License-Identifier: Apache-2.0
+"""
+The prediction node over real DDS: publisher → prediction node → subscriber.
+
+Runs on its own ROS_DOMAIN_ID (64) with discovery on this machine only; every wait is
+bounded in time.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+rclpy = pytest.importorskip('rclpy')
+
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+from rclpy.qos import QoSProfile  # noqa: E402
+from sensor_msgs.msg import Imu  # noqa: E402
+
+from wbv_ros.core.errors import ConfigError  # noqa: E402
+from wbv_ros.core.predict import PREDICTION_PARAMS, predictor_from_params  # noqa: E402
+from wbv_ros.core.rig import GRAVITY  # noqa: E402
+from wbv_ros.nodes.messages import imu_msg, stamp_ns  # noqa: E402
+from wbv_ros.nodes.prediction import imu_sample, PredictionNode  # noqa: E402
+
+pytestmark = pytest.mark.dds
+DOMAIN = 64
+T0 = 1_700_000_000 * 10 ** 9
+
+
+@pytest.fixture
+def ros(monkeypatch):
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(DOMAIN))
+    monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    yield context
+    rclpy.try_shutdown(context=context)
+
+
+def _spin_until(executor, cond, timeout: float) -> bool:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.02)
+        if cond():
+            return True
+    return False
+
+
+def _platform(n: int) -> tuple[np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(3)
+    t = T0 + np.arange(n) * 5_000_000 + rng.integers(-40_000, 40_000, n)
+    acc = 0.3 * rng.standard_normal((n, 3))
+    acc[:, 2] += GRAVITY
+    return t, acc
+
+
+def test_predicted_samples_over_dds_match_the_core_predictor(ros):
+    node = PredictionNode(context=ros, parameter_overrides=[
+        Parameter('model', value='supine_planar_rigid'), Parameter('batch', value=3),
+        Parameter('diagnostics_period_s', value=0.2),
+        # Reliable input for the test (best effort by default, like sensor drivers): on a
+        # loaded box best effort may drop a sample, and the comparison needs them all.
+        Parameter('qos_overrides./wbv/platform/imu.subscription.reliability',
+                  value='reliable')])
+    io = rclpy.create_node('test_prediction_io', context=ros)
+    ex = SingleThreadedExecutor(context=ros)
+    ex.add_node(node)
+    ex.add_node(io)
+    try:
+        pub = io.create_publisher(Imu, '/wbv/platform/imu', QoSProfile(depth=200))
+        got: dict[str, list] = {s: [] for s in ('head', 'sternum', 'pelvis')}
+        msgs: list[Imu] = []
+        for seg in got:
+            def cb(m: Imu, seg: str = seg) -> None:
+                a = m.linear_acceleration
+                got[seg].append((stamp_ns(m.header.stamp), a.x, a.y, a.z))
+                msgs.append(m)
+            io.create_subscription(Imu, f'/wbv/predicted/{seg}/imu', cb, QoSProfile(depth=500))
+        diags: list[DiagnosticArray] = []
+        io.create_subscription(DiagnosticArray, '/diagnostics', diags.append, 10)
+        # Matched both ways before anything is sent (best-effort input: nothing is resent).
+        assert _spin_until(ex, lambda: pub.get_subscription_count() > 0
+                           and node.count_publishers('/wbv/platform/imu') > 0
+                           and all(p.get_subscription_count() > 0
+                                   for p in node._pubs.values()), 10.0)
+        _spin_until(ex, lambda: False, 0.3)
+        t, acc = _platform(600)
+        for i0 in range(0, t.size, 20):  # bursts, with time for the node between them
+            for i in range(i0, min(i0 + 20, t.size)):
+                pub.publish(imu_msg(int(t[i]), acc[i], 'platform_imu'))
+            _spin_until(ex, lambda: False, 0.03)
+        assert _spin_until(ex, lambda: all(len(v) >= t.size for v in got.values()), 15.0), \
+            ({k: len(v) for k, v in got.items()}, node.predictor.counters, len(node._buf))
+        ref = predictor_from_params({p.name: p.default for p in PREDICTION_PARAMS}).predict(
+            t, acc)
+        for seg, rows in got.items():
+            arr = np.array([r[1:] for r in rows])
+            np.testing.assert_array_equal(np.array([r[0] for r in rows]), t)  # input's stamps
+            np.testing.assert_array_equal(arr[:, 2], ref[seg].acc[:, 2])
+            assert np.all(np.isnan(arr[:, :2]))  # x, y: not predicted by this model
+        m = msgs[0]
+        assert m.orientation_covariance[0] == -1.0 and m.header.frame_id.endswith('_imu')
+
+        def status():
+            for d in reversed(diags):
+                for s in d.status:
+                    if s.name.endswith(': model'):
+                        return s, {kv.key: kv.value for kv in s.values}
+            return None, {}
+        assert _spin_until(ex, lambda: status()[1].get('predicted') == str(t.size), 5.0)
+        st, vals = status()
+        assert 'supine_planar_rigid at 200.' in st.message and st.level == b'\x00'
+        assert vals['stable'] == 'True' and vals['gaps'] == '0' and vals['resets'] == '1'
+    finally:
+        ex.shutdown()
+        node.destroy_node()
+        io.destroy_node()
+
+
+def test_model_swap_at_run_time_is_validated(ros):
+    node = PredictionNode(context=ros, parameter_overrides=[
+        Parameter('model', value='supine_planar_rigid')])
+    try:
+        res = node.set_parameters([Parameter('model', value='no_such_model')])[0]
+        assert not res.successful and 'unknown model' in res.reason
+        res = node.set_parameters_atomically([
+            Parameter('model', value='seated_headneck_1dof_passive'),
+            Parameter('set', value='anthropometry=winter')])
+        assert not res.successful and 'unstable' in res.reason
+        assert node.predictor.model_name == 'supine_planar_rigid'  # still running the old
+        res = node.set_parameters([Parameter('model', value='seated_headneck_2dof_passive'),
+                                   Parameter('posture', value='flexion')])
+        assert all(r.successful for r in res)
+        assert node.predictor.model_name == 'seated_headneck_2dof_passive'
+        assert node.predictor.segments == ('head',) and set(node._pubs) == {'head'}
+        assert node.swaps >= 1
+        # Feed a few samples directly through the raw path: the batch decode is exact.
+        t, acc = _platform(40)
+        for i in range(t.size):
+            node._on_raw(rclpy.serialization.serialize_message(
+                imu_msg(int(t[i]), acc[i], 'platform_imu')))
+        assert node.predictor.counters.received == 40
+    finally:
+        node.destroy_node()
+
+
+def test_refuses_an_unstable_model_at_start_up(ros):
+    with pytest.raises(ConfigError, match='unstable'):
+        PredictionNode(context=ros, parameter_overrides=[
+            Parameter('model', value='seated_headneck_1dof_passive'),
+            Parameter('set', value='anthropometry=winter')])
+
+
+def test_raw_decode_matches_the_message():
+    import rclpy.serialization
+    for frame in ('', 'a', 'platform_imu', 'x' * 13):
+        m = imu_msg(T0 + 123, (1.5, -2.25, 9.80665), frame)
+        assert imu_sample(rclpy.serialization.serialize_message(m)) == \
+            (T0 + 123, 1.5, -2.25, 9.80665)

@@ -1,0 +1,748 @@
+# Copyright 2026 wbv_ros contributors
+# SPDX-License-Identifier: Apache-2.0
+"""
+Streaming model prediction: platform IMU samples in, predicted body accelerations out.
+
+:class:`Predictor` runs a continuous biodynamic model (``StateSpace`` with inputs
+``platform.<axis>`` and outputs ``<segment>.<axis>``) on the platform IMU stream, discretised
+at the stream's measured rate, with the state carried across calls: splitting a stream into
+blocks of any size gives bit-identical outputs (every decision below depends on the samples
+only, never on how they were split). One predicted sample per accepted platform sample, with
+the platform sample's stamp.
+
+Numerics
+--------
+The default discretisation is first-order hold ('foh', ``scipy.signal.cont2discrete``): exact
+when the input is linear between samples, which is how a sampled band-limited acceleration
+behaves, and free of the half-sample delay of zero-order hold ('zoh', also available). Both
+keep the continuous state up to a known input feed-through (``x = xi + G u``, G = 0 for zoh),
+so the state survives a change of sample time.
+
+Gravity and start-up
+--------------------
+The platform IMU measures specific force, gravity included (+g on z). The state starts (and
+restarts after a gap) at the steady state of that piece's first sample ``u0``
+(``x = -A^-1 B u0``), so there is no start-up transient. The predicted output then carries
+gravity like a real body IMU does, because a transmissibility is the identity at 0 Hz
+(the body moves with the platform). Where a realization's static gain differs from that
+identity (the all-pass realizations of the muscle models have H(0) = -1), the difference
+``(S - H(0)) u0`` is added to the piece's outputs, so gravity still comes out as +g.
+
+Stream handling (each with a counter in :class:`PredictorCounters`)
+--------------------------------------------------------------------
+=======================  ===================================================================
+input                    reaction
+=======================  ===================================================================
+first samples            **held** until ``rate_window`` intervals measure the rate (unless
+                         ``rate_hz`` is given), then predicted at once
+duplicate / older stamp  **drop** (``duplicates``, ``out_of_order``)
+NaN / inf value          **drop** (``non_finite``); the hole is handled as below
+hole < gap_factor        **bridge** (``bridged``): the model steps over the missing samples
+periods                  with the input interpolated (foh) or held (zoh), so model time stays
+                         on the stamps
+interval >= gap_factor   **gap** (``gaps``): reset the state at the steady state of the next
+periods                  sample (``resets``)
+rate change              **re-discretise** (``rate_changes``) when the median interval of a
+                         group of ``rate_window`` intervals differs from the nominal by more
+                         than ``rate_tolerance``; the continuous state is carried over
+=======================  ===================================================================
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+import math
+import os
+from pathlib import Path
+from typing import Any, Iterable, Mapping
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+import scipy.signal
+
+from wbv_ros.core.errors import ConfigError, DataError, ModelError
+from wbv_ros.core.models import BiodynamicModel, build_model, list_models, StateSpace
+from wbv_ros.core.params import Param
+
+FloatArray = NDArray[np.float64]
+AXES = ('x', 'y', 'z')
+METHODS = ('foh', 'zoh')
+RIG_MODEL = 'rig'
+"""Model name of the simulated rig's seated chain (``wbv_ros.core.rig``)."""
+
+
+# ---------------------------------------------------------------------------- model look-up
+def parse_overrides(items: str | Iterable[str] | None) -> dict[str, Any]:
+    """
+    Parse ``name=value`` overrides (``--set`` on the command line, ``set`` on the nodes).
+
+    Parameters
+    ----------
+    items : str or iterable of str
+        ``['k1=5.5e4', 'anthropometry=winter']``, or one string with the items separated by
+        commas or white space.
+
+    Returns
+    -------
+    dict
+        Values converted to int, float or bool where they read as one, else str.
+
+    Raises
+    ------
+    ConfigError
+        An item is not ``name=value``.
+    """
+    if items is None:
+        return {}
+    if isinstance(items, str):
+        items = items.replace(',', ' ').split()
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, text = str(item).partition('=')
+        key, text = key.strip(), text.strip()
+        if not sep or not key or not text:
+            raise ConfigError(f'override {item!r} must look like name=value (e.g. k1=55000)')
+        out[key] = _convert(text)
+    return out
+
+
+def _convert(text: str) -> Any:
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    if text.lower() in ('true', 'false'):
+        return text.lower() == 'true'
+    return text
+
+
+def is_model_file(spec: str) -> bool:
+    """True when ``spec`` names a model file rather than a catalog structure."""
+    return spec.endswith(('.yaml', '.yml')) or os.sep in spec or Path(spec).is_file()
+
+
+def load_model(spec: str, mass_kg: float | None = None, height_m: float | None = None,
+               posture: str | None = None, overrides: Mapping[str, Any] | None = None
+               ) -> BiodynamicModel:
+    """
+    A model from a catalog name or a model file, for one subject.
+
+    Parameters
+    ----------
+    spec : str
+        Catalog name (``list_models()``) or path of a model file (``wbv_ros.model/1``).
+    mass_kg, height_m : float, optional
+        Subject body mass [kg] and stature [m]; None keeps the model's (catalog default or
+        file).
+    posture : str, optional
+        Seated posture; None keeps the model's.
+    overrides : mapping, optional
+        Parameter values and options by name (``{'k1': 5.5e4, 'anthropometry': 'winter'}``);
+        for a file they replace the file's values.
+
+    Raises
+    ------
+    ModelError
+        Unknown name, unreadable or invalid file, unknown parameter, non-physical value.
+    """
+    overrides = dict(overrides or {})
+    if not spec:
+        raise ModelError('no model named (give a catalog name or a model file)')
+    if spec in list_models():
+        return build_model(spec, mass_kg, height_m, posture or None, overrides or None)
+    if not is_model_file(spec):
+        raise ModelError(f'unknown model {spec!r}: not a catalog name ({", ".join(list_models())})'
+                         f' and not a model file')
+    from wbv_ros.core.models import load_model_file, model_from_dict
+    if not Path(spec).is_file():
+        raise ModelError(f'model file {spec} does not exist')
+    if mass_kg is None and height_m is None and not posture and not overrides:
+        return load_model_file(spec)
+    import yaml
+    try:
+        doc = yaml.safe_load(Path(spec).read_text(encoding='utf-8'))
+    except (OSError, yaml.YAMLError) as err:
+        raise ModelError(f'{spec}: cannot read: {err}') from err
+    if not isinstance(doc, dict):
+        raise ModelError(f'{spec}: top level must be a mapping')
+    subject = dict(doc.get('subject') or {})
+    for key, val in (('mass_kg', mass_kg), ('height_m', height_m), ('posture', posture)):
+        if val:
+            subject[key] = val
+    doc['subject'] = subject
+    params = dict(doc.get('parameters') or {})
+    options = dict(doc.get('options') or {})
+    for key, val in overrides.items():
+        if key in params and isinstance(params[key], dict):
+            params[key] = dict(params[key], value=val, source='override')
+        else:
+            options[key] = val
+    doc['parameters'], doc['options'] = params, options
+    try:
+        return model_from_dict(doc)
+    except ModelError as err:
+        raise ModelError(f'{spec}: {err}') from err
+
+
+def prediction_system(spec: str, mass_kg: float | None = None, height_m: float | None = None,
+                      posture: str | None = None,
+                      overrides: Mapping[str, Any] | None = None) -> StateSpace:
+    """
+    The continuous system a :class:`Predictor` runs for a model name.
+
+    ``'rig'`` is the simulated rig's default chain (:func:`wbv_ros.core.rig.chain_state_space`,
+    no subject options); anything else goes through :func:`load_model`.
+
+    Raises
+    ------
+    ModelError
+        As :func:`load_model`; subject options given for ``'rig'``.
+    """
+    if spec == RIG_MODEL:
+        if mass_kg or height_m or posture or overrides:
+            raise ModelError("model 'rig' (the simulated rig's chain) takes no subject or "
+                             'parameter options')
+        from wbv_ros.core.rig import chain_state_space
+        return chain_state_space()
+    return load_model(spec, mass_kg, height_m, posture, overrides).state_space()
+
+
+# ---------------------------------------------------------------------------- predictor
+@dataclass(frozen=True)
+class PredictorConfig:
+    """
+    Settings of a :class:`Predictor`.
+
+    Parameters
+    ----------
+    method : {'foh', 'zoh'}
+        Discretisation (first- or zero-order hold of the input between samples).
+    rate_window : int
+        Intervals per rate estimate (median of each consecutive group).
+    rate_tolerance : float
+        Relative change of the median interval that re-discretises the model.
+    gap_factor : float
+        An interval of at least ``gap_factor`` nominal periods is a gap (state reset);
+        shorter holes are bridged.
+    rate_hz : float
+        Known input rate [Hz] to start with (no hold at start-up); 0 measures it.
+    """
+
+    method: str = 'foh'
+    rate_window: int = 32
+    rate_tolerance: float = 0.05
+    gap_factor: float = 2.5
+    rate_hz: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            raise ConfigError(f'method={self.method!r} must be one of {METHODS}')
+        if isinstance(self.rate_window, bool) or not isinstance(self.rate_window, int) \
+                or self.rate_window < 2:
+            raise ConfigError(f'rate_window={self.rate_window!r} must be an integer >= 2')
+        for name, lo in (('rate_tolerance', 0.0), ('gap_factor', 1.0), ('rate_hz', -1e-300)):
+            val = getattr(self, name)
+            if isinstance(val, bool) or not isinstance(val, (int, float)) \
+                    or not math.isfinite(val) or not val > lo:
+                raise ConfigError(f'{name}={val!r} must be a number > {max(lo, 0.0):g}')
+
+
+@dataclass
+class PredictorCounters:
+    """What happened to the platform samples (reactions of the module docstring)."""
+
+    received: int = 0
+    predicted: int = 0
+    held: int = 0
+    duplicates: int = 0
+    out_of_order: int = 0
+    non_finite: int = 0
+    bridged: int = 0
+    gaps: int = 0
+    resets: int = 0
+    rate_changes: int = 0
+    rate_hz: float = math.nan
+
+    def as_dict(self) -> dict[str, float]:
+        """Counters by name."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+@dataclass(frozen=True)
+class PredictedBlock:
+    """
+    Predicted samples of one body segment.
+
+    Attributes
+    ----------
+    t_ns : ndarray of int64, shape (n,)
+        Stamps of the platform samples they were predicted from [ns].
+    acc : ndarray, shape (n, 3)
+        Predicted specific force x, y, z [m/s^2]; NaN on axes the model does not predict.
+    """
+
+    t_ns: NDArray[np.int64]
+    acc: FloatArray
+
+
+@dataclass(frozen=True)
+class _Disc:
+    """One discretisation: xi[k+1] = ad xi[k] + bd u[k]; y = c xi + dd u; x = xi + g u."""
+
+    dt_ns: float
+    at: FloatArray
+    bt: FloatArray
+    ct: FloatArray
+    ddt: FloatArray
+    g: FloatArray
+
+
+class Predictor:
+    """
+    Predicted body accelerations from the platform IMU stream, block by block.
+
+    Parameters
+    ----------
+    system : StateSpace or BiodynamicModel
+        Continuous model: inputs ``platform.<axis>``, outputs ``<segment>.<axis>``
+        (absolute accelerations [m/s^2]). A ``BiodynamicModel`` is realized with
+        ``state_space()``.
+    config : PredictorConfig, optional
+        Settings.
+
+    Raises
+    ------
+    ModelError
+        The system is discrete, unstable (the message gives the largest pole real part), or
+        its channels are not named ``platform.<axis>`` / ``<segment>.<axis>``.
+    """
+
+    def __init__(self, system: StateSpace | BiodynamicModel,
+                 config: PredictorConfig | None = None) -> None:
+        if isinstance(system, BiodynamicModel):
+            system = system.state_space()
+        if system.isdiscrete:
+            raise ModelError('the predictor needs the continuous model (dt = 0)')
+        name = system.name or 'model'
+        if not system.is_stable():
+            worst = float(np.max(system.poles().real)) if system.nstates else 0.0
+            raise ModelError(f'{name}: refusing an unstable system (max Re(pole) = '
+                             f'{worst:.4g} 1/s): its prediction would diverge')
+        self.system = system
+        self.config = config or PredictorConfig()
+        self.input_columns = [_axis_index(lab, 'platform', 'input') for lab in
+                              system.input_labels]
+        segments: dict[str, list[tuple[int, int]]] = {}
+        for o, lab in enumerate(system.output_labels):
+            seg, _, axis = lab.partition('.')
+            if not seg or axis not in AXES:
+                raise ModelError(f'output {lab!r} must be <segment>.<axis>, axis in x, y, z')
+            segments.setdefault(seg, []).append((o, AXES.index(axis)))
+        self._out_map = segments
+        self._out_idx = {}
+        for seg, cols in segments.items():
+            idx = np.full(3, system.noutputs, dtype=np.intp)
+            for o, a in cols:
+                idx[a] = o
+            self._out_idx[seg] = idx
+        self.segments = tuple(segments)
+        self.axes = {s: tuple(AXES[a] for _, a in v) for s, v in segments.items()}
+        n = system.nstates
+        self._xss = (np.linalg.solve(system.a, -system.b) if n
+                     else np.zeros((0, system.ninputs)))
+        h0 = system.d + (system.c @ self._xss if n else 0.0)
+        target = np.zeros_like(h0)
+        for o, lab in enumerate(system.output_labels):
+            axis = lab.partition('.')[2]
+            if f'platform.{axis}' in system.input_labels:
+                target[o, system.input_labels.index(f'platform.{axis}')] = 1.0
+        fix = target - h0
+        self.static_gain = h0
+        self._dc_fix = None if np.max(np.abs(fix)) < 1e-9 else np.ascontiguousarray(fix.T)
+        self._cache: dict[float, _Disc] = {}
+        self.reset()
+
+    # -- state -------------------------------------------------------------------------------
+    def reset(self) -> None:
+        """Forget the stream: state, rate estimate, held samples and counters."""
+        cfg = self.config
+        self.counters = PredictorCounters()
+        self._nominal: float | None = 1e9 / cfg.rate_hz if cfg.rate_hz > 0 else None
+        self._disc: _Disc | None = (self._discretize(self._nominal)
+                                    if self._nominal is not None else None)
+        if self._nominal is not None:
+            self.counters.rate_hz = 1e9 / self._nominal
+        self._last_t: int | None = None
+        self._last_u: FloatArray | None = None
+        self._group: list[int] = []
+        self._held_t: list[int] = []
+        self._held_u: list[FloatArray] = []
+        self._x = np.zeros(self.system.nstates)
+        self._ref = np.zeros(self.system.ninputs)
+        self._shift: FloatArray | None = None
+        self._dyn_t: int | None = None  # last sample run through the model
+        self._dyn_u: FloatArray = np.zeros(self.system.ninputs)
+
+    @property
+    def rate_hz(self) -> float:
+        """Rate the model is discretised at [Hz] (NaN before it is measured)."""
+        return math.nan if self._nominal is None else 1e9 / self._nominal
+
+    @property
+    def discrete(self) -> StateSpace | None:
+        """The discretised system in use (None before the rate is known)."""
+        d = self._disc
+        if d is None:
+            return None
+        s = self.system
+        return StateSpace(d.at.T, d.bt.T, d.ct.T, d.ddt.T, d.dt_ns * 1e-9, s.input_labels,
+                          s.output_labels, s.name)
+
+    @property
+    def model_name(self) -> str:
+        """Name of the system."""
+        return self.system.name or 'model'
+
+    def _discretize(self, dt_ns: float) -> _Disc:
+        key = float(dt_ns)
+        if key in self._cache:
+            return self._cache[key]
+        s = self.system
+        dt = key * 1e-9
+        n, m = s.nstates, s.ninputs
+        if n:
+            ad, bd, cd, dd, _ = scipy.signal.cont2discrete((s.a, s.b, s.c, s.d), dt,
+                                                           method=self.config.method)
+            if self.config.method == 'foh':
+                # scipy's foh state is xi = x - G u with dd = d + c G: recover G from dd.
+                g = _foh_feedthrough(s.a, s.b, dt)
+            else:
+                g = np.zeros((n, m))
+        else:
+            ad, bd, cd, dd, g = s.a, s.b, s.c, s.d, np.zeros((0, m))
+        disc = _Disc(key, np.ascontiguousarray(np.asarray(ad).T),
+                     np.ascontiguousarray(np.asarray(bd).T),
+                     np.ascontiguousarray(np.asarray(cd).T),
+                     np.ascontiguousarray(np.asarray(dd).T), g)
+        if len(self._cache) > 16:
+            self._cache.clear()
+        self._cache[key] = disc
+        return disc
+
+    # -- streaming ---------------------------------------------------------------------------
+    def push(self, t_ns: ArrayLike, acc: ArrayLike) -> dict[str, PredictedBlock]:
+        """
+        Add platform samples; return the predictions they complete.
+
+        Parameters
+        ----------
+        t_ns : array_like of int, shape (n,)
+            ``header.stamp`` of each platform sample [ns].
+        acc : array_like, shape (n, 3)
+            Platform specific force x, y, z [m/s^2] (gravity included).
+
+        Returns
+        -------
+        dict
+            Segment → :class:`PredictedBlock` (empty blocks while the rate is being measured).
+        """
+        t = np.asarray(t_ns, dtype=np.int64).reshape(-1)
+        v = np.asarray(acc, dtype=np.float64).reshape(-1, 3)
+        if t.shape[0] != v.shape[0]:
+            raise DataError(f'platform: {t.shape[0]} stamps but {v.shape[0]} samples')
+        c = self.counters
+        c.received += t.size
+        ok = np.all(np.isfinite(v), axis=1)
+        c.non_finite += int(np.count_nonzero(~ok))
+        u_all = v[:, self.input_columns]
+        out_t: list[int] = []
+        out_y: list[FloatArray] = []
+        run: _Run | None = None
+        last_t = self._last_t
+        for i in np.flatnonzero(ok).tolist():
+            ti = int(t[i])
+            if last_t is not None and ti <= last_t:
+                if ti == last_t:
+                    c.duplicates += 1
+                else:
+                    c.out_of_order += 1
+                continue
+            ui = u_all[i]
+            switch = False
+            if last_t is not None:
+                switch = self._rate_step(ti - last_t)
+            last_t = ti
+            if self._disc is None:
+                self._held_t.append(ti)
+                self._held_u.append(ui)
+                if self._nominal is not None:  # the rate is now known: release the held
+                    run = self._release(run, out_t, out_y)
+                continue
+            run = self._advance(run, ti, ui, out_t, out_y)
+            if switch:
+                run = self._switch(run, out_t, out_y)
+        self._last_t = last_t
+        if run is not None:
+            self._finish(run, out_t, out_y)
+        c.held = len(self._held_t)
+        return self._assemble(out_t, out_y)
+
+    def flush(self) -> dict[str, PredictedBlock]:
+        """
+        Predict samples still held for the rate estimate (end of a short record).
+
+        The rate is taken from the intervals seen so far; needs at least two held samples.
+        """
+        if self._disc is not None or len(self._held_t) < 2:
+            return self._assemble([], [])
+        self._set_nominal(np.diff(np.asarray(self._held_t, dtype=np.int64)))
+        out_t: list[int] = []
+        out_y: list[FloatArray] = []
+        run = self._release(None, out_t, out_y)
+        if run is not None:
+            self._finish(run, out_t, out_y)
+        self.counters.held = 0
+        return self._assemble(out_t, out_y)
+
+    def _rate_step(self, d: int) -> bool:
+        """Count one interval; True when it completes a group that changes the rate."""
+        self._group.append(d)
+        if len(self._group) < self.config.rate_window:
+            return False
+        group = np.asarray(self._group, dtype=np.int64)
+        self._group = []
+        if self._nominal is None:
+            self._set_nominal(group)
+            return False
+        med = float(np.median(group))
+        if abs(med / self._nominal - 1.0) <= self.config.rate_tolerance:
+            return False
+        self._set_nominal(group)
+        self.counters.rate_changes += 1
+        return True
+
+    def _set_nominal(self, intervals: NDArray[np.int64]) -> None:
+        med = float(np.median(intervals))
+        near = intervals[np.abs(intervals / med - 1.0) <= max(self.config.rate_tolerance, 0.25)]
+        # The mean of the regular intervals: jitter averages out (the median would not).
+        self._nominal = float(np.mean(near)) if near.size else med
+        self.counters.rate_hz = 1e9 / self._nominal
+
+    def _release(self, run: _Run | None, out_t: list[int], out_y: list[FloatArray]
+                 ) -> _Run | None:
+        assert self._nominal is not None
+        self._disc = self._discretize(self._nominal)
+        held_t, held_u = self._held_t, self._held_u
+        self._held_t, self._held_u = [], []
+        for ti, ui in zip(held_t, held_u):
+            run = self._advance(run, ti, ui, out_t, out_y)
+        return run
+
+    def _advance(self, run: _Run | None, ti: int, ui: FloatArray, out_t: list[int],
+                 out_y: list[FloatArray]) -> _Run:
+        """Add one sample to the current run (starting a new piece on a gap)."""
+        disc = self._disc
+        assert disc is not None and self._nominal is not None
+        c = self.counters
+        reset = self._dyn_t is None
+        if not reset:
+            d = ti - self._dyn_t
+            reset = d >= self.config.gap_factor * self._nominal
+            if reset:
+                c.gaps += 1
+        if reset:
+            if run is not None:
+                self._finish(run, out_t, out_y)
+            self._ref = ui.copy()
+            self._x = self._xss @ ui - disc.g @ ui
+            self._shift = None
+            c.resets += 1
+            run = _Run(disc)
+        else:
+            if run is None:
+                run = _Run(disc)
+            q = int(round(d / self._nominal))
+            if q > 1:  # a short hole: step over the missing samples
+                c.bridged += 1
+                prev = self._dyn_u
+                for j in range(1, q):
+                    w = j / q if self.config.method == 'foh' else 0.0
+                    run.u.append(prev + (ui - prev) * w)
+                    run.real.append(False)
+        run.u.append(ui)
+        run.real.append(True)
+        run.t.append(ti)
+        self._dyn_t = ti
+        self._dyn_u = ui
+        return run
+
+    def _switch(self, run: _Run, out_t: list[int], out_y: list[FloatArray]) -> _Run | None:
+        """Re-discretise at the new nominal rate, carrying the continuous state."""
+        assert self._nominal is not None
+        self._finish(run, out_t, out_y)
+        old = self._disc
+        assert old is not None
+        self._disc = self._discretize(self._nominal)
+        # x = xi + G u: the next sample's input converts the carried xi (pending shift).
+        self._shift = old.g - self._disc.g
+        return None
+
+    def _finish(self, run: _Run, out_t: list[int], out_y: list[FloatArray]) -> None:
+        """Run the model over a run's inputs; collect the real samples' outputs."""
+        if not run.u:
+            return
+        disc = run.disc
+        uu = np.asarray(run.u, dtype=np.float64)
+        x = self._x
+        if self._shift is not None:
+            x = x + np.einsum('nm,m->n', self._shift, uu[0], optimize=False)
+            self._shift = None
+        n = x.size
+        xs = np.empty((uu.shape[0], n))
+        # einsum (no BLAS) gives every row the same summation order whatever the run length:
+        # any block split of a stream yields bit-identical outputs.
+        bu = np.einsum('km,mn->kn', uu, disc.bt, optimize=False)
+        at = disc.at
+        for k in range(uu.shape[0]):
+            xs[k] = x
+            x = np.einsum('m,mn->n', x, at, optimize=False) + bu[k]
+        self._x = x
+        y = (np.einsum('kn,np->kp', xs, disc.ct, optimize=False)
+             + np.einsum('km,mp->kp', uu, disc.ddt, optimize=False))
+        if self._dc_fix is not None:
+            y = y + np.einsum('m,mp->p', self._ref, self._dc_fix, optimize=False)
+        out_y.append(y if len(run.t) == len(run.real) else y[np.asarray(run.real, dtype=bool)])
+        out_t.extend(run.t)
+        self.counters.predicted += len(run.t)
+        run.u.clear()
+        run.real.clear()
+        run.t.clear()
+
+    def _assemble(self, out_t: list[int], out_y: list[FloatArray]) -> dict[str, PredictedBlock]:
+        t = np.array(out_t, dtype=np.int64)
+        p = self.system.noutputs
+        y = np.empty((t.size, p + 1))
+        if out_y:
+            np.concatenate(out_y, out=y[:, :p])
+        y[:, p] = np.nan  # the column of axes the model does not predict
+        return {seg: PredictedBlock(t, y[:, idx]) for seg, idx in self._out_idx.items()}
+
+    def predict(self, t_ns: ArrayLike, acc: ArrayLike) -> dict[str, PredictedBlock]:
+        """
+        A whole record at once: :meth:`reset`, :meth:`push`, :meth:`flush`.
+
+        Returns
+        -------
+        dict
+            Segment → :class:`PredictedBlock` for every accepted sample.
+        """
+        self.reset()
+        a = self.push(t_ns, acc)
+        b = self.flush()
+        return {s: PredictedBlock(np.concatenate([a[s].t_ns, b[s].t_ns]),
+                                  np.concatenate([a[s].acc, b[s].acc])) for s in a}
+
+    def status(self) -> dict[str, Any]:
+        """Model and stream status for diagnostics (plain values)."""
+        s = self.system
+        poles = s.poles()
+        out: dict[str, Any] = {
+            'model': self.model_name, 'stable': True, 'n_states': s.nstates,
+            'inputs': ','.join(s.input_labels), 'outputs': ','.join(s.output_labels),
+            'method': self.config.method,
+            'max_pole_real': float(np.max(poles.real)) if poles.size else 0.0,
+            'static_gain_fixed': self._dc_fix is not None,
+        }
+        out.update(self.counters.as_dict())
+        return out
+
+
+class _Run:
+    """Consecutive model steps with one discretisation: inputs, real-sample flags, stamps."""
+
+    __slots__ = ('disc', 'u', 'real', 't')
+
+    def __init__(self, disc: _Disc) -> None:
+        self.disc = disc
+        self.u: list[FloatArray] = []
+        self.real: list[bool] = []
+        self.t: list[int] = []
+
+
+def _axis_index(label: str, prefix: str, what: str) -> int:
+    head, _, axis = label.partition('.')
+    if head != prefix or axis not in AXES:
+        raise ModelError(f'{what} {label!r} must be {prefix}.<axis> with axis in x, y, z')
+    return AXES.index(axis)
+
+
+def _foh_feedthrough(a: FloatArray, b: FloatArray, dt: float) -> FloatArray:
+    """The G of scipy's first-order-hold state ``xi = x - G u`` (its ``ms13`` block)."""
+    import scipy.linalg
+    n, m = b.shape
+    em = np.zeros((n + 2 * m, n + 2 * m))
+    em[:n, :n] = a * dt
+    em[:n, n:n + m] = b * dt
+    em[n:n + m, n + m:] = np.eye(m)
+    ms = scipy.linalg.expm(em)
+    return ms[:n, n + m:]
+
+
+# ---------------------------------------------------------------------------- node parameters
+PREDICTION_PARAMS: tuple[Param, ...] = (
+    Param('model', 'supine_planar_rigid',
+          "Catalog name, 'rig' (the simulated rig's chain) or a model file path"),
+    Param('mass_kg', 0.0, 'Subject body mass [kg] (0 = the model default)', 0.0, 500.0),
+    Param('height_m', 0.0, 'Subject stature [m] (0 = the model default)', 0.0, 3.0),
+    Param('posture', '', "Seated posture: neutral, flexion, lateral_flexion, rotation "
+          "('' = the model default)"),
+    Param('set', '', 'Parameter/option overrides, name=value separated by commas'),
+    Param('method', 'foh', 'Discretisation: foh (first-order hold) or zoh'),
+    Param('rate_window', 32, 'Intervals per rate estimate', 2, 100000),
+    Param('rate_tolerance', 0.05, 'Relative rate change that re-discretises the model',
+          1e-4, 10.0),
+    Param('gap_factor', 2.5, 'Interval/period ratio that is a gap (state reset)', 1.01,
+          1000.0),
+    Param('platform_topic', '/wbv/platform/imu', 'Platform IMU topic', read_only=True),
+    Param('predicted_topic', '/wbv/predicted/{segment}/imu',
+          'Predicted IMU topic pattern', read_only=True),
+    Param('batch', 1, 'Platform messages per prediction step (1 = each as it arrives; more '
+          'is cheaper and adds batch/rate latency, the predictions are identical)', 1, 10000),
+    Param('diagnostics_period_s', 1.0, 'Period of /diagnostics reports [s]; also predicts '
+          'what a partial batch holds', 0.05, 3600.0),
+)
+
+
+def predictor_from_params(vals: Mapping[str, Any], rate_hz: float = 0.0) -> Predictor:
+    """
+    Build and validate a predictor from prediction-node parameter values.
+
+    Parameters
+    ----------
+    vals : mapping
+        Values of :data:`PREDICTION_PARAMS`.
+    rate_hz : float
+        Known input rate [Hz] (a running node passes the measured one on a model swap).
+
+    Raises
+    ------
+    ConfigError
+        Naming the parameter or the model and the reason (unknown model, bad subject value,
+        unstable system).
+    """
+    from wbv_ros.core.params import check_ranges
+    check_ranges(PREDICTION_PARAMS, vals)
+    try:
+        cfg = PredictorConfig(method=str(vals['method']), rate_window=int(vals['rate_window']),
+                              rate_tolerance=float(vals['rate_tolerance']),
+                              gap_factor=float(vals['gap_factor']),
+                              rate_hz=float(rate_hz) if rate_hz and math.isfinite(rate_hz)
+                              else 0.0)
+        system = prediction_system(str(vals['model']), float(vals['mass_kg']) or None,
+                                   float(vals['height_m']) or None,
+                                   str(vals['posture']) or None,
+                                   parse_overrides(str(vals['set'])))
+        return Predictor(system, cfg)
+    except ModelError as err:
+        raise ConfigError(f"model {vals['model']!r}: {err}") from err

@@ -1,0 +1,332 @@
+# Copyright 2026 wbv_ros contributors
+# SPDX-License-Identifier: Apache-2.0
+"""
+Comfort node: ISO 2631-1 comfort and exposure metrics of every IMU location, live.
+
+Each location - the platform, every body segment and, when published, every predicted
+segment (``/wbv/predicted/<segment>/imu``) - has its own
+:class:`~wbv_ros.core.seat.LocationMeter` running at that sensor's own rate, measured from
+``header.stamp``. Body locations also get SEAT ratios against the platform and, optionally,
+the weighted transmissibility from their own aligner + Welch pipeline.
+
+The subscription callbacks only append ``(stamp, x, y, z)`` to a list; a timer every
+``publish_period_s`` pushes the buffers through the core and publishes:
+
+* ``/wbv/comfort`` (``diagnostic_msgs/DiagnosticArray``): one status per location, name =
+  location (``platform``, ``head``, ``predicted/head``), level = alarm level, values as in
+  :func:`wbv_ros.core.seat.location_values`;
+* ``/wbv/comfort/<location>/<metric>`` (``std_msgs/Float64``) for each metric listed in
+  ``float_topics`` (publishers appear with the location's first metrics);
+* ``/diagnostics``: per location the stream health (rate, counters, refusal reason) and the
+  alarm (action / limit values, comfort thresholds), every ``diagnostics_period_s``.
+
+``~/reset`` (``std_srvs/Trigger``) starts a new exposure: every meter, SEAT and spectrum is
+cleared (so is any change of a meter parameter, posture or segments).
+"""
+
+from __future__ import annotations
+
+import sys
+from typing import Any, Callable
+
+from diagnostic_msgs.msg import DiagnosticArray
+import numpy as np
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+from rclpy.qos_overriding_options import QoSOverridingOptions
+from sensor_msgs.msg import Imu
+from std_msgs.msg import Float64
+from std_srvs.srv import Trigger
+
+from wbv_ros.core import params as P
+from wbv_ros.core.errors import ConfigError, DataError
+from wbv_ros.core.pipeline import TransmissibilityPipeline
+from wbv_ros.core.seat import (alarm, ComfortConfig, exposure_values, InputSpectrum,
+                               LocationMeter, location_values, seat_values,
+                               weighted_transmissibilities)
+from wbv_ros.nodes.messages import status, time_msg
+from wbv_ros.nodes.params import declare, values
+from wbv_ros.nodes.transmissibility import IMU_QOS, spin_node
+
+OK, WARN, ERROR = 0, 1, 2
+PLATFORM = 'platform'
+COUNTERS_WARN = ('duplicates', 'out_of_order', 'non_finite')
+_REBUILD_FIELDS = ('meter', 'segments', 'predicted', 'transmissibility')
+
+
+class _Location:
+    """One metered location: its meter, input buffer and (body) spectral pipeline."""
+
+    def __init__(self, name: str, config: ComfortConfig, body: bool) -> None:
+        self.name = name
+        self.meter = LocationMeter(name, config.meter)
+        self.buf: list[tuple[int, float, float, float]] = []
+        self.body = body
+        self.pipeline: TransmissibilityPipeline | None = None
+        self.spectrum: InputSpectrum | None = None
+        if body and config.transmissibility is not None:
+            self.pipeline = TransmissibilityPipeline(config.transmissibility)
+            self.spectrum = InputSpectrum(self.pipeline)
+        self.level = OK
+        self.reasons: list[str] = []
+        self.last_counters: dict[str, int] = {}
+        self.values: dict[str, Any] | None = None
+
+    def reset(self) -> None:
+        self.meter.reset()
+        self.buf.clear()
+        if self.pipeline is not None and self.spectrum is not None:
+            self.pipeline.reset()
+            self.spectrum.reset()
+        self.level, self.reasons, self.values = OK, [], None
+
+
+class ComfortNode(Node):
+    """Publishes ISO 2631-1 comfort / exposure metrics of the platform and body IMUs."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__('wbv_comfort', **kwargs)
+        declare(self, P.COMFORT_PARAMS)
+        self._vals = values(self, P.COMFORT_PARAMS)
+        self.config: ComfortConfig = P.comfort_config(self._vals)  # ConfigError: refuse
+        self._prefix = str(self._vals['output_prefix']).rstrip('/')
+        qos = QoSProfile(depth=10)
+        self._comfort_pub = self.create_publisher(DiagnosticArray, self._prefix, qos)
+        self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', qos)
+        self._float_pubs: dict[str, Any] = {}
+        self._subs: dict[str, Any] = {}
+        self.locations: dict[str, _Location] = {}
+        self._problems: list[str] = []
+        self.publications = 0
+        self.resets = 0
+        self._build()
+        self.add_on_set_parameters_callback(self._on_set)
+        self.add_post_set_parameters_callback(self._post_set)
+        self._reset_srv = self.create_service(Trigger, '~/reset', self._on_reset)
+        self._pub_timer = self.create_timer(float(self._vals['publish_period_s']),
+                                            self.publish_metrics)
+        self._diag_timer = self.create_timer(float(self._vals['diagnostics_period_s']),
+                                             self.publish_diagnostics)
+
+    # -- set-up --------------------------------------------------------------------------------
+    def _topic(self, name: str) -> str:
+        if name == PLATFORM:
+            return str(self._vals['platform_topic'])
+        if name.startswith('predicted/'):
+            return str(self._vals['predicted_topic']).replace('{segment}',
+                                                              name.split('/', 1)[1])
+        return str(self._vals['body_topic']).replace('{segment}', name)
+
+    def _wanted(self) -> list[str]:
+        names = [PLATFORM, *self.config.segments]
+        if self.config.predicted:
+            names += [f'predicted/{s}' for s in self.config.segments]
+        return names
+
+    def _build(self) -> None:
+        """(Re)create every location and the subscriptions: a new measurement."""
+        wanted = self._wanted()
+        self.locations = {n: _Location(n, self.config, n != PLATFORM) for n in wanted}
+        for name in list(self._subs):
+            if name not in wanted:
+                self.destroy_subscription(self._subs.pop(name))
+        for name in wanted:
+            if name not in self._subs:
+                self._subs[name] = self.create_subscription(
+                    Imu, self._topic(name), self._callback(name), IMU_QOS,
+                    qos_overriding_options=QoSOverridingOptions.with_default_policies())
+
+    def _on_set(self, changes: list[Any]) -> SetParametersResult:
+        pending = {p.name: p.value for p in changes}
+        try:
+            P.comfort_config(values(self, P.COMFORT_PARAMS, pending))
+        except (ConfigError, KeyError, TypeError, ValueError) as err:
+            return SetParametersResult(successful=False, reason=str(err))
+        return SetParametersResult(successful=True)
+
+    def _post_set(self, changes: list[Any]) -> None:
+        self._vals = values(self, P.COMFORT_PARAMS)
+        config = P.comfort_config(self._vals)
+        rebuild = any(getattr(config, f) != getattr(self.config, f) for f in _REBUILD_FIELDS)
+        self.config = config
+        if rebuild:
+            self.get_logger().info('metering configuration changed: exposure restarted')
+            self._build()
+        names = {p.name for p in changes}
+        if 'publish_period_s' in names:
+            self._pub_timer.cancel()
+            self._pub_timer = self.create_timer(float(self._vals['publish_period_s']),
+                                                self.publish_metrics)
+        if 'diagnostics_period_s' in names:
+            self._diag_timer.cancel()
+            self._diag_timer = self.create_timer(float(self._vals['diagnostics_period_s']),
+                                                 self.publish_diagnostics)
+
+    def reset(self) -> None:
+        """Start a new exposure: clear every meter, SEAT and spectrum."""
+        for loc in self.locations.values():
+            loc.reset()
+        self.resets += 1
+
+    def _on_reset(self, request: Trigger.Request, response: Trigger.Response
+                  ) -> Trigger.Response:
+        self.reset()
+        response.success = True
+        response.message = (f'exposure reset ({len(self.locations)} locations); '
+                            f'reset #{self.resets}')
+        self.get_logger().info(response.message)
+        return response
+
+    # -- hot path ------------------------------------------------------------------------------
+    def _callback(self, name: str) -> Callable[[Imu], None]:
+        def cb(msg: Imu) -> None:
+            st = msg.header.stamp
+            a = msg.linear_acceleration
+            self.locations[name].buf.append((st.sec * 1_000_000_000 + st.nanosec,
+                                             a.x, a.y, a.z))
+        return cb
+
+    def drain(self) -> None:
+        """Push the buffered samples through the meters and pipelines."""
+        arrays: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        for name, loc in self.locations.items():
+            if not loc.buf:
+                continue
+            buf = loc.buf
+            loc.buf = []
+            t = np.fromiter((s[0] for s in buf), dtype=np.int64, count=len(buf))
+            acc = np.array([s[1:] for s in buf], dtype=np.float64)
+            arrays[name] = (t, acc)
+            try:
+                loc.meter.push(t, acc)
+            except DataError as err:  # never raise out of a callback: report it
+                self._report(f'{name}: {err}')
+        plat = arrays.get(PLATFORM)
+        for name, loc in self.locations.items():
+            if loc.pipeline is None or loc.spectrum is None:
+                continue
+            if loc.meter.counters.received == 0:
+                continue  # a stream that never came (e.g. no prediction): do not buffer
+            try:
+                if plat is not None:
+                    loc.pipeline.push(PLATFORM, *plat)
+                if name in arrays:
+                    loc.pipeline.push('body', *arrays[name])
+                loc.spectrum.sync()
+            except DataError as err:
+                self._report(f'{name} transmissibility: {err}')
+
+    def _weighted(self, loc: _Location, weightings: tuple[str, str, str]
+                  ) -> dict[str, float] | None:
+        if loc.pipeline is None or loc.spectrum is None or not loc.pipeline.ready \
+                or not loc.spectrum.ready:
+            return None
+        tr = loc.pipeline.estimate()
+        wt = weighted_transmissibilities(tr, loc.spectrum.gxx(),
+                                         dict(zip(('x', 'y', 'z'), weightings)))
+        return {k.split('.')[-1]: v for k, v in wt.items()}
+
+    def update_metrics(self) -> None:
+        """Drain, then recompute every location's values and alarm level."""
+        self.drain()
+        cfg = self.config
+        plat_m = self.locations[PLATFORM].meter.metrics()
+        for name, loc in self.locations.items():
+            m = loc.meter.metrics()
+            if m is None:
+                loc.values = None
+                loc.level, loc.reasons = (ERROR, [loc.meter.status()]) \
+                    if loc.meter.refused else (OK, [])
+                continue
+            exposure = exposure_values(m, cfg.exposure_reference_s)
+            seat = seat_values(m, plat_m) if loc.body and plat_m is not None else None
+            weighted = self._weighted(loc, m.preset.weightings) if loc.body else None
+            vals = location_values(m, exposure, seat, weighted)
+            vals['samples'] = loc.meter.counters.accepted
+            level, why = alarm(m, exposure, cfg.comfort_warn_mps2, cfg.comfort_error_mps2)
+            if level > loc.level:
+                log = self.get_logger().error if level == ERROR else self.get_logger().warning
+                log(f'{name}: ' + '; '.join(why))
+            loc.values, loc.level, loc.reasons = vals, level, why
+
+    def publish_metrics(self) -> None:
+        """Publish ``/wbv/comfort`` and the Float64 topics."""
+        self.update_metrics()
+        msg = DiagnosticArray()
+        stamps = [loc.meter.t_last_ns for loc in self.locations.values()
+                  if loc.meter.t_last_ns is not None]
+        if not stamps:
+            return
+        msg.header.stamp = time_msg(max(stamps))
+        me = self.get_fully_qualified_name()
+        for name, loc in self.locations.items():
+            if loc.values is None:
+                if loc.meter.counters.received == 0 and name.startswith('predicted/'):
+                    continue
+                msg.status.append(status(name, loc.level, loc.meter.status(),
+                                         {'samples': loc.meter.counters.accepted}, me))
+                continue
+            text = '; '.join(loc.reasons) if loc.reasons else loc.values['label']
+            msg.status.append(status(name, loc.level, text, loc.values, me))
+            for key in self.config.float_topics:
+                v = loc.values.get(key)
+                if v is None:
+                    continue
+                topic = f'{self._prefix}/{name}/{key}'
+                pub = self._float_pubs.get(topic)
+                if pub is None:
+                    pub = self._float_pubs[topic] = self.create_publisher(
+                        Float64, topic, QoSProfile(depth=10))
+                pub.publish(Float64(data=float(v)))
+        self._comfort_pub.publish(msg)
+        self.publications += 1
+
+    # -- health --------------------------------------------------------------------------------
+    def _report(self, problem: str) -> None:
+        self._problems.append(problem)
+        self.get_logger().warning(problem, throttle_duration_sec=5.0)
+
+    def publish_diagnostics(self) -> None:
+        """Stream health and alarms of every location on ``/diagnostics``."""
+        msg = DiagnosticArray()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        me = self.get_fully_qualified_name()
+        for name, loc in self.locations.items():
+            c = loc.meter.counters.as_dict()
+            if c['received'] == 0 and name.startswith('predicted/'):
+                continue
+            grew = [k for k in COUNTERS_WARN if c[k] > loc.last_counters.get(k, 0)]
+            loc.last_counters = dict(c)
+            level, parts = loc.level, list(loc.reasons)
+            if loc.meter.refused:
+                level, parts = ERROR, [loc.meter.status()]
+            elif c['received'] == 0:
+                level, parts = max(level, WARN), ['no data yet']
+            elif grew:
+                level, parts = max(level, WARN), parts + ['bad input: ' + ', '.join(grew)]
+            text = '; '.join(parts) if parts else loc.meter.status()
+            info: dict[str, Any] = dict(c)
+            info['rate_hz'] = loc.meter.fs if loc.meter.fs is not None else float('nan')
+            info['topic'] = self._topic(name)
+            if loc.values is not None:
+                for key in ('label', 'vector_sum', 'a8', 'vdv_exposure', 'time_to_eav_s',
+                            'eav_exceeded', 'elv_exceeded', 'reduced_bandwidth'):
+                    info[key] = loc.values[key]
+            msg.status.append(status(f'{me}: comfort {name}', level, text, info, me))
+        level = ERROR if self._problems else OK
+        text = '; '.join(self._problems[-3:]) if self._problems else 'ok'
+        self._problems.clear()
+        msg.status.append(status(f'{me}: node', level, text,
+                                 {'publications': self.publications, 'resets': self.resets},
+                                 me))
+        self._diag_pub.publish(msg)
+
+
+def main(args: list[str] | None = None) -> None:
+    """Entry point of ``ros2 run wbv_ros comfort_node``."""
+    sys.exit(spin_node(ComfortNode, args, 'wbv_ros comfort node'))
+
+
+if __name__ == '__main__':
+    main()

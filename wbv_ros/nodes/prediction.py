@@ -1,0 +1,206 @@
+# Copyright 2026 wbv_ros contributors
+# SPDX-License-Identifier: Apache-2.0
+"""
+Prediction node: platform IMU in, model-predicted body IMUs out.
+
+A thin adapter around :class:`wbv_ros.core.predict.Predictor`: platform messages go into the
+predictor as they arrive (or ``batch`` at a time), and each predicted sample goes out on
+``/wbv/predicted/<segment>/imu`` with the stamp of the platform sample it came from. The
+subscription takes the serialized message and reads only the stamp and the linear
+acceleration out of the CDR bytes (about 4x cheaper than building an ``Imu`` object). The model
+is chosen by parameters (catalog name or model file, subject, overrides) and can be swapped
+at run time; a change that names an unknown or unstable model is refused with the reason
+and the running model stays.
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+import sys
+from typing import Any
+
+from diagnostic_msgs.msg import DiagnosticArray
+import numpy as np
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+from rclpy.qos_overriding_options import QoSOverridingOptions
+from rclpy.serialization import deserialize_message
+from sensor_msgs.msg import Imu
+
+from wbv_ros.core.errors import ConfigError
+from wbv_ros.core.predict import PREDICTION_PARAMS, Predictor, predictor_from_params
+from wbv_ros.nodes.messages import stamp_ns, status
+from wbv_ros.nodes.params import declare, values
+from wbv_ros.nodes.transmissibility import IMU_QOS, spin_node
+
+OK, WARN = 0, 1
+MODEL_KEYS = ('model', 'mass_kg', 'height_m', 'posture', 'set', 'method', 'rate_window',
+              'rate_tolerance', 'gap_factor')
+COUNTERS_WARN = ('duplicates', 'out_of_order', 'non_finite', 'gaps', 'rate_changes')
+# Bytes of an Imu between the (aligned) end of the header and linear_acceleration.
+_ACC_AFTER_HEADER = 32 + 72 + 24 + 72
+
+
+class PredictionNode(Node):
+    """Publishes the model-predicted acceleration of each body segment the model has."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__('wbv_prediction', **kwargs)
+        declare(self, PREDICTION_PARAMS)
+        self._vals = values(self, PREDICTION_PARAMS)
+        self.predictor: Predictor = predictor_from_params(self._vals)  # ConfigError: refuse
+        self._pub_qos = QoSProfile(depth=200)
+        self._pubs: dict[str, Any] = {}
+        self._make_publishers()
+        self._buf: list[tuple[int, float, float, float]] = []
+        self.create_subscription(
+            Imu, self._vals['platform_topic'], self._on_raw, IMU_QOS, raw=True,
+            qos_overriding_options=QoSOverridingOptions.with_default_policies())
+        self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics',
+                                               QoSProfile(depth=10))
+        self._candidate: Predictor | None = None
+        self._refusals: list[str] = []
+        self._last_counters: dict[str, float] = {}
+        self.swaps = 0
+        self.published = 0
+        self.add_on_set_parameters_callback(self._on_set)
+        self.add_post_set_parameters_callback(self._post_set)
+        self._diag_timer = self.create_timer(float(self._vals['diagnostics_period_s']),
+                                             self._publish_diagnostics)
+        self.get_logger().info(f'model {self.predictor.model_name}: predicting '
+                               f'{", ".join(self.predictor.segments)}')
+
+    # -- model ---------------------------------------------------------------------------------
+    def _make_publishers(self) -> None:
+        pattern = self._vals['predicted_topic']
+        wanted = set(self.predictor.segments)
+        for seg in list(self._pubs):
+            if seg not in wanted:
+                self.destroy_publisher(self._pubs.pop(seg))
+        for seg in self.predictor.segments:
+            if seg not in self._pubs:
+                self._pubs[seg] = self.create_publisher(
+                    Imu, pattern.replace('{segment}', seg), self._pub_qos)
+        self._msgs = {seg: _predicted_msg(seg) for seg in self._pubs}
+
+    def _on_set(self, changes: list[Any]) -> SetParametersResult:
+        pending = {p.name: p.value for p in changes}
+        self._candidate = None
+        if not any(k in MODEL_KEYS for k in pending):
+            return SetParametersResult(successful=True)
+        vals = values(self, PREDICTION_PARAMS, pending)
+        try:
+            # The measured rate carries over: the new model starts without a hold.
+            self._candidate = predictor_from_params(vals, rate_hz=self.predictor.rate_hz)
+        except ConfigError as err:
+            reason = f'refused: {err}'
+            self._refusals.append(reason)
+            self.get_logger().warning(reason)
+            return SetParametersResult(successful=False, reason=reason)
+        return SetParametersResult(successful=True)
+
+    def _post_set(self, changes: list[Any]) -> None:
+        self._vals = values(self, PREDICTION_PARAMS)
+        if self._candidate is not None:
+            self._drain()
+            self.predictor, self._candidate = self._candidate, None
+            self._make_publishers()
+            self._last_counters = {}
+            self.swaps += 1
+            self.get_logger().info(f'model swapped to {self.predictor.model_name}: predicting '
+                                   f'{", ".join(self.predictor.segments)}')
+        if any(p.name == 'diagnostics_period_s' for p in changes):
+            self._diag_timer.cancel()
+            self._diag_timer = self.create_timer(float(self._vals['diagnostics_period_s']),
+                                                 self._publish_diagnostics)
+
+    # -- hot path ------------------------------------------------------------------------------
+    def _on_raw(self, raw: bytes) -> None:
+        self._buf.append(imu_sample(raw))
+        if len(self._buf) >= self._vals['batch']:
+            self._drain()
+
+    def _drain(self) -> None:
+        """Predict the buffered platform samples and publish the predictions."""
+        if not self._buf:
+            return
+        buf, self._buf = self._buf, []
+        arr = np.array(buf)
+        out = self.predictor.push(np.array([b[0] for b in buf], dtype=np.int64), arr[:, 1:])
+        for seg, blk in out.items():
+            if not blk.t_ns.size:
+                continue
+            pub, m = self._pubs[seg], self._msgs[seg]
+            st, la = m.header.stamp, m.linear_acceleration
+            # One message per segment, refilled: publish() serializes it at once.
+            for t, (x, y, z) in zip(blk.t_ns.tolist(), blk.acc.tolist()):
+                st.sec, st.nanosec = t // 1_000_000_000, t % 1_000_000_000
+                la.x, la.y, la.z = x, y, z
+                pub.publish(m)
+            self.published += blk.t_ns.size
+
+    # -- health --------------------------------------------------------------------------------
+    def _publish_diagnostics(self) -> None:
+        self._drain()
+        p = self.predictor
+        st = p.status()
+        me = self.get_fully_qualified_name()
+        c = p.counters
+        grew = [k for k in COUNTERS_WARN if st[k] > self._last_counters.get(k, 0)]
+        self._last_counters = {k: st[k] for k in COUNTERS_WARN}
+        rate = p.rate_hz
+        if c.received == 0:
+            level, text = WARN, f'{p.model_name}: waiting for platform samples'
+        elif not math.isfinite(rate):
+            level, text = OK, f'{p.model_name}: measuring the platform rate'
+        else:
+            level, text = OK, f'{p.model_name} at {rate:.2f} Hz ({p.config.method}), stable'
+        if grew:
+            level, text = WARN, f'{text}; platform input: {", ".join(grew)}'
+        if self._refusals:
+            level, text = WARN, f'{text}; {self._refusals[-1]}'
+        st.update(swaps=self.swaps, published=self.published,
+                  segments=','.join(p.segments), refusals=len(self._refusals))
+        self._refusals.clear()
+        msg = DiagnosticArray()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.status.append(status(f'{me}: model', level, text, st, me))
+        self._diag_pub.publish(msg)
+
+
+def imu_sample(raw: bytes) -> tuple[int, float, float, float]:
+    """
+    Stamp [ns] and linear acceleration [m/s²] of a serialized ``sensor_msgs/Imu``.
+
+    Reads the little-endian CDR layout directly (header stamp, frame_id, then the
+    acceleration after orientation, angular velocity and their covariances); other
+    encodings are deserialized by rclpy.
+    """
+    if raw[1] == 1:
+        sec, nsec, slen = struct.unpack_from('<iII', raw, 4)
+        off = 4 + (12 + slen + 7) // 8 * 8 + _ACC_AFTER_HEADER
+        x, y, z = struct.unpack_from('<3d', raw, off)
+        return sec * 1_000_000_000 + nsec, x, y, z
+    msg = deserialize_message(raw, Imu)
+    a = msg.linear_acceleration
+    return stamp_ns(msg.header.stamp), a.x, a.y, a.z
+
+
+def _predicted_msg(segment: str) -> Imu:
+    """An Imu for one segment's predictions: frame ``<segment>_imu``, no orientation or rate."""
+    m = Imu()
+    m.header.frame_id = f'{segment}_imu'
+    m.orientation_covariance[0] = -1.0
+    m.angular_velocity_covariance[0] = -1.0
+    return m
+
+
+def main(args: list[str] | None = None) -> None:
+    """Entry point of ``ros2 run wbv_ros prediction_node``."""
+    sys.exit(spin_node(PredictionNode, args, 'wbv_ros prediction node'))
+
+
+if __name__ == '__main__':
+    main()
