@@ -53,6 +53,7 @@ setup(
             'transmissibility_node = wbv_ros.nodes.transmissibility:main',
             'simulated_rig_node = wbv_ros.nodes.rig:main',
             'prediction_node = wbv_ros.nodes.prediction:main',
+            'comfort_node = wbv_ros.nodes.comfort:main',
         ],
     },
 )

@@ -13,10 +13,11 @@ from launch_ros.actions import Node
 
 
 def generate_launch_description():
-    """Transmissibility and prediction nodes; rig:=true adds the simulated rig."""
+    """Transmissibility, prediction and comfort nodes; rig:=true adds the simulated rig."""
     share = get_package_share_directory('wbv_ros')
     params = os.path.join(share, 'config', 'transmissibility.yaml')
     prediction = os.path.join(share, 'config', 'prediction.yaml')
+    comfort = os.path.join(share, 'config', 'comfort.yaml')
     return LaunchDescription([
         DeclareLaunchArgument('rig', default_value='false',
                               description='also start the simulated rig'),
@@ -30,6 +31,8 @@ def generate_launch_description():
         Node(package='wbv_ros', executable='prediction_node', name='wbv_prediction',
              parameters=[prediction], condition=IfCondition(LaunchConfiguration('predict')),
              output='screen'),
+        Node(package='wbv_ros', executable='comfort_node', name='wbv_comfort',
+             parameters=[comfort], output='screen'),
         Node(package='wbv_ros', executable='simulated_rig_node', name='wbv_simulated_rig',
              condition=IfCondition(LaunchConfiguration('rig')), output='screen'),
     ])

@@ -38,6 +38,7 @@ def run_demo(args: argparse.Namespace) -> int:
     from sensor_msgs.msg import Imu
 
     from wbv_ros.core.predict import RIG_MODEL
+    from wbv_ros.nodes.comfort import ComfortNode
     from wbv_ros.nodes.prediction import imu_sample, PredictionNode
     from wbv_ros.nodes.rig import SimulatedRigNode
     from wbv_ros.nodes.transmissibility import IMU_QOS, make_executor, TransmissibilityNode
@@ -51,13 +52,16 @@ def run_demo(args: argparse.Namespace) -> int:
         # The prediction node runs the rig's body model (the chain: model 'rig').
         pn = PredictionNode(parameter_overrides=[
             rclpy.parameter.Parameter('model', value=RIG_MODEL)])
+        cn = ComfortNode()
         monitor = rclpy.create_node('wbv_demo_monitor')
-        nodes = [tn, rig, pn, monitor]
+        nodes = [tn, rig, pn, cn, monitor]
         updates: list[Any] = []
         diags: list[Any] = []
         monitor.create_subscription(DiagnosticArray, '/wbv/transmissibility/summary',
                                     updates.append, 10)
         monitor.create_subscription(DiagnosticArray, '/diagnostics', diags.append, 10)
+        comfort: list[Any] = []
+        monitor.create_subscription(DiagnosticArray, '/wbv/comfort', comfort.append, 10)
         measured: dict[str, list[Any]] = {s: [] for s in rig.rig_config.segments}
         predicted: dict[str, list[tuple[int, float, float, float]]] = \
             {s: [] for s in pn.predictor.segments if s in measured}
@@ -87,11 +91,13 @@ def run_demo(args: argparse.Namespace) -> int:
         tn._drain()
         summary = _summary(tn, rig, updates)
         summary['prediction'] = _prediction_summary(pn, measured, predicted)
+        summary['comfort'] = _comfort_summary(comfort)
     finally:
         for n in nodes:
             n.destroy_node()
         rclpy.try_shutdown()
     _print(summary)
+    _print_comfort(summary['comfort'])
     if args.json:
         from wbv_ros.offline.report import write_json
         write_json(args.json, summary)
@@ -202,3 +208,32 @@ def _print_prediction(pr: dict[str, Any]) -> None:
         print(f"{r['output']:<12}{r['measured_rms']:>10.4f}{r['predicted_rms']:>11.4f}"
               f"{r['residual_rms']:>10.4f}{rel:>7.1f}%")
     print(f'Largest residual relative to the measured r.m.s.: {worst:.1f} %')
+
+
+def _comfort_summary(msgs: list[Any]) -> dict[str, dict[str, str]]:
+    """The last ``/wbv/comfort`` message received over DDS, as {location: {key: value}}."""
+    if not msgs:
+        return {}
+    return {st.name: {kv.key: kv.value for kv in st.values} for st in msgs[-1].status}
+
+
+def _print_comfort(c: dict[str, dict[str, str]]) -> None:
+    print()
+    if not c:
+        print('No /wbv/comfort message received.')
+        return
+    print('ISO 2631-1 comfort (seated; last /wbv/comfort message):')
+    print(f"{'location':<18}{'a_w x':>8}{'a_w y':>8}{'a_w z':>8}{'a_v':>8}{'VDV z':>8}  "
+          f"{'label':<22}flags")
+
+    def num(v: str | None) -> str:
+        try:
+            return f'{float(v):8.3f}' if v not in (None, '', 'nan') else f"{'–':>8}"
+        except ValueError:
+            return f"{'–':>8}"
+    for loc, kv in c.items():
+        flags = 'additional methods advised' if kv.get('additional_methods_advised') == 'True' \
+            else ''
+        print(f"{loc:<18}{num(kv.get('aw_x'))}{num(kv.get('aw_y'))}{num(kv.get('aw_z'))}"
+              f"{num(kv.get('vector_sum'))}{num(kv.get('vdv_z'))}  {kv.get('label', ''):<22}"
+              f'{flags}')

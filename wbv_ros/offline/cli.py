@@ -88,6 +88,9 @@ def main(argv: Sequence[str] | None = None) -> None:
     """Entry point of ``wbv-ros``."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    if str(getattr(args, 'json', '')) == '-':
+        # JSON goes to stdout (write_json uses sys.__stdout__); human text to stderr.
+        sys.stdout = sys.stderr
     try:
         code = args.func(args)
     except WbvError as err:

@@ -14,6 +14,7 @@ import json
 import os
 import re
 from pathlib import Path
+import sys
 import tempfile
 from typing import Any, Callable, Mapping, Sequence
 
@@ -47,8 +48,12 @@ def atomic_write(path: Path, write: Callable[[Path], None]) -> Path:
 
 
 def write_json(path: Path, doc: Mapping[str, Any]) -> Path:
-    """Write JSON atomically (NaN/inf are not JSON: callers pass None)."""
+    """Write JSON atomically (NaN/inf are not JSON: callers pass None); ``-`` is stdout."""
     text = json.dumps(doc, indent=1, allow_nan=False)
+    if str(path) == '-':
+        sys.__stdout__.write(text + '\n')
+        sys.__stdout__.flush()
+        return Path('-')
     return atomic_write(path, lambda p: p.write_text(text + '\n'))
 
 
