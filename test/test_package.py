@@ -112,15 +112,22 @@ def test_launch_file_compiles_and_names_what_exists():
             assert (REPO / 'config' / cfg).exists(), cfg
 
 
-@pytest.mark.parametrize('path', sorted((REPO / 'config').glob('transmissibility*.yaml')),
-                         ids=lambda p: p.name)
+def _validators() -> dict[str, tuple]:
+    from wbv_ros.core import params
+    from wbv_ros.core.predict import PREDICTION_PARAMS, predictor_from_params
+    return {'transmissibility': (params.TRANSMISSIBILITY_PARAMS, params.pipeline_config),
+            'comfort': (params.COMFORT_PARAMS, params.comfort_config),
+            'prediction': (PREDICTION_PARAMS, predictor_from_params)}
+
+
+@pytest.mark.parametrize('path', sorted((REPO / 'config').glob('*.yaml')), ids=lambda p: p.name)
 def test_parameter_files_validate(path):
-    from wbv_ros.core.params import load_params_file, pipeline_config, \
-        TRANSMISSIBILITY_PARAMS
+    from wbv_ros.core.params import load_params_file
     doc = yaml.safe_load(path.read_text())
     assert '/**' in doc and 'ros__parameters' in doc['/**']
-    cfg = pipeline_config(load_params_file(path, TRANSMISSIBILITY_PARAMS))
-    assert cfg.fs > 0
+    node = path.stem.split('_')[0]
+    table, validate = _validators()[node]
+    assert validate(load_params_file(path, table)) is not None
 
 
 def test_every_python_file_has_the_license_header():
