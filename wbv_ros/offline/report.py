@@ -93,7 +93,8 @@ def plot_segment(tr: Transmissibility, segment: str, path: Path,
             label = f'{out} / {inp}' if same else None
             h = tr.h1[sel, j, i]
             axes[0].plot(f, np.abs(h), label=label, **kw)
-            axes[1].plot(f, np.degrees(np.angle(h)), **kw)
+            if same:  # cross-axis phase is noise where there is no coupling: leave it out
+                axes[1].plot(f, np.degrees(np.angle(h)), **kw)
             axes[2].plot(f, tr.coherence[sel, j, i], **kw)
             if same:
                 axes[0].fill_between(f, lo_b[sel, j, i], np.minimum(hi_b[sel, j, i], 1e3),
@@ -116,7 +117,11 @@ def plot_segment(tr: Transmissibility, segment: str, path: Path,
     axes[2].set_xlabel('frequency [Hz]')
     axes[2].grid(True, which='both', alpha=0.3)
     for ax in axes:
-        ax.axvspan(band_hz[0], band_hz[1], color='0.9', zorder=-10)
+        # Shade what lies outside the analysis band.
+        lo_f, hi_f = ax.get_xlim()
+        ax.axvspan(lo_f, band_hz[0], color='0.92', zorder=-10)
+        ax.axvspan(band_hz[1], hi_f, color='0.92', zorder=-10)
+        ax.set_xlim(lo_f, hi_f)
     fig.suptitle(title or f'{segment}: transmissibility from the platform '
                  f'({tr.n_averages:.0f} averages)')
     fig.tight_layout()
