@@ -327,8 +327,12 @@ class Predictor:
         name = system.name or 'model'
         if not system.is_stable():
             worst = float(np.max(system.poles().real)) if system.nstates else 0.0
-            raise ModelError(f'{name}: refusing an unstable system (max Re(pole) = '
-                             f'{worst:.4g} 1/s): its prediction would diverge')
+            raise ModelError(
+                f'{name}: refusing an unstable system (max Re(pole) = {worst:.4g} 1/s): its '
+                f'prediction would diverge; use the catalog defaults of this model (drop the '
+                f'overrides that destabilise it, e.g. anthropometry=winter on the seated '
+                f'1-DOF), or a model identified by `wbv-ros identify`, which is stable by '
+                f'construction (`wbv-ros model {name}` reports the poles)')
         self.system = system
         self.config = config or PredictorConfig()
         self.input_columns = [_axis_index(lab, 'platform', 'input') for lab in
