@@ -24,6 +24,7 @@ from typing import Any, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+import scipy.fft
 import scipy.signal
 import scipy.stats
 
@@ -202,6 +203,7 @@ class CrossSpectralAccumulator:
         self.q = int(q)
         self._win = np.asarray(scipy.signal.get_window(config.window, config.nperseg),
                                dtype=np.float64)
+        self._win_fft = scipy.fft.rfft(self._win)
         scale = 1.0 / (config.fs * np.sum(self._win ** 2)) if config.scaling == 'density' \
             else 1.0 / np.sum(self._win) ** 2
         nf = config.nperseg // 2 + 1
@@ -325,11 +327,13 @@ class CrossSpectralAccumulator:
 
     def _add_segments(self, segs: FloatArray) -> None:
         cfg = self.config
-        if cfg.detrend == 'constant':
-            segs = segs - segs.mean(axis=-1, keepdims=True)
-        elif cfg.detrend == 'linear':
+        if cfg.detrend == 'linear':
             segs = scipy.signal.detrend(segs, axis=-1, type='linear')
-        z = np.fft.rfft(segs * self._win, n=cfg.nperseg, axis=-1)  # (m, nseg, nf)
+        # scipy.fft: the FFT scipy.signal.csd itself uses, and faster than numpy.fft here.
+        z = scipy.fft.rfft(segs * self._win, n=cfg.nperseg, axis=-1)  # (m, nseg, nf)
+        if cfg.detrend == 'constant':
+            # FFT(w (x - mean)) = FFT(w x) - mean FFT(w): one pass over the data saved.
+            z -= segs.mean(axis=-1, keepdims=True) * self._win_fft
         zx = z[:self.p]
         zy = z[self.p:]
         nseg = z.shape[1]
