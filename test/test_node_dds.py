@@ -243,3 +243,15 @@ def test_live_node_fed_by_play_equals_offline_analysis(tmp_path):
         node.destroy_node()
         rclpy.try_shutdown(context=context)
         _stop(proc)
+
+
+@pytest.mark.parametrize('frame', ['', 'a', 'imu', 'head_imu', 'x' * 13])
+def test_imu_sample_reads_rclpy_serialized_messages(frame):
+    from rclpy.serialization import serialize_message
+
+    from wbv_ros.nodes.messages import imu_sample
+    msg = imu_msg(1_700_000_123_456_789_012, (0.25, -1.5, 9.80665), frame)
+    msg.angular_velocity.x = 7.0  # other fields must not leak into the pick
+    msg.orientation.w = 1.0
+    t, x, y, z = imu_sample(serialize_message(msg))
+    assert (t, x, y, z) == (1_700_000_123_456_789_012, 0.25, -1.5, 9.80665)

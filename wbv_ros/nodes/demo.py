@@ -39,7 +39,8 @@ def run_demo(args: argparse.Namespace) -> int:
 
     from wbv_ros.core.predict import RIG_MODEL
     from wbv_ros.nodes.comfort import ComfortNode
-    from wbv_ros.nodes.prediction import imu_sample, PredictionNode
+    from wbv_ros.nodes.messages import imu_sample
+    from wbv_ros.nodes.prediction import PredictionNode
     from wbv_ros.nodes.rig import SimulatedRigNode
     from wbv_ros.nodes.transmissibility import IMU_QOS, make_executor, TransmissibilityNode
 

@@ -16,7 +16,6 @@ and the running model stays.
 from __future__ import annotations
 
 import math
-import struct
 import sys
 from typing import Any
 
@@ -26,12 +25,11 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from rclpy.qos_overriding_options import QoSOverridingOptions
-from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import Imu
 
 from wbv_ros.core.errors import ConfigError
 from wbv_ros.core.predict import PREDICTION_PARAMS, Predictor, predictor_from_params
-from wbv_ros.nodes.messages import stamp_ns, status
+from wbv_ros.nodes.messages import imu_sample, status
 from wbv_ros.nodes.params import declare, values
 from wbv_ros.nodes.transmissibility import IMU_QOS, spin_node
 
@@ -40,7 +38,6 @@ MODEL_KEYS = ('model', 'mass_kg', 'height_m', 'posture', 'set', 'method', 'rate_
               'rate_tolerance', 'gap_factor')
 COUNTERS_WARN = ('duplicates', 'out_of_order', 'non_finite', 'gaps', 'rate_changes')
 # Bytes of an Imu between the (aligned) end of the header and linear_acceleration.
-_ACC_AFTER_HEADER = 32 + 72 + 24 + 72
 
 
 class PredictionNode(Node):
@@ -168,24 +165,6 @@ class PredictionNode(Node):
         msg.header.stamp = self.get_clock().now().to_msg()
         msg.status.append(status(f'{me}: model', level, text, st, me))
         self._diag_pub.publish(msg)
-
-
-def imu_sample(raw: bytes) -> tuple[int, float, float, float]:
-    """
-    Stamp [ns] and linear acceleration [m/s²] of a serialized ``sensor_msgs/Imu``.
-
-    Reads the little-endian CDR layout directly (header stamp, frame_id, then the
-    acceleration after orientation, angular velocity and their covariances); other
-    encodings are deserialized by rclpy.
-    """
-    if raw[1] == 1:
-        sec, nsec, slen = struct.unpack_from('<iII', raw, 4)
-        off = 4 + (12 + slen + 7) // 8 * 8 + _ACC_AFTER_HEADER
-        x, y, z = struct.unpack_from('<3d', raw, off)
-        return sec * 1_000_000_000 + nsec, x, y, z
-    msg = deserialize_message(raw, Imu)
-    a = msg.linear_acceleration
-    return stamp_ns(msg.header.stamp), a.x, a.y, a.z
 
 
 def _predicted_msg(segment: str) -> Imu:

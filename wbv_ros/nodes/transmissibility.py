@@ -32,7 +32,7 @@ from wbv_ros.core.errors import ConfigError, DataError
 from wbv_ros.core.pipeline import PipelineConfig, TransmissibilityPipeline
 from wbv_ros.core import params as P
 from wbv_ros.nodes.params import declare, values
-from wbv_ros.nodes.messages import status, summary_msg, transmissibility_msgs
+from wbv_ros.nodes.messages import imu_sample, status, summary_msg, transmissibility_msgs
 
 OK, WARN, ERROR = 0, 1, 2
 # Sensor-data QoS (best effort, volatile) with room for bursts: drivers and bag players send
@@ -90,7 +90,7 @@ class TransmissibilityNode(Node):
                 topic = self._vals['platform_topic'] if name == 'platform' else \
                     self._vals['body_topic'].replace('{segment}', name)
                 self._subs[name] = self.create_subscription(
-                    Imu, topic, self._callback(name), IMU_QOS,
+                    Imu, topic, self._callback(name), IMU_QOS, raw=True,
                     qos_overriding_options=QoSOverridingOptions.with_default_policies())
 
     def _on_set(self, changes: list[Any]) -> SetParametersResult:
@@ -114,12 +114,13 @@ class TransmissibilityNode(Node):
                                                  self._publish_diagnostics)
 
     # -- hot path ------------------------------------------------------------------------------
-    def _callback(self, name: str) -> Callable[[Imu], None]:
-        def cb(msg: Imu) -> None:
-            st = msg.header.stamp
-            t = st.sec * 1_000_000_000 + st.nanosec
-            a = msg.linear_acceleration
-            self._buf[name].append((t, a.x, a.y, a.z))
+    def _callback(self, name: str) -> Callable[[bytes], None]:
+        # Raw subscription: the stamp and acceleration are picked out of the CDR bytes,
+        # cheaper than rclpy building a whole Imu message per sample.
+        def cb(raw: bytes) -> None:
+            sample = imu_sample(raw)
+            self._buf[name].append(sample)
+            t = sample[0]
             latest = self._latest
             if t > latest[name]:
                 latest[name] = t
