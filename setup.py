@@ -54,6 +54,7 @@ setup(
             'simulated_rig_node = wbv_ros.nodes.rig:main',
             'prediction_node = wbv_ros.nodes.prediction:main',
             'comfort_node = wbv_ros.nodes.comfort:main',
+            'diagnosis_node = wbv_ros.nodes.diagnosis:main',
         ],
     },
 )

@@ -105,10 +105,11 @@ def test_constant_input_gives_gravity_without_transient(supine):
         assert np.all(np.isnan(out[seg].acc[:, :2]))  # x, y: not in this model
 
 
-def test_realization_with_negative_static_gain_still_outputs_plus_g():
+def test_muscle_realization_outputs_plus_g():
     model = build_model('seated_headneck_1dof_muscle')
     p = Predictor(model)
-    assert_allclose(np.diag(p.static_gain), -1.0, atol=1e-9)  # all-pass realization
+    # The all-pass mirror (p - s)/(s + p) is +1 at DC: the body follows the platform at 0 Hz.
+    assert_allclose(np.diag(p.static_gain), 1.0, atol=1e-9)
     t = T0 + np.arange(300) * 5_000_000
     out = p.predict(t, np.tile([0.1, 0.0, GRAVITY], (300, 1)))
     assert_allclose(out['head'].acc[:, [0, 2]], np.tile([0.1, GRAVITY], (300, 1)), atol=1e-9)

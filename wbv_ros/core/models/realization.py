@@ -206,9 +206,11 @@ def allpass_realization(h_func: Callable[[ComplexArray], ComplexArray], poles: C
     """
     Stable realization with the same |H(jw)| as a rational form that has RHP poles.
 
-    ``H_real(s) = H(s) prod_i (s - p_i)/(s + conj(p_i))`` over the right-half-plane poles p_i:
-    the all-pass factor cancels them and puts their mirror images in the left half-plane, so
-    the magnitude on the imaginary axis is unchanged for every channel and only the phase moves.
+    ``H_real(s) = H(s) prod_i (s - p_i)/(s + conj(p_i))`` over the right-half-plane poles p_i
+    (for a real pole with the sign ``(p_i - s)/(s + p_i)``, so every factor is +1 at s = 0 and
+    the static gain H(0) is kept): the all-pass factor cancels them and puts their mirror
+    images in the left half-plane, so the magnitude on the imaginary axis is unchanged for
+    every channel and only the phase moves.
 
     Parameters
     ----------
@@ -232,11 +234,15 @@ def allpass_realization(h_func: Callable[[ComplexArray], ComplexArray], poles: C
     f_fit = np.geomspace(min(lo, band_hz[0] / 2), max(hi, 2 * band_hz[1]), 600)
 
     def allpass(s: ComplexArray) -> ComplexArray:
+        # a real pole uses (a - s)/(s + a): +1 at s = 0, so the realization keeps the static
+        # gain H(0) (the body follows the platform at 0 Hz); a conjugate pair's factor is +1
+        # at s = 0 already. |factor(jw)| = 1 either way.
         out = np.ones_like(s)
         for a in rhp:
-            out = out * (s - a) / (s + np.conj(a))
-            if not _is_real(a):
-                out = out * (s - np.conj(a)) / (s + a)
+            if _is_real(a):
+                out = out * (a.real - s) / (s + a.real)
+            else:
+                out = out * (s - a) / (s + np.conj(a)) * (s - np.conj(a)) / (s + a)
         return out
 
     s_fit = 2j * np.pi * f_fit

@@ -1,0 +1,184 @@
+# Copyright 2026 wbv_ros contributors
+# SPDX-License-Identifier: Apache-2.0
+"""
+Physical augmentations of a biodynamic model: the elements the diagnosis can add.
+
+Each function takes a :class:`~wbv_ros.core.models.model.BiodynamicModel` and returns a new
+one with the element assembled into M, C, K, B and the sensor maps (coordinates stay relative
+to the platform, DESIGN.md "Models"), so the result has a state space, modes and a stability
+report like any catalog model.
+
+- :func:`add_support_compliance`: the whole modelled body rides on a support mass ``m_b``
+  (litter board, cushion, plus any body mass the model does not carry) that sits on a
+  spring-damper ``k_s``, ``c_s`` on the platform along one input axis. Body coordinates become
+  relative to the board; the board coordinate ``b`` (relative to the platform) is appended.
+  From the Lagrangian (absolute velocity of a body point ``v_p + b' e + J r'``):
+
+      [ M      -B_e ] [r'']   [C  0 ] [r']   [K  0 ] [r]   [ B          ]
+      [ -B_e^T  m_t ] [b''] + [0 c_s] [b'] + [0 k_s] [b] = [ -m_t e^T   ] u
+
+  with ``B_e`` the model's input column of that axis, ``m_t = m_b + m_body`` and
+  ``m_body = B_e^T M^-1 B_e`` (the body mass that translates with the support; exact when the
+  rigid translation lies in the coordinates, as for the supine models). Sensors read
+  ``u + b'' e + J r''``. At 0 Hz the transmissibility stays 1.
+- :func:`add_wobbling_mass`: a soft-tissue mass ``m_w`` on a spring-damper ``k_w``, ``c_w``
+  attached at a sensor point along the sensor axis; its reaction force loads the segment.
+  The sensor reads the segment, not the wobbling mass.
+- Delay, sensor lever arm and amplitude softening are catalog options / parameters
+  (``delay_s``, ``px*_m``, the stiffness and damping values) and need no new element.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from wbv_ros.core.errors import ModelError
+from wbv_ros.core.models.model import BiodynamicModel, Parameter
+
+
+def body_mass_on_axis(model: BiodynamicModel, axis: str = 'platform.z') -> float:
+    """
+    Mass of the modelled body that translates with the support along ``axis`` [kg].
+
+    ``B_e^T M^-1 B_e`` for the input column ``B_e`` of ``axis``.
+
+    Raises
+    ------
+    ModelError
+        ``axis`` is not an input of the model.
+    """
+    if axis not in model.input_labels:
+        raise ModelError(f'{model.name}: no input {axis!r} (inputs {list(model.input_labels)})')
+    be = model.b_input[:, model.input_labels.index(axis)]
+    return float(be @ np.linalg.solve(model.mass, be))
+
+
+def add_support_compliance(model: BiodynamicModel, m_b: float, k_s: float, c_s: float,
+                           axis: str = 'platform.z') -> BiodynamicModel:
+    """
+    The model on a compliant support (support mass on a spring-damper along ``axis``).
+
+    Parameters
+    ----------
+    model : BiodynamicModel
+        Model on rigid support (passive: no muscle law).
+    m_b : float
+        Support mass (board + unmodelled body mass on it) [kg], > 0.
+    k_s : float
+        Support stiffness [N/m], > 0.
+    c_s : float
+        Support damping [N s/m], >= 0.
+    axis : str
+        Platform input axis the support moves along.
+
+    Returns
+    -------
+    BiodynamicModel
+        One more coordinate, ``support.<axis>``; parameters ``support_m_kg``,
+        ``support_k``, ``support_c`` recorded with provenance 'diagnosis'.
+
+    Raises
+    ------
+    ModelError
+        Non-physical values, a model with muscle elements or an unknown axis.
+    """
+    if not (m_b > 0 and k_s > 0 and c_s >= 0):
+        raise ModelError(f'support compliance needs m_b > 0, k_s > 0, c_s >= 0 '
+                         f'(got {m_b}, {k_s}, {c_s})')
+    if model.muscles:
+        raise ModelError('support compliance is assembled on passive models only')
+    j = model.input_labels.index(axis) if axis in model.input_labels else -1
+    if j < 0:
+        raise ModelError(f'{model.name}: no input {axis!r}')
+    n = model.ndof
+    be = model.b_input[:, j]
+    m_t = float(m_b) + body_mass_on_axis(model, axis)
+    mass = np.zeros((n + 1, n + 1))
+    mass[:n, :n] = model.mass
+    mass[:n, n] = mass[n, :n] = -be
+    mass[n, n] = m_t
+    damp = np.zeros((n + 1, n + 1))
+    damp[:n, :n] = model.damping
+    damp[n, n] = c_s
+    stiff = np.zeros((n + 1, n + 1))
+    stiff[:n, :n] = model.stiffness
+    stiff[n, n] = k_s
+    b_in = np.vstack([model.b_input, np.zeros((1, model.b_input.shape[1]))])
+    b_in[n, j] = -m_t
+    s_q = np.hstack([model.s_q, model.s_u[:, j:j + 1]])
+    params = dict(model.params)
+    src = 'diagnosis: support compliance'
+    params['support_m_kg'] = Parameter(float(m_b), 'kg', src, 'support mass')
+    params['support_k'] = Parameter(float(k_s), 'N/m', src, 'support stiffness')
+    params['support_c'] = Parameter(float(c_s), 'N s/m', src, 'support damping')
+    return dataclasses.replace(
+        model, params=params, dof_labels=model.dof_labels + (f'support.{axis.split(".")[-1]}',),
+        mass=mass, damping=damp, stiffness=stiff, b_input=b_in, s_q=s_q,
+        printed_damping=None,
+        notes=model.notes + (f'compliant support along {axis}: m_b={m_b:.4g} kg, '
+                             f'k_s={k_s:.4g} N/m, c_s={c_s:.4g} N s/m',))
+
+
+def add_wobbling_mass(model: BiodynamicModel, output: str, m_w: float, k_w: float,
+                      c_w: float) -> BiodynamicModel:
+    """
+    A wobbling (soft-tissue) mass attached at the sensor point of ``output``.
+
+    Parameters
+    ----------
+    model : BiodynamicModel
+        Base model.
+    output : str
+        Output label whose sensor point and axis carry the mass, e.g. 'sternum.z'.
+    m_w : float
+        Wobbling mass [kg], > 0.
+    k_w : float
+        Attachment stiffness [N/m], > 0.
+    c_w : float
+        Attachment damping [N s/m], >= 0.
+
+    Returns
+    -------
+    BiodynamicModel
+        One more coordinate ``wobble.<output>``; parameters ``wobble_m_kg``, ``wobble_k``,
+        ``wobble_c``.
+
+    Raises
+    ------
+    ModelError
+        Unknown output or non-physical values.
+    """
+    if output not in model.output_labels:
+        raise ModelError(f'{model.name}: no output {output!r}')
+    if not (m_w > 0 and k_w > 0 and c_w >= 0):
+        raise ModelError(f'wobbling mass needs m_w > 0, k_w > 0, c_w >= 0 '
+                         f'(got {m_w}, {k_w}, {c_w})')
+    o = model.output_labels.index(output)
+    n = model.ndof
+    g = np.concatenate([-model.s_q[o], [1.0]])
+    mass = np.zeros((n + 1, n + 1))
+    mass[:n, :n] = model.mass
+    mass[n, n] = m_w
+    damp = np.zeros((n + 1, n + 1))
+    damp[:n, :n] = model.damping
+    damp += c_w * np.outer(g, g)
+    stiff = np.zeros((n + 1, n + 1))
+    stiff[:n, :n] = model.stiffness
+    stiff += k_w * np.outer(g, g)
+    b_in = np.vstack([model.b_input, -m_w * model.s_u[o:o + 1]])
+    s_q = np.hstack([model.s_q, np.zeros((model.s_q.shape[0], 1))])
+    muscles = tuple(dataclasses.replace(mu, g=np.concatenate([mu.g, [0.0]]))
+                    for mu in model.muscles)
+    params = dict(model.params)
+    src = 'diagnosis: wobbling mass'
+    params['wobble_m_kg'] = Parameter(float(m_w), 'kg', src, f'wobbling mass at {output}')
+    params['wobble_k'] = Parameter(float(k_w), 'N/m', src, 'wobbling-mass stiffness')
+    params['wobble_c'] = Parameter(float(c_w), 'N s/m', src, 'wobbling-mass damping')
+    return dataclasses.replace(
+        model, params=params, dof_labels=model.dof_labels + (f'wobble.{output}',),
+        mass=mass, damping=damp, stiffness=stiff, b_input=b_in, s_q=s_q, muscles=muscles,
+        printed_damping=None,
+        notes=model.notes + (f'wobbling mass at {output}: m_w={m_w:.4g} kg, '
+                             f'k_w={k_w:.4g} N/m, c_w={c_w:.4g} N s/m',))

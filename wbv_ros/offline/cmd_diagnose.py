@@ -1,0 +1,324 @@
+# Copyright 2026 wbv_ros contributors
+# SPDX-License-Identifier: Apache-2.0
+"""
+``wbv-ros diagnose BAG… --model MODEL``: where a re-fitted model fails, and which physics is
+missing (``wbv_ros.core.diagnose``).
+
+Each bag is analysed whole and in two time halves (disjoint Welch segments: the held-out data
+of the 2-fold check); its vibration magnitude is the vector-sum r.m.s. of the platform
+acceleration (DC removed), so bags recorded at different magnitudes test level dependence.
+Outputs (JSON, report) are written only after the diagnosis succeeded, each atomically.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from wbv_ros.offline.cmd_analyze import _add_pipeline_options, _float, _pipeline_values
+
+
+def recording_frf_halves(bag: str, overrides: dict[str, str], vals: dict[str, Any]
+                         ) -> tuple[Any, Any, Any, float]:
+    """
+    Whole-record and half-record H1 of one bag, and its vibration magnitude.
+
+    Parameters
+    ----------
+    bag : str
+        Bag path.
+    overrides : dict
+        Role -> topic (``--topic``).
+    vals : dict
+        Transmissibility parameter values (``--fs``, ``--nperseg``, ...).
+
+    Returns
+    -------
+    (full, first, second, level)
+        FrfData of the whole record and of the halves (None when a half is too short for
+        one Welch segment), and the platform vector-sum r.m.s. [m/s^2].
+    """
+    import numpy as np
+
+    from wbv_ros.core.errors import BagError
+    from wbv_ros.core.identify import FrfData
+    from wbv_ros.core.params import pipeline_config
+    from wbv_ros.offline import analyze as A
+    from wbv_ros.offline.bag import ImuSeries, read_imu_streams
+    segments, topics = A.discover_segments(Path(bag), overrides)
+    streams = read_imu_streams(Path(bag), topics)
+    v = dict(vals, segments=segments)
+    if v['fs_hz'] == 'auto':
+        v['fs_hz'] = A.auto_fs(streams)
+        v['band_hz'] = [float(v['band_hz'][0]), min(float(v['band_hz'][1]), 0.45 * v['fs_hz'])]
+    config = pipeline_config(v)
+    res = A.analyze_streams(str(bag), streams, config)
+    full = FrfData.from_transmissibility(res.transmissibility, source=str(bag), welch=config)
+    plat = streams['platform'].acc
+    level = float(np.sqrt(np.sum(np.var(plat, axis=0))))
+    t0 = max(int(s.t_ns.min()) for s in streams.values())
+    t1 = min(int(s.t_ns.max()) for s in streams.values())
+    mid = (t0 + t1) // 2
+    halves = []
+    for keep in (lambda t: t < mid, lambda t: t >= mid):
+        part = {}
+        for name, s in streams.items():
+            sel = keep(s.t_ns)
+            part[name] = ImuSeries(s.t_ns[sel], s.acc[sel], s.frame_id,
+                                   None if s.record_ns is None else s.record_ns[sel])
+        try:
+            r = A.analyze_streams(str(bag), part, config)
+        except BagError:
+            return full, None, None, level
+        halves.append(FrfData.from_transmissibility(r.transmissibility, source=str(bag) +
+                                                    ('#a' if not halves else '#b'),
+                                                    welch=config))
+    return full, halves[0], halves[1], level
+
+
+def cmd_diagnose(args: argparse.Namespace) -> int:
+    """Diagnose model mismatch in recordings (JSON and report)."""
+    from wbv_ros.core.diagnose import diagnose, EFFECTS
+    from wbv_ros.core.errors import ConfigError
+    from wbv_ros.offline.bag import parse_topic_overrides
+    from wbv_ros.offline.cmd_identify import _template
+    from wbv_ros.offline.report import write_json
+    template = _template(args)
+    overrides = parse_topic_overrides(args.topic)
+    vals = _pipeline_values(args)
+    if not args.inputs:
+        vals['input_axes'] = sorted({lab.split('.')[1] for lab in template.input_labels})
+    if not args.outputs:
+        vals['output_axes'] = sorted({lab.split('.')[1] for lab in template.output_labels})
+    band = (0.5, 20.0)
+    if args.band:
+        parts = [_float(b, '--band') for b in args.band.split(',')]
+        if len(parts) != 2:
+            raise ConfigError(f'--band {args.band!r} must be lo,hi')
+        band = (parts[0], parts[1])
+    effects = None
+    if args.effects:
+        effects = [e.strip() for e in args.effects.split(',') if e.strip()]
+        bad = [e for e in effects if e not in EFFECTS[2:]]
+        if bad:
+            raise ConfigError(f'--effects {bad[0]!r}: not an effect ({",".join(EFFECTS[2:])})')
+    levels_arg = None
+    if args.levels:
+        levels_arg = [_float(x, '--levels') for x in args.levels.split(',')]
+        if len(levels_arg) != len(args.bags) or any(not x > 0 for x in levels_arg):
+            raise ConfigError(f'--levels needs one magnitude > 0 per bag ({len(args.bags)})')
+    out = [recording_frf_halves(b, overrides, vals) for b in args.bags]
+    records = [o[0] for o in out]
+    halves = [(o[1], o[2]) for o in out]
+    use_halves = None if any(h[0] is None for h in halves) else halves
+    levels = levels_arg or [o[3] for o in out]
+    diag = diagnose(template, records, halves=use_halves, levels=levels, band_hz=band,
+                    effects=effects, min_coherence=args.min_coherence,
+                    refit=not args.no_refit, seed=args.seed)
+    doc = diag.to_dict()
+    doc['recordings'] = [str(b) for b in args.bags]
+    doc['levels_mps2'] = levels
+    if args.report:
+        write_report(Path(args.report), diag, doc)
+    if args.json:
+        write_json(Path(args.json), doc)
+    if not args.quiet:
+        _print(doc)
+    return 0
+
+
+def _print(doc: dict[str, Any]) -> None:
+    v = doc['verdict']
+    print(f"{doc['model']}: verdict {v['effect']}")
+    print(v['summary'])
+    for m in doc['mismatches'][:6]:
+        score = '–' if m.get('score') is None else f"{m['score']:.1f}"
+        print(f"  mismatch {m['output']}/{m['input']} {m['band_hz'][0]:.2f}-"
+              f"{m['band_hz'][1]:.2f} Hz {m['aspect']} (score {score})")
+    for c in doc['candidates']:
+        ev = c['evidence']
+        if 'delta_bic' not in ev:
+            continue
+        print(f"  candidate {ev.get('variant', c['effect']):<28} "
+              f"{'ACCEPTED' if c['accepted'] else 'rejected'}  Delta BIC "
+              f"{ev['delta_bic'] if ev['delta_bic'] is not None else float('nan'):9.1f}  "
+              f"p_holm {ev.get('p_holm') if ev.get('p_holm') is not None else 1.0:.2g}")
+    f = doc['fit']
+    ho = '' if f['heldout_before'] is None else (
+        f", held out {f['heldout_before']:.3g} -> {f['heldout_after']:.3g}")
+    print(f"  {f['metric']}: {f['before']:.3g} -> {f['after']:.3g}{ho}")
+
+
+def write_report(directory: Path, diag: Any, doc: dict[str, Any]) -> list[Path]:
+    """
+    PNG per body segment (transmissibility with mismatch bands shaded, re-fitted nominal and
+    augmented model overlaid, standardised residual), the named effect's parameters with
+    their uncertainty, ``report.md`` and ``index.html``.
+
+    Returns
+    -------
+    list of Path
+        Files written.
+    """
+    import html
+
+    import numpy as np
+
+    from wbv_ros.offline.report import _figure, atomic_write
+    plt = _figure()
+    files = []
+    recs = diag.records
+    pairs = []
+    for r in recs:
+        for o in r.output_labels:
+            for i in r.input_labels:
+                if o in diag.base_model.output_labels and i in diag.base_model.input_labels \
+                        and (o, i) not in pairs:
+                    pairs.append((o, i))
+    segments = list(dict.fromkeys(o.split('.')[0] for o, _ in pairs))
+    named = doc['verdict']['effect'] not in ('none', 'unexplained')
+    for seg in segments:
+        chans = [(o, i) for o, i in pairs if o.split('.')[0] == seg]
+        fig, axes = plt.subplots(2, 1, figsize=(8.5, 7.0), sharex=True,
+                                 gridspec_kw={'height_ratios': [2.0, 1.2]})
+        for n, (out, inp) in enumerate(chans):
+            colour = f'C{n}'
+            for k, rec in enumerate(recs):
+                if out not in rec.output_labels or inp not in rec.input_labels:
+                    continue
+                q, p = rec.output_labels.index(out), rec.input_labels.index(inp)
+                sel = (rec.f > 0) & (rec.f <= 25.0)
+                f = rec.f[sel]
+                level = None if diag.levels is None else diag.levels[k]
+                lab = f'{out}/{inp} measured' + (f' ({level:.2g} m/s²)' if level else '')
+                axes[0].plot(f, np.abs(rec.h[sel, q, p]), '.', color=colour, ms=3.0,
+                             alpha=0.7, label=lab if k == 0 or level else None)
+                axes[1].plot(f, np.degrees(np.angle(rec.h[sel, q, p])), '.', color=colour,
+                             ms=3.0, alpha=0.7)
+                hb = diag.base_model.frequency_response(f)
+                o_i, i_i = diag.base_model.output_labels.index(out), \
+                    diag.base_model.input_labels.index(inp)
+                axes[0].plot(f, np.abs(hb[o_i, i_i]), color=colour, lw=1.4, ls='--',
+                             label='re-fitted nominal' if k == 0 else None)
+                axes[1].plot(f, np.degrees(np.angle(hb[o_i, i_i])), color=colour, lw=1.4,
+                             ls='--')
+                if named:
+                    fm = diag.final_models_by_level.get(level, diag.final_model)
+                    ha = fm.frequency_response(f)
+                    o_a, i_a = fm.output_labels.index(out), fm.input_labels.index(inp)
+                    axes[0].plot(f, np.abs(ha[o_a, i_a]), color=colour, lw=1.8,
+                                 label=f"+ {doc['verdict']['effect']}" if k == 0 else None)
+                    axes[1].plot(f, np.degrees(np.angle(ha[o_a, i_a])), color=colour, lw=1.8)
+        for m in doc['mismatches']:
+            if m['output'].split('.')[0] != seg or m['aspect'] == 'level':
+                continue
+            ax = axes[0] if m['aspect'] == 'magnitude' else axes[1]
+            ax.axvspan(m['band_hz'][0], m['band_hz'][1], color='orange', alpha=0.25, lw=0)
+        axes[0].set_xscale('log')
+        axes[0].set_ylabel('|H| (body / platform)')
+        axes[0].legend(fontsize=7, loc='upper right')
+        axes[1].set_ylabel('phase [deg]')
+        axes[1].set_ylim(-185, 185)
+        axes[1].set_xlabel('frequency [Hz]   (dots: measured; dashed: re-fitted nominal; '
+                           'solid: with the named effect; orange: mismatch band)')
+        for ax in axes:
+            ax.grid(True, which='both', alpha=0.3)
+        fig.suptitle(f"{seg}: {doc['model']}, verdict {doc['verdict']['effect']}")
+        fig.tight_layout()
+        path = directory / f'diagnose_{seg}.png'
+        atomic_write(path, lambda pth, fig=fig: fig.savefig(pth, dpi=110, format='png'))
+        plt.close(fig)
+        files.append(path)
+    # candidate evidence
+    tried = [c for c in doc['candidates'] if c['evidence'].get('delta_bic') is not None]
+    if tried:
+        fig, ax = plt.subplots(figsize=(8.5, 0.45 * len(tried) + 1.5))
+        labels = [c['evidence'].get('variant', c['effect']) for c in tried]
+        vals = [max(c['evidence']['delta_bic'], -50.0) for c in tried]
+        ax.barh(labels, vals, color=['C2' if c['accepted'] else '0.6' for c in tried])
+        ax.axvline(6.0, color='k', lw=0.8, ls=':')
+        ax.set_xscale('symlog', linthresh=10.0)
+        ax.set_xlabel('Delta BIC against the re-fitted nominal (dotted: acceptance 6)')
+        ax.invert_yaxis()
+        fig.tight_layout()
+        path = directory / 'diagnose_candidates.png'
+        atomic_write(path, lambda pth: fig.savefig(pth, dpi=110, format='png'))
+        plt.close(fig)
+        files.append(path)
+    f = doc['fit']
+    lines = [f"# wbv_ros diagnosis: {doc['model']}", '',
+             f"**Verdict: {doc['verdict']['effect']}.** {doc['verdict']['summary']}", '',
+             'Recordings: ' + ', '.join(f'`{r.source}`' for r in recs), '',
+             f"Fit ({f['metric']}): re-fitted nominal {f['before']:.3g}, final "
+             f"{f['after']:.3g}; held out "
+             + ('–' if f['heldout_before'] is None else
+                f"{f['heldout_before']:.3g} -> {f['heldout_after']:.3g}") + '.', '',
+             '| mismatch | band [Hz] | aspect | score |', '|---|---|---|---|']
+    for m in doc['mismatches']:
+        score = '–' if m.get('score') is None else f"{m['score']:.1f}"
+        lines.append(f"| {m['output']} / {m['input']} | {m['band_hz'][0]:.2f}-"
+                     f"{m['band_hz'][1]:.2f} | {m['aspect']} | {score} |")
+    lines += ['', '| candidate | accepted | Delta BIC | p (Holm) | parameters |',
+              '|---|---|---|---|---|']
+    for c in doc['candidates']:
+        ev = c['evidence']
+        par = '; '.join(f"{k} = {_pm(p['value'], p['se'])} {p['unit']}"
+                        for k, p in c['params'].items())
+        if 'delta_bic' not in ev:
+            par = ev.get('reason', ev.get('error', ''))
+        bic = '–' if ev.get('delta_bic') is None else f"{ev['delta_bic']:.1f}"
+        ph = '–' if ev.get('p_holm') is None else f"{ev['p_holm']:.2g}"
+        lines.append(f"| {ev.get('variant', c['effect'])} | {'yes' if c['accepted'] else 'no'}"
+                     f" | {bic} | {ph} | {par} |")
+    lines.append('')
+    lines += [f'![{p.stem}]({p.name})' for p in files]
+    md = '\n'.join(lines) + '\n'
+    files.append(atomic_write(directory / 'report.md', lambda p: p.write_text(md)))
+    body = []
+    for x in lines:
+        if not x:
+            continue
+        if x.startswith('!['):
+            body.append(f'<img src="{html.escape(x[x.index("(") + 1:-1])}" '
+                        'style="max-width:100%">')
+        else:
+            body.append(f'<pre>{html.escape(x)}</pre>')
+    page = ('<!doctype html><meta charset="utf-8"><title>wbv_ros diagnose</title>'
+            + '\n'.join(body) + '\n')
+    files.append(atomic_write(directory / 'index.html', lambda p: p.write_text(page)))
+    return files
+
+
+def _pm(v: float | None, se: float | None) -> str:
+    if v is None:
+        return '–'
+    if se is None:
+        return f'{v:.4g}'
+    return f'{v:.4g} ± {se:.2g}'
+
+
+def register(sub: Any) -> None:
+    """Add the ``diagnose`` subcommand."""
+    p = sub.add_parser('diagnose', help='where a re-fitted model fails and which physics is '
+                       'missing')
+    p.add_argument('bags', nargs='+', metavar='BAG')
+    p.add_argument('--model', required=True,
+                   help='catalog name (wbv-ros model --help) or a model file (.yaml)')
+    p.add_argument('--mass', type=float, help='subject body mass [kg]')
+    p.add_argument('--height', type=float, help='subject stature [m]')
+    p.add_argument('--posture', help='neutral|flexion|lateral_flexion|rotation (seated)')
+    p.add_argument('--levels', help='vibration magnitude per bag [m/s^2 rms], comma-separated '
+                   '(default: vector-sum rms of the platform acceleration)')
+    p.add_argument('--effects', help='candidate effects to try, comma-separated (default all)')
+    p.add_argument('--no-refit', action='store_true',
+                   help="diagnose the model as given (default: re-fit the structure's own "
+                        'parameters first)')
+    p.add_argument('--min-coherence', type=float, default=0.3,
+                   help='leave out bins below this coherence (default 0.3)')
+    p.add_argument('--seed', type=int, default=0, help='seed of the re-fit')
+    p.add_argument('--json', type=Path, help='write wbv_ros.diagnosis/1 JSON here')
+    p.add_argument('--report', type=Path, help='write PNG plots and index.html here')
+    p.add_argument('--quiet', action='store_true', help='print nothing on success')
+    _add_pipeline_options(p)
+    p.set_defaults(func=cmd_diagnose)
