@@ -25,8 +25,8 @@ restarts after a gap) at the steady state of that piece's first sample ``u0``
 (``x = -A^-1 B u0``), so there is no start-up transient. The predicted output then carries
 gravity like a real body IMU does, because a transmissibility is the identity at 0 Hz
 (the body moves with the platform). Where a realization's static gain differs from that
-identity (a guard: the catalog realizations all have H(0) = 1 since the muscle fix), the difference
-``(S - H(0)) u0`` is added to the piece's outputs, so gravity still comes out as +g.
+identity (a guard: every catalog realization has H(0) = 1 since the muscle fix), the
+difference ``(S - H(0)) u0`` is added to the piece's outputs, so gravity still comes out as +g.
 
 Stream handling (each with a counter in :class:`PredictorCounters`)
 --------------------------------------------------------------------
