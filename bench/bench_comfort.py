@@ -9,10 +9,17 @@ Measured per IMU sample (one stamp of all four IMUs, 12 channels):
   channels in live-sized blocks, against ``scipy.signal.sosfilt`` of the same filter over
   the whole record in one batch call;
 * the full meters: 4 :class:`ComfortMeter` (seated preset Wd/Wd/Wk + Wf for MSDV, running
-  r.m.s., MTVV, VDV, peaks; ``metrics()`` once per block) and 4 :class:`LocationMeter`
-  (timestamps, rate measurement, bad-sample checks on top), against one batch ``sosfilt``
-  per filter over all the channels it serves (8 x Wd, 4 x Wk, 4 x Wf) - the bare filtering
-  cost a batch tool pays.
+  r.m.s., MTVV, VDV, peaks; ``metrics()`` per block or at the node's 5 Hz) - the per-meter
+  "before" figure - and 4 :class:`LocationMeter` (timestamps and bad-sample checks on top;
+  rate given), against one batch ``sosfilt`` per filter over all the channels it serves
+  (8 x Wd, 4 x Wk, 4 x Wf) in one call each - the bare filtering cost a batch tool pays;
+* one :class:`ComfortBank` of the 4 locations (one filter call per weighting and block for
+  all channels, vectorized sums), processing every block as it comes (``batch_samples=1``)
+  or collecting 1000 samples first (the default; ``metrics_all()`` processes what waits),
+  against the same peer.
+
+Meters are built outside the timed region (their ~15 ms of filter design and ISO 8041-1
+checks is not a streaming cost); every bank run ends with ``metrics_all()``.
 
 Usage: ``python bench/bench_comfort.py [--seconds 60] [--block 50] [--json out.json]``.
 """
@@ -27,7 +34,7 @@ from typing import Any, Callable
 import numpy as np
 import scipy.signal
 
-from wbv_ros.core.comfort import ComfortMeter
+from wbv_ros.core.comfort import ComfortBank, ComfortMeter
 from wbv_ros.core.seat import LocationMeter, MeterSettings
 from wbv_ros.core.weighting import design_sos, WEIGHTINGS, WeightingFilter
 
@@ -35,12 +42,20 @@ FS = 1000.0
 N_IMU = 4
 
 
-def best_of(fn: Callable[[], Any], repeat: int = 3) -> float:
-    """Shortest wall time of ``repeat`` runs [s]."""
+def best_of(fn: Callable[..., Any], repeat: int = 3,
+            setup: Callable[[], Any] | None = None) -> float:
+    """
+    Shortest wall time of ``repeat`` runs [s].
+
+    With ``setup``, each run times ``fn(setup())`` without the set-up (fresh meters: their
+    construction, ~15 ms of filter design and ISO 8041-1 bandwidth checks, is not part of
+    the streaming cost).
+    """
     times = []
     for _ in range(repeat):
+        arg = setup() if setup is not None else None
         t0 = time.perf_counter()
-        fn()
+        fn() if setup is None else fn(arg)
         times.append(time.perf_counter() - t0)
     return min(times)
 
@@ -62,14 +77,14 @@ def main() -> None:
     for name in WEIGHTINGS:
         sos = design_sos(name, FS)
 
-        def stream() -> None:
-            f = WeightingFilter(name, FS, 3 * N_IMU)
+        def stream(f: WeightingFilter) -> None:
             for k in blocks:
                 f.process(acc[k:k + args.block])
 
         def batch() -> None:
             scipy.signal.sosfilt(sos, acc, axis=0)
-        ts, tb = best_of(stream, args.repeat), best_of(batch, args.repeat)
+        ts = best_of(stream, args.repeat, lambda: WeightingFilter(name, FS, 3 * N_IMU))
+        tb = best_of(batch, args.repeat)
         rows.append({'what': f'{name} x 12 channels', 'ns_per_sample': 1e9 * ts / n,
                      'batch_ns_per_sample': 1e9 * tb / n, 'ratio': ts / tb})
 
@@ -82,45 +97,64 @@ def main() -> None:
         scipy.signal.sosfilt(wk, acc[:, z], axis=0)
         scipy.signal.sosfilt(wf, acc[:, z], axis=0)
 
-    def meters() -> None:
-        ms = [ComfortMeter(FS) for _ in range(N_IMU)]
-        for k in blocks:
-            for i, m in enumerate(ms):
-                m.update(acc[k:k + args.block, 3 * i:3 * i + 3])
-                m.metrics()
-
     every = max(1, int(round(0.2 * FS / args.block)))  # the node's 5 Hz publishing
 
-    def meters_5hz() -> None:
-        ms = [ComfortMeter(FS) for _ in range(N_IMU)]
-        for j, k in enumerate(blocks):
-            for i, m in enumerate(ms):
-                m.update(acc[k:k + args.block, 3 * i:3 * i + 3])
-                if j % every == 0:
-                    m.metrics()
+    def meters(every_blocks: int) -> Callable[[list[ComfortMeter]], None]:
+        def run(ms: list[ComfortMeter]) -> None:
+            for j, k in enumerate(blocks):
+                for i, m in enumerate(ms):
+                    m.update(acc[k:k + args.block, 3 * i:3 * i + 3])
+                    if j % every_blocks == 0:
+                        m.metrics()
+        return run
+
+    def bank(every_blocks: int) -> Callable[[ComfortBank], None]:
+        def run(b: ComfortBank) -> None:
+            for j, k in enumerate(blocks):
+                b.update(acc[k:k + args.block])
+                if every_blocks and j % every_blocks == 0:
+                    b.metrics_all()
+            b.metrics_all()  # the final values (processes what still waits)
+        return run
 
     t_ns = 10 ** 18 + np.round(np.arange(n) * 1e6).astype(np.int64)
 
-    def location_meters() -> None:
-        ms = [LocationMeter(f'imu{i}', MeterSettings()) for i in range(N_IMU)]
+    def location_meters(ms: list[LocationMeter]) -> None:
         for k in blocks:
             for i, m in enumerate(ms):
                 m.push(t_ns[k:k + args.block], acc[k:k + args.block, 3 * i:3 * i + 3])
                 m.metrics()
 
+    def make_meters() -> list[ComfortMeter]:
+        return [ComfortMeter(FS) for _ in range(N_IMU)]
+
+    def make_locations() -> list[LocationMeter]:
+        return [LocationMeter(f'imu{i}', MeterSettings(fs_hz=FS)) for i in range(N_IMU)]
+
+    def make_bank(batch: int) -> Callable[[], ComfortBank]:
+        return lambda: ComfortBank(FS, N_IMU, batch_samples=batch)
+
     tb = best_of(batch_filters, args.repeat)
-    for label, fn in (('4 ComfortMeter (all metrics, metrics() per block)', meters),
-                      ('4 ComfortMeter (metrics() at 5 Hz, as the node)', meters_5hz),
-                      ('4 LocationMeter (stamps + all metrics)', location_meters)):
-        ts = best_of(fn, args.repeat)
+    variants = (
+        ('4 ComfortMeter (metrics() per block)', meters(1), make_meters),
+        ('4 ComfortMeter (metrics() at 5 Hz, as the node)', meters(every), make_meters),
+        ('4 LocationMeter (stamps + metrics() per block)', location_meters, make_locations),
+        ('ComfortBank of 4, batch 1 (metrics_all() per block)', bank(1), make_bank(1)),
+        ('ComfortBank of 4, batch 1 (metrics_all() at 5 Hz)', bank(every), make_bank(1)),
+        ('ComfortBank of 4, batch 1 (update only)', bank(0), make_bank(1)),
+        ('ComfortBank of 4, batch 1000 (metrics_all() 5 Hz)', bank(every), make_bank(1000)),
+        ('ComfortBank of 4, batch 1000 (update only)', bank(0), make_bank(1000)))
+    for label, fn, setup in variants:
+        ts = best_of(fn, args.repeat, setup)
+        tb = min(tb, best_of(batch_filters, args.repeat))  # the peer, best over the run
         rows.append({'what': label, 'ns_per_sample': 1e9 * ts / n,
                      'batch_ns_per_sample': 1e9 * tb / n, 'ratio': ts / tb})
 
     print(f'{N_IMU} IMUs x 3 axes at {FS:g} Hz, {args.seconds:g} s, live blocks of '
           f'{args.block} samples; cost per IMU sample (all {3 * N_IMU} channels)')
-    print(f"{'':<52}{'stream µs':>10}{'batch µs':>10}{'ratio':>8}{'real-time x':>13}")
+    print(f"{'':<54}{'stream µs':>10}{'batch µs':>10}{'ratio':>8}{'real-time x':>13}")
     for r in rows:
-        print(f"{r['what']:<52}{r['ns_per_sample'] / 1e3:>10.2f}"
+        print(f"{r['what']:<54}{r['ns_per_sample'] / 1e3:>10.2f}"
               f"{r['batch_ns_per_sample'] / 1e3:>10.2f}{r['ratio']:>8.1f}"
               f"{1e9 / FS / r['ns_per_sample']:>13.0f}")
     if args.json:

@@ -161,7 +161,10 @@ def child_bare(args: argparse.Namespace) -> int:
     executor.add_node(node)
     print('READY', type(executor).__name__, flush=True)
     try:
-        executor.spin()
+        # Driven like the node (spin_node): spin_once in a loop. EventsExecutor.spin() of
+        # rclpy 7.1.6 delivers nothing here (bench/README.md), spin_once does.
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

@@ -271,12 +271,17 @@ class StreamAligner:
         st.rate_buf.append(np.stack([intervals, ends]) if intervals.size
                            else np.empty((2, 0), np.int64))
         st.rate_n += intervals.size
-        while st.rate_n >= RATE_WINDOW:
-            buf = np.concatenate(st.rate_buf, axis=1)
-            group, rest = buf[:, :RATE_WINDOW], buf[:, RATE_WINDOW:]
-            st.rate_buf = [rest]
-            st.rate_n = rest.shape[1]
-            med = float(np.median(group[0]))
+        if st.rate_n < RATE_WINDOW:
+            return
+        buf = np.concatenate(st.rate_buf, axis=1) if len(st.rate_buf) > 1 else st.rate_buf[0]
+        k = st.rate_n // RATE_WINDOW
+        groups = buf[:, :k * RATE_WINDOW].reshape(2, k, RATE_WINDOW)
+        rest = buf[:, k * RATE_WINDOW:]
+        st.rate_buf = [rest]
+        st.rate_n = rest.shape[1]
+        meds = np.median(groups[0], axis=1)  # every complete group at once (same values)
+        for g in range(k):
+            med = float(meds[g])
             if st.nominal_dt is None:
                 st.nominal_dt = med
             elif abs(med / st.nominal_dt - 1.0) > self.config.rate_tolerance:
@@ -284,7 +289,7 @@ class StreamAligner:
                 st.nominal_dt = med
                 # Restart at the group's last stamp: it arrived in this push, so no grid
                 # sample after it has been emitted yet, whatever the block split was.
-                self._events.append(Event(int(group[1, -1]), 'restart', st.name))
+                self._events.append(Event(int(groups[1, g, -1]), 'restart', st.name))
             c.rate_hz = 1e9 / st.nominal_dt
 
     def _trim_overflow(self, st: _Stream) -> None:
@@ -400,29 +405,40 @@ def _interp(st: _Stream, tk: NDArray[np.int64]) -> tuple[NDArray[np.float64], ND
     n = t.size
     i = np.searchsorted(t, tk, side='right') - 1
     ok = (i >= 0) & (i + 1 < n)
-    ic = np.clip(i, 0, n - 2)
+    ic = np.minimum(np.maximum(i, 0), n - 2)  # np.clip, without its Python overhead
     ok &= piece[ic] == piece[ic + 1]
-    im1 = np.clip(ic - 1, 0, n - 1)
-    ip2 = np.clip(ic + 2, 0, n - 1)
+    im1 = np.minimum(np.maximum(ic - 1, 0), n - 1)
+    ip2 = np.minimum(np.maximum(ic + 2, 0), n - 1)
     cubic = ok & (ic - 1 >= 0) & (ic + 2 < n) & (piece[im1] == piece[ic]) \
         & (piece[ip2] == piece[ic])
+    every = bool(cubic.all())  # the usual case: no masks, no linear values to overwrite
     # Work in seconds relative to t_i: int64 differences are exact.
-    x = (tk - t[ic]).astype(np.float64) * 1e-9
-    x0 = (t[im1] - t[ic]).astype(np.float64) * 1e-9
-    x2 = (t[ic + 1] - t[ic]).astype(np.float64) * 1e-9
-    x3 = (t[ip2] - t[ic]).astype(np.float64) * 1e-9
+    t_i = t[ic]
+    x = (tk - t_i).astype(np.float64) * 1e-9
+    x0 = (t[im1] - t_i).astype(np.float64) * 1e-9
+    x2 = (t[ic + 1] - t_i).astype(np.float64) * 1e-9
+    x3 = (t[ip2] - t_i).astype(np.float64) * 1e-9
     out = np.empty((tk.size, 3))
-    lin_w = x / x2
-    out[:] = v[ic] + (v[ic + 1] - v[ic]) * lin_w[:, None]
-    if np.any(cubic):
+    if not every:
+        lin_w = x / x2
+        out[:] = v[ic] + (v[ic + 1] - v[ic]) * lin_w[:, None]
+    if every or np.any(cubic):
         c = cubic
-        xx, a, b, d = x[c], x0[c], x2[c], x3[c]
+        if every:
+            xx, a, b, d, jm1, j0, jp2 = x, x0, x2, x3, im1, ic, ip2
+        else:
+            xx, a, b, d, jm1, j0, jp2 = x[c], x0[c], x2[c], x3[c], im1[c], ic[c], ip2[c]
         # Nodes a (i-1), 0 (i), b (i+1), d (i+2).
         la = xx * (xx - b) * (xx - d) / (a * (a - b) * (a - d))
         l0 = (xx - a) * (xx - b) * (xx - d) / ((-a) * (-b) * (-d))
         lb = (xx - a) * xx * (xx - d) / ((b - a) * b * (b - d))
         ld = (xx - a) * xx * (xx - b) / ((d - a) * d * (d - b))
-        out[c] = (la[:, None] * v[im1[c]] + l0[:, None] * v[ic[c]] + lb[:, None] * v[ic[c] + 1]
-                  + ld[:, None] * v[ip2[c]])
-    out[~ok] = np.nan
+        vals = (la[:, None] * v[jm1] + l0[:, None] * v[j0] + lb[:, None] * v[j0 + 1]
+                + ld[:, None] * v[jp2])
+        if every:
+            out = vals
+        else:
+            out[c] = vals
+    if not every:
+        out[~ok] = np.nan
     return out, ok

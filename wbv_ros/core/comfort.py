@@ -102,6 +102,13 @@ COMFORT_BANDS: tuple[tuple[float, float, str], ...] = (
 
 _CHUNK = 65536
 
+try:  # the compiled kernel of scipy.signal.sosfilt (private; see _sosfilt_inplace)
+    from scipy.signal._sosfilt import _sosfilt as _SOSFILT_KERNEL
+except ImportError:  # pragma: no cover - other SciPy layouts
+    _SOSFILT_KERNEL = None
+
+_ADD, _MAX, _MIN = np.add.reduce, np.maximum.reduce, np.minimum.reduce
+
 
 @dataclass(frozen=True)
 class LocationPreset:
@@ -387,6 +394,132 @@ def time_to_vdv(vdv_measured: float, measured_s: float, value: float) -> float:
     return math.inf if vdv_measured <= 0.0 else measured_s * (value / vdv_measured) ** 4
 
 
+def _sosfilt_inplace(sos: FloatArray, x: FloatArray, zi: FloatArray) -> None:
+    """
+    Filter the rows of ``x`` in place, carrying ``zi``.
+
+    Parameters
+    ----------
+    sos : ndarray, shape (n_sections, 6)
+        Second-order sections, C-contiguous float64.
+    x : ndarray, shape (n_signals, n)
+        Signals, one per row (C-contiguous rows); overwritten by the output.
+    zi : ndarray, shape (n_signals, n_sections, 2)
+        State, updated in place.
+
+    Notes
+    -----
+    The compiled kernel behind ``scipy.signal.sosfilt`` (same arithmetic, so the same
+    result) without the ~100 µs of argument handling per call that dominates live-sized
+    blocks; the public function is used if the private kernel is not available.
+    """
+    if _SOSFILT_KERNEL is not None:
+        _SOSFILT_KERNEL(sos, x, zi)
+        return
+    out, zf = scipy.signal.sosfilt(sos, x, axis=1, zi=zi.transpose(1, 0, 2))
+    x[...] = out
+    zi[...] = np.transpose(zf, (1, 0, 2))
+
+
+class _MeanSquare:
+    """
+    Running mean square of channel-major squared signals, for :class:`ComfortBank`.
+
+    Linear: the sums over the last ``window`` samples are differences of cumulative sums kept
+    in a buffer of ``window + capacity`` columns; when it is full, the last ``window``
+    cumulative values are moved to the front, re-anchored at zero, so the sums never run over
+    more than ``window + capacity`` samples (bounded rounding) and each sample costs O(1)
+    whatever the block size. Exponential: the first-order section
+    ``alpha / (1 - (1 - alpha) z^-1)`` (ISO 2631-1 Eq. 3).
+
+    Parameters
+    ----------
+    window : int
+        Linear window [samples].
+    alpha : float
+        Exponential smoothing factor [-].
+    method : {'linear', 'exponential'}
+        Averaging.
+    n_channels : int
+        Rows of the input.
+    """
+
+    def __init__(self, window: int, alpha: float, method: RunningMethod,
+                 n_channels: int) -> None:
+        self.window, self.method, self.n_channels = window, method, n_channels
+        self.capacity = max(4 * window, 4096)
+        """Most samples one call may take."""
+        self._sos = np.array([[alpha, 0.0, 0.0, 1.0, alpha - 1.0, 0.0]])
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the history (as if preceded by silence)."""
+        self._buf = np.zeros((self.n_channels, self.window + self.capacity))
+        self._p = self.window
+        self._zi = np.zeros((self.n_channels, 1, 2))
+
+    def slot(self, n: int) -> FloatArray:
+        """
+        Space for the next ``n <= capacity`` squared samples (linear).
+
+        Parameters
+        ----------
+        n : int
+            Samples of the next block.
+
+        Returns
+        -------
+        ndarray, shape (n_channels, n)
+            A view to fill with the squared weighted acceleration [(m/s²)²] before
+            :meth:`linear_extremes`.
+        """
+        w, p = self.window, self._p
+        if p + n > self._buf.shape[1]:
+            keep = self._buf[:, p - w:p]
+            self._buf[:, :w] = keep - keep[:, :1]
+            self._p = p = w
+        return self._buf[:, p:p + n]
+
+    def linear_extremes(self, n: int) -> tuple[FloatArray, FloatArray]:
+        """
+        Advance by the ``n`` samples written to :meth:`slot`.
+
+        Parameters
+        ----------
+        n : int
+            Samples written.
+
+        Returns
+        -------
+        (ndarray, ndarray), shape (n_channels,) each
+            Largest and last mean square over the block [(m/s²)²] (the running r.m.s. is
+            their square root; both maps are monotonic, so the maximum commutes).
+        """
+        w, p = self.window, self._p
+        run = self._buf[:, p - 1:p + n]
+        np.add.accumulate(run, axis=1, out=run)  # cumulative sums from the last one
+        self._p = p + n
+        s = run[:, 1:] - self._buf[:, p - w:p - w + n]
+        return _MAX(s, axis=1) / w, s[:, -1] / w
+
+    def exponential_extremes(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """
+        Advance by a block (exponential).
+
+        Parameters
+        ----------
+        q : ndarray, shape (n_channels, n)
+            Squared weighted acceleration [(m/s²)²], C-contiguous; overwritten.
+
+        Returns
+        -------
+        (ndarray, ndarray), shape (n_channels,) each
+            Largest and last mean square over the block [(m/s²)²].
+        """
+        _sosfilt_inplace(self._sos, q, self._zi)
+        return _MAX(q, axis=1), q[:, -1].copy()
+
+
 class RunningRms:
     """
     Streaming running r.m.s. of weighted signals (ISO 2631-1 Eqs. 2 and 3).
@@ -651,8 +784,16 @@ class ComfortMeter:
                  motion_sickness: bool = True, dc_window_s: float | None = 1.0) -> None:
         self.preset = custom if custom is not None else preset(posture, location)
         self.fs = float(fs)
-        self._filters = [WeightingFilter(name, fs, 1, initial='zero')
-                         for name in self.preset.weightings]
+        # One design (and ISO 8041-1 check, ~5 ms) per distinct weighting; axes that share
+        # it get copies (the state is set by prime(), so copies are independent).
+        made: dict[str, WeightingFilter] = {}
+        self._filters = []
+        for name in self.preset.weightings:
+            if name in made:
+                self._filters.append(copy.copy(made[name]))
+            else:
+                self._filters.append(made.setdefault(
+                    name, WeightingFilter(name, fs, 1, initial='zero')))
         self._wf = WeightingFilter('Wf', fs, 1, initial='zero') if motion_sickness else None
         self._running = RunningRms(fs, tau, running, 3)
         if exposure_duration_s is not None and not exposure_duration_s > 0.0:
@@ -805,6 +946,318 @@ class ComfortMeter:
             vdv_exposure=vdv_for_exposure(float(kv[iv]), t, exposure),
             time_to_vdv_eav_s=time_to_vdv(float(kv[iv]), t, EAV_VDV),
             time_to_vdv_elv_s=time_to_vdv(float(kv[iv]), t, ELV_VDV))
+
+
+class ComfortBank:
+    """
+    Streaming ISO 2631-1 meters of several locations sampled together, vectorized.
+
+    Every location has three axes; all channels sharing a weighting (over all locations) are
+    filtered in one call per block, and the sums behind a_w, VDV, the peak, the running
+    r.m.s. / MTVV and MSDV are updated for all channels at once. Each location's metrics equal
+    those of its own :class:`ComfortMeter` fed the same samples (to rounding), for any split
+    into blocks.
+
+    Parameters
+    ----------
+    fs : float
+        Sample rate of every location [Hz].
+    locations : int or sequence of LocationPreset
+        Number of locations with the preset of ``posture`` / ``location``, or one preset per
+        location (:func:`preset`, :func:`custom_preset`).
+    posture : str
+        'seated', 'standing' or 'recumbent' (:data:`PRESETS`) when ``locations`` is a number.
+    location : str, optional
+        Location within the posture (default :data:`DEFAULT_LOCATION`).
+    running : {'linear', 'exponential'}
+        Running r.m.s. used for the running value and MTVV.
+    tau : float
+        Its time constant [s].
+    exposure_duration_s : float, optional
+        Daily exposure duration for A(8) and the VDV exposure [s]; default the measured
+        duration.
+    motion_sickness : bool
+        Also compute MSDV_z with Wf on each location's z axis.
+    dc_window_s : float or None
+        Length of the start segment whose mean primes the filters [s]; 0 uses the first
+        sample; None starts the filters at rest.
+    batch_samples : int
+        Blocks are collected until this many samples wait (or :meth:`metrics` is called) and
+        then processed at once: the fixed cost of a call (~50 µs) dominates live-sized
+        blocks, and the results do not depend on the split. 1 processes every block as it
+        comes.
+
+    Raises
+    ------
+    ConfigError
+        Invalid settings, or ``fs`` too low for a weighting.
+
+    Notes
+    -----
+    Blocks are (n, 3 L) arrays, columns x, y, z of location 0, then of location 1, ... (an
+    (n, L, 3) array is accepted too).
+    """
+
+    def __init__(self, fs: float, locations: int | Sequence[LocationPreset] = 1,
+                 posture: str = 'seated', location: str | None = None, *,
+                 running: RunningMethod = 'linear', tau: float = 1.0,
+                 exposure_duration_s: float | None = None, motion_sickness: bool = True,
+                 dc_window_s: float | None = 1.0, batch_samples: int = 1000) -> None:
+        if int(batch_samples) != batch_samples or batch_samples < 1:
+            raise ConfigError(f'batch_samples must be a positive integer, got {batch_samples}')
+        self.batch_samples = int(batch_samples)
+        if isinstance(locations, LocationPreset):
+            locations = [locations]
+        if isinstance(locations, (int, np.integer)):
+            if locations < 1:
+                raise ConfigError(f'need at least one location, got {locations}')
+            presets = [preset(posture, location)] * int(locations)
+        else:
+            presets = list(locations)
+            if not presets or not all(isinstance(p, LocationPreset) for p in presets):
+                raise ConfigError('locations must be a count or a sequence of LocationPreset')
+        self.presets: tuple[LocationPreset, ...] = tuple(presets)
+        self.fs = float(fs)
+        self.n_locations = len(presets)
+        if exposure_duration_s is not None and not exposure_duration_s > 0.0:
+            raise ConfigError(f'exposure_duration_s must be > 0, got {exposure_duration_s}')
+        self.exposure_duration_s = exposure_duration_s
+        if dc_window_s is not None and not (math.isfinite(dc_window_s) and dc_window_s >= 0.0):
+            raise ConfigError(f'dc_window_s must be >= 0 or None, got {dc_window_s}')
+        self._n_dc = 0 if dc_window_s is None else max(1, int(round(dc_window_s * self.fs)))
+        self.motion_sickness = bool(motion_sickness)
+        m = 3 * self.n_locations
+        names = [w for p in presets for w in p.weightings]
+        # Rows of the filtered block: the metric channels grouped by weighting, then Wf.
+        groups: list[tuple[str, list[int]]] = []
+        for c, name in enumerate(names):
+            for g_name, cols in groups:
+                if g_name == name:
+                    cols.append(c)
+                    break
+            else:
+                groups.append((name, [c]))
+        if self.motion_sickness:
+            groups.append(('Wf', [3 * i + 2 for i in range(self.n_locations)]))
+        self._groups: list[tuple[int, int, FloatArray, FloatArray]] = []
+        self._bw: dict[str, Bandwidth] = {}
+        perm: list[int] = []
+        for name, cols in groups:
+            filt = WeightingFilter(name, self.fs, len(cols), initial='zero')  # checks fs
+            self._bw[name] = filt.bandwidth
+            sos = np.ascontiguousarray(filt.sos, dtype=np.float64)
+            zi_unit = scipy.signal.sosfilt_zi(sos)  # (n_sections, 2)
+            self._groups.append((len(perm), len(perm) + len(cols), sos, zi_unit))
+            perm.extend(cols)
+        self._perm = np.array(perm, dtype=np.intp)
+        self._m = m
+        row_of = np.empty(m, dtype=np.intp)
+        row_of[self._perm[:m]] = np.arange(m)
+        self._rows = [row_of[3 * i:3 * i + 3] for i in range(self.n_locations)]
+        self._bw_limits = [(min(b.tolerance_limit_hz for b in self.bandwidth(i)),
+                            any(b.reduced for b in self.bandwidth(i)))
+                           for i in range(self.n_locations)]
+        rr = RunningRms(self.fs, tau, running)  # checks tau and the method
+        self.running_method, self.tau = rr.method, rr.tau
+        self._ms = _MeanSquare(rr.window, rr.alpha, rr.method, m)
+        self.reset()
+
+    @property
+    def duration_s(self) -> float:
+        """Duration received so far [s]."""
+        return float(self._n + self._n_pending) / self.fs
+
+    def bandwidth(self, i: int = 0) -> tuple[Bandwidth, ...]:
+        """:class:`~wbv_ros.core.weighting.Bandwidth` of location ``i``'s x, y, z filters."""
+        return tuple(self._bw[w] for w in self.presets[i].weightings)
+
+    def reset(self) -> None:
+        """Start a new measurement of every location."""
+        m = self._m
+        self._ms.reset()
+        self._zi = [np.zeros((b - a, sos.shape[0], 2)) for a, b, sos, _ in self._groups]
+        self._pending: list[FloatArray] = []
+        self._n_pending = 0
+        self._primed = self._n_dc == 0
+        self._n = 0
+        self._sum2 = np.zeros(m)
+        self._sum4 = np.zeros(m)
+        self._peak2 = np.zeros(m)
+        self._mtvv2 = np.zeros(m)
+        self._current2 = np.zeros(m)
+        self._sum2_f = np.zeros(self.n_locations)
+
+    def _prime(self, level: FloatArray) -> None:
+        lv = level[self._perm]
+        for k, (a, b, _, zi_unit) in enumerate(self._groups):
+            self._zi[k] = zi_unit[None, :, :] * lv[a:b, None, None]
+
+    def update(self, block: ArrayLike) -> None:
+        """
+        Add the next block of samples of every location.
+
+        Parameters
+        ----------
+        block : array_like, shape (n, 3 L) or (n, L, 3)
+            x, y, z acceleration of each location, gravity included [m/s²].
+
+        Raises
+        ------
+        DataError
+            Wrong shape or non-finite values (nothing is added).
+        """
+        arr = np.asarray(block, dtype=np.float64)
+        if arr.ndim == 3 and arr.shape[1:] == (self.n_locations, 3):
+            arr = arr.reshape(arr.shape[0], self._m)
+        if arr.ndim != 2 or arr.shape[1] != self._m:
+            raise DataError(f'expected an (n, {self._m}) block, got shape {np.shape(block)}')
+        # A finite sum proves every sample finite; otherwise check them one by one (overflow).
+        if not math.isfinite(_ADD(_ADD(arr, axis=0))) and not np.all(np.isfinite(arr)):
+            raise DataError('non-finite samples in the block')
+        if arr.shape[0] == 0:
+            return
+        self._pending.append(arr)
+        self._n_pending += arr.shape[0]
+        if self._n_pending >= (self.batch_samples if self._primed else self._n_dc):
+            self._flush()
+
+    def _flush(self) -> None:
+        data = self._pending[0] if len(self._pending) == 1 else \
+            np.concatenate(self._pending, axis=0)
+        self._pending, self._n_pending = [], 0
+        if not self._primed:
+            self._prime(np.mean(data[:self._n_dc], axis=0))
+            self._primed = True
+        step = min(_CHUNK, self._ms.capacity)
+        for start in range(0, data.shape[0], step):  # bounded memory for long records
+            self._process_chunk(data[start:start + step])
+
+    def _process_chunk(self, arr: FloatArray) -> None:
+        rows = arr.T.take(self._perm, axis=0)  # (channels, n), C-contiguous
+        for (a, b, sos, _), zi in zip(self._groups, self._zi):
+            _sosfilt_inplace(sos, rows[a:b], zi)
+        n = arr.shape[0]
+        y = rows[:self._m]
+        self._n += n
+        linear = self._ms.method == 'linear'
+        y2 = self._ms.slot(n) if linear else np.empty_like(y)
+        np.multiply(y, y, out=y2)
+        self._sum2 += _ADD(y2, axis=1)
+        self._sum4 += np.einsum('ij,ij->i', y2, y2)
+        np.maximum(self._peak2, _MAX(y2, axis=1), out=self._peak2)
+        top, self._current2 = self._ms.linear_extremes(n) if linear \
+            else self._ms.exponential_extremes(y2)
+        np.maximum(self._mtvv2, top, out=self._mtvv2)
+        if self.motion_sickness:
+            f = rows[self._m:]
+            self._sum2_f += np.einsum('ij,ij->i', f, f)
+
+    def metrics(self, i: int = 0) -> ComfortMetrics:
+        """
+        Return the current value of every metric of location ``i`` (does not change the state).
+
+        Parameters
+        ----------
+        i : int
+            Location index.
+
+        Returns
+        -------
+        ComfortMetrics
+        """
+        return self._snapshots([i])[0]
+
+    def metrics_all(self) -> list[ComfortMetrics]:
+        """
+        Current metrics of every location.
+
+        Returns
+        -------
+        list of ComfortMetrics
+            One per location, in order.
+        """
+        return self._snapshots(range(self.n_locations))
+
+    def _snapshots(self, which: Sequence[int]) -> list[ComfortMetrics]:
+        if self._pending:
+            if not self._primed:  # priming needs the whole DC window: use a copy
+                clone = copy.deepcopy(self)
+                clone._flush()
+                return clone._snapshots(which)
+            self._flush()  # same results for any split into blocks
+        s2, s4 = self._sum2.tolist(), self._sum4.tolist()
+        pk = np.sqrt(self._peak2).tolist()
+        mt = np.sqrt(np.maximum(self._mtvv2, 0.0)).tolist()
+        cur = np.sqrt(np.maximum(self._current2, 0.0)).tolist()
+        out = []
+        for i in which:
+            r = self._rows[i].tolist()
+            out.append(_snapshot(
+                self.presets[i], self.fs, self._n, [s2[j] for j in r], [s4[j] for j in r],
+                [pk[j] for j in r], [mt[j] for j in r], [cur[j] for j in r],
+                float(self._sum2_f[i]) if self.motion_sickness else None,
+                self.running_method, self.tau, self._bw_limits[i], self.exposure_duration_s))
+        return out
+
+
+def _div(num: float, den: float) -> float:
+    return num / den if den > 0.0 else math.nan
+
+
+def _snapshot(p: LocationPreset, fs: float, n: int, sum2: Sequence[float],
+              sum4: Sequence[float], peak: Sequence[float], mtvv_: Sequence[float],
+              current: Sequence[float], sum2_f: float | None, method: str, tau: float,
+              bandwidth: tuple[float, bool], exposure_duration_s: float | None
+              ) -> ComfortMetrics:
+    """
+    Build the metrics of one location from its sums (x, y, z values).
+
+    Same formulas as :meth:`ComfortMeter.metrics`, on Python floats (tens of µs less than
+    small numpy operations); ``bandwidth`` is (lowest tolerance limit [Hz], any reduced).
+    """
+    t = n / fs
+    a_w = tuple(math.sqrt(v / n) for v in sum2) if n else (0.0, 0.0, 0.0)
+    vdv_ = tuple((v / fs) ** 0.25 for v in sum4)
+    pk, mt = tuple(peak), tuple(mtvv_)
+    t4 = t ** 0.25
+    crest = tuple(_div(x, a) for x, a in zip(pk, a_w))
+    mtvv_ratio = tuple(_div(x, a) for x, a in zip(mt, a_w))
+    vdv_ratio = tuple(_div(x, a * t4) for x, a in zip(vdv_, a_w))
+    flags = AdditionalMethodFlags(
+        tuple(v > CREST_FACTOR_LIMIT for v in crest),  # type: ignore[arg-type]
+        tuple(v > MTVV_RATIO_LIMIT for v in mtvv_ratio),  # type: ignore[arg-type]
+        tuple(v > VDV_RATIO_LIMIT for v in vdv_ratio))  # type: ignore[arg-type]
+    ka = [k * a for k, a in zip(p.k_comfort, a_w)]
+    a_v = math.sqrt(ka[0] * ka[0] + ka[1] * ka[1] + ka[2] * ka[2])
+    msdv_ = None
+    if sum2_f is not None and t >= MSDV_MIN_DURATION_S:
+        msdv_ = math.sqrt(sum2_f / fs)
+    return ComfortMetrics(
+        fs=fs, preset=p, duration_s=t, a_w=a_w, vector_sum=a_v,  # type: ignore[arg-type]
+        running_rms=tuple(current), running_method=method,  # type: ignore[arg-type]
+        tau_s=tau, mtvv=mt, vdv=vdv_, peak=pk, crest_factor=crest,  # type: ignore[arg-type]
+        mtvv_ratio=mtvv_ratio, vdv_ratio=vdv_ratio, flags=flags,  # type: ignore[arg-type]
+        label=comfort_label(a_v), labels=comfort_labels(a_v),
+        health=_health(p, a_w, vdv_, t, exposure_duration_s), msdv=msdv_,
+        vomiting_percent=None if msdv_ is None else K_MOTION_SICKNESS * msdv_,
+        bandwidth_hz=bandwidth[0], reduced_bandwidth=bandwidth[1])
+
+
+def _health(p: LocationPreset, a_w: Sequence[float], vdv_: Sequence[float], t: float,
+            exposure_duration_s: float | None) -> HealthExposure | None:
+    if p.k_health is None or t <= 0.0:
+        return None
+    exposure = exposure_duration_s if exposure_duration_s is not None else t
+    ka = [k * a for k, a in zip(p.k_health, a_w)]
+    kv = [k * v for k, v in zip(p.k_health, vdv_)]
+    ia, iv = ka.index(max(ka)), kv.index(max(kv))
+    return HealthExposure(
+        exposure_duration_s=exposure, a8_axis=ia, a8_basis=ka[ia],
+        a8=daily_exposure(ka[ia], exposure),
+        time_to_eav_s=time_to_a8(ka[ia], EAV_A8), time_to_elv_s=time_to_a8(ka[ia], ELV_A8),
+        vdv_axis=iv, vdv_basis=kv[iv], vdv_exposure=vdv_for_exposure(kv[iv], t, exposure),
+        time_to_vdv_eav_s=time_to_vdv(kv[iv], t, EAV_VDV),
+        time_to_vdv_elv_s=time_to_vdv(kv[iv], t, ELV_VDV))
 
 
 def comfort_metrics(acc: ArrayLike, fs: float, **kwargs: object) -> ComfortMetrics:

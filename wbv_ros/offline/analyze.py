@@ -36,8 +36,15 @@ from wbv_ros.offline.bag import bag_topics, default_topics, ImuSeries, IMU_TYPE,
 SCHEMA = 'wbv_ros.analysis/1'
 
 
+FEED_CHUNK_S = 1.0
+"""Stamp time pushed per stream and call by :func:`feed` [s]. The aligned samples do not
+depend on it, but the Welch accumulators sum the segments of one push together, so longer
+chunks (10 s: 10x fewer aligner calls) change the spectra in the last digits (~1e-15
+relative): kept at 1 s so that the JSON stays bit-identical."""
+
+
 def feed(pipeline: TransmissibilityPipeline, streams: Mapping[str, ImuSeries],
-         chunk_s: float = 1.0) -> None:
+         chunk_s: float = FEED_CHUNK_S) -> None:
     """Push whole recordings into ``pipeline`` in stamp order, ``chunk_s`` at a time."""
     starts = [int(s.t_ns.min()) for s in streams.values() if s.t_ns.size]
     ends = [int(s.t_ns.max()) for s in streams.values() if s.t_ns.size]
@@ -66,7 +73,19 @@ def discover_segments(path: Path, overrides: Mapping[str, str], namespace: str =
     Segments come from ``overrides`` (role → topic from ``--topic``) when any body role is
     given there, else from the bag's ``/wbv/body/<segment>/imu`` topics.
     """
-    topics = bag_topics(path)
+    return segments_from_topics(path, bag_topics(path), overrides, namespace)
+
+
+def segments_from_topics(path: Path, topics: Mapping[str, str], overrides: Mapping[str, str],
+                         namespace: str = '/wbv') -> tuple[list[str], dict[str, str]]:
+    """
+    :func:`discover_segments` from a bag's topic → message type (already read).
+
+    Returns
+    -------
+    (list of str, dict)
+        Body segments and role → topic.
+    """
     roles = dict(overrides)
     body = [r for r in roles if r != 'platform']
     if not body:
@@ -81,6 +100,36 @@ def discover_segments(path: Path, overrides: Mapping[str, str], namespace: str =
     full = default_topics(body, namespace)
     full.update(roles)
     return body, full
+
+
+def read_bag(path: Path, overrides: Mapping[str, str], namespace: str = '/wbv'
+             ) -> tuple[list[str], dict[str, ImuSeries]]:
+    """
+    Discover the segments of a bag and read its streams, opening it once.
+
+    Parameters
+    ----------
+    path : Path
+        Bag.
+    overrides : mapping
+        Role → topic from ``--topic``.
+    namespace : str
+        Topic namespace of the default layout.
+
+    Returns
+    -------
+    (list of str, dict)
+        Body segments and role → :class:`~wbv_ros.offline.bag.ImuSeries`.
+    """
+    found: list[list[str]] = []
+
+    def choose(topics: dict[str, str]) -> dict[str, str]:
+        body, full = segments_from_topics(path, topics, overrides, namespace)
+        found.append(body)
+        return full
+
+    streams = read_imu_streams(path, choose)
+    return found[0], streams
 
 
 def auto_fs(streams: Mapping[str, ImuSeries]) -> float:
@@ -276,7 +325,7 @@ class RecordingResult:
 
 
 def analyze_streams(path: str, streams: Mapping[str, ImuSeries],
-                    config: PipelineConfig | None, chunk_s: float = 1.0,
+                    config: PipelineConfig | None, chunk_s: float = FEED_CHUNK_S,
                     settings: MeterSettings | None = None,
                     axes: Mapping[str, Sequence[str]] | None = None) -> RecordingResult:
     """
@@ -322,7 +371,7 @@ def analyze_streams(path: str, streams: Mapping[str, ImuSeries],
 
 
 def analyze_recording(path: Path, topics: Mapping[str, str], config: PipelineConfig | None,
-                      chunk_s: float = 1.0, settings: MeterSettings | None = None
+                      chunk_s: float = FEED_CHUNK_S, settings: MeterSettings | None = None
                       ) -> RecordingResult:
     """Read one bag and run the pipeline and the comfort meters over it."""
     return analyze_streams(str(path), read_imu_streams(path, topics), config, chunk_s,
@@ -358,7 +407,10 @@ def _finite(x: float | None) -> float | None:
 
 
 def _floats(a: np.ndarray) -> list[float | None]:
-    return [_finite(v) for v in np.asarray(a, dtype=float).tolist()]
+    arr = np.asarray(a, dtype=float)
+    if np.all(np.isfinite(arr)):
+        return arr.tolist()  # type: ignore[no-any-return]
+    return [_finite(v) for v in arr.tolist()]
 
 
 def recording_comfort(r: RecordingResult) -> dict[str, Any]:

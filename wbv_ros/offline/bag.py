@@ -13,10 +13,12 @@ deserialized by rosbags.
 from __future__ import annotations
 
 from dataclasses import dataclass
+import gc
+from operator import itemgetter
 from pathlib import Path
 import shutil
 import tempfile
-from typing import Iterable, Mapping, Sequence
+from typing import Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -28,6 +30,9 @@ PLATFORM_TOPIC = '/wbv/platform/imu'
 # Bytes of an Imu after the header's frame_id (aligned): orientation, its covariance, angular
 # velocity and its covariance come before linear_acceleration.
 _ACC_AFTER_HEADER = 32 + 72 + 24 + 72
+
+TopicChooser = Callable[[dict[str, str]], Mapping[str, str]]
+"""Bag topic → message type, to role → topic (see :func:`read_imu_streams`)."""
 
 
 def body_topic(segment: str, namespace: str = '/wbv') -> str:
@@ -103,17 +108,20 @@ def bag_topics(path: Path) -> dict[str, str]:
         reader.close()
 
 
-def read_imu_streams(path: Path, topics: Mapping[str, str]) -> dict[str, ImuSeries]:
+def read_imu_streams(path: Path, topics: Mapping[str, str] | TopicChooser
+                     ) -> dict[str, ImuSeries]:
     """
-    Read the IMU streams of one bag.
+    Read the IMU streams of one bag (opened once).
 
     Parameters
     ----------
     path : Path
         A rosbag2 directory (sqlite3 or mcap), a ``.db3``/``.mcap`` file's directory, or a ROS
         1 ``.bag`` file.
-    topics : mapping
-        Role → topic (several roles may share a topic).
+    topics : mapping or callable
+        Role → topic (several roles may share a topic), or a function that receives the
+        bag's topic → message type and returns that mapping (so that choosing the topics
+        needs no second opening of the bag).
 
     Returns
     -------
@@ -129,6 +137,8 @@ def read_imu_streams(path: Path, topics: Mapping[str, str]) -> dict[str, ImuSeri
     reader = _anyreader([path])
     try:
         by_topic = {c.topic: c for c in reader.connections}
+        if callable(topics):
+            topics = topics({c.topic: c.msgtype for c in reader.connections})
         wanted = sorted(set(topics.values()))
         for role, topic in topics.items():
             if topic not in by_topic:
@@ -140,31 +150,58 @@ def read_imu_streams(path: Path, topics: Mapping[str, str]) -> dict[str, ImuSeri
                 raise BagError(f'{path}: topic {topic} ({role}) is {by_topic[topic].msgtype}, '
                                f'not {IMU_TYPE}')
         conns = [c for c in reader.connections if c.topic in wanted]
-        raws: dict[str, list[bytes]] = {t: [] for t in wanted}
+        # One pass over every wanted connection; the per-message work stays in C (list(),
+        # map, itemgetter): the grouping by topic and the decoding are numpy operations.
+        readers = getattr(reader, 'readers', [])
+        # The cyclic garbage collector would scan the growing list of message tuples again
+        # and again (none of them is garbage): paused while they are collected.
+        collect = gc.isenabled()
+        gc.disable()
         try:
-            for conn, _, raw in reader.messages(connections=conns):
-                raws[conn.topic].append(raw)
+            if len(readers) == 1:  # skip AnyReader's merge of several bags (same order)
+                msgs = list(readers[0].messages(connections=conns))
+            else:
+                msgs = list(reader.messages(connections=conns))
+            datas = list(map(itemgetter(2), msgs))
+            conn_ids = np.fromiter(map(id, map(itemgetter(0), msgs)), dtype=np.int64,
+                                   count=len(msgs))
+            del msgs
         except Exception as err:  # a truncated or corrupt bag fails mid-iteration
             raise BagError(f'{path}: cannot read messages: {type(err).__name__}: {err}') \
                 from err
+        finally:
+            if collect:
+                gc.enable()
+        lengths = np.fromiter(map(len, datas), dtype=np.int64, count=len(datas))
         ros1 = not reader.is2
         series = {}
         for topic in wanted:
-            series[topic] = _decode(raws[topic], ros1, reader, topic)
+            ids = [id(c) for c in conns if c.topic == topic]
+            sel = np.flatnonzero(np.isin(conn_ids, ids)) if len(ids) > 1 else \
+                np.flatnonzero(conn_ids == ids[0])
+            series[topic] = _decode(datas, sel, lengths[sel], ros1, reader)
     finally:
         reader.close()
     return {role: series[topic] for role, topic in topics.items()}
 
 
-def _decode(raws: list[bytes], ros1: bool, reader, topic: str) -> ImuSeries:  # type: ignore
-    n = len(raws)
+def _take(datas: list[bytes], idx: NDArray[np.intp]) -> Sequence[bytes]:
+    """``[datas[i] for i in idx]`` with the loop in C."""
+    if idx.size == 1:
+        return [datas[int(idx[0])]]
+    return itemgetter(*idx.tolist())(datas)  # type: ignore[no-any-return]
+
+
+def _decode(datas: list[bytes], sel: NDArray[np.intp], lengths: NDArray[np.int64],
+            ros1: bool, reader) -> ImuSeries:  # type: ignore[no-untyped-def]
+    """Decode the messages ``datas[sel]`` of lengths ``lengths`` (one topic, bag order)."""
+    n = sel.size
     t_ns = np.empty(n, np.int64)
     acc = np.empty((n, 3))
     frame = ''
-    lengths = np.fromiter((len(r) for r in raws), dtype=np.int64, count=n)
     for length in np.unique(lengths):
         idx = np.flatnonzero(lengths == length)
-        blob = np.frombuffer(b''.join(raws[i] for i in idx), dtype=np.uint8)
+        blob = np.frombuffer(b''.join(_take(datas, sel[idx])), dtype=np.uint8)
         rows = blob.reshape(idx.size, int(length))
         if ros1:
             # seq u32, stamp (u32 sec, u32 nsec), frame_id (u32 len, no NUL), then packed f64.
@@ -185,10 +222,11 @@ def _decode(raws: list[bytes], ros1: bool, reader, topic: str) -> ImuSeries:  # 
             off = 4 + body + _ACC_AFTER_HEADER
             ok = little
         ok &= off + 24 <= length
-        good = idx[ok]
+        every = bool(np.all(ok))
+        good = idx if every else idx[ok]
         if good.size:
-            offs = off[ok]
-            r = rows[ok]
+            offs = off if every else off[ok]
+            r = rows if every else rows[ok]  # no copy of the whole group in the usual case
             if np.all(offs == offs[0]):
                 vals = r[:, offs[0]:offs[0] + 24].copy().view('<f8')
             else:
@@ -200,7 +238,7 @@ def _decode(raws: list[bytes], ros1: bool, reader, topic: str) -> ImuSeries:  # 
                 frame = bytes(r[0, 16:16 + int(slen[ok][0])]).rstrip(b'\0').decode(
                     'utf-8', 'replace')
         for i in idx[~ok]:
-            msg = reader.deserialize(raws[i], IMU_TYPE)
+            msg = reader.deserialize(datas[int(sel[i])], IMU_TYPE)
             t_ns[i] = int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
             a = msg.linear_acceleration
             acc[i] = (a.x, a.y, a.z)

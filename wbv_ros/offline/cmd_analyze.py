@@ -72,7 +72,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     from wbv_ros.core.params import pipeline_config
     from wbv_ros.core.seat import MeterSettings
     from wbv_ros.offline import analyze as A
-    from wbv_ros.offline.bag import parse_topic_overrides, read_imu_streams
+    from wbv_ros.offline.bag import parse_topic_overrides
     from wbv_ros.offline.report import write_json, write_report
     overrides = parse_topic_overrides(args.topic)
     vals = _pipeline_values(args)
@@ -92,8 +92,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
             segments = [s for s in streams if s != 'platform']
             with_body = bool(segments) and 'platform' in streams
         else:
-            segments, topics = A.discover_segments(path, overrides)
-            streams = read_imu_streams(path, topics)
+            segments, streams = A.read_bag(path, overrides)
             axes = {k: ('x', 'y', 'z') for k in streams}
             with_body = True
         cfg = None

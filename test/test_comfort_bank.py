@@ -1,0 +1,250 @@
+# Copyright 2026 wbv_ros contributors
+# SPDX-License-Identifier: Apache-2.0
+"""
+Tests of the vectorized :class:`wbv_ros.core.comfort.ComfortBank`.
+
+Oracle: :class:`RefMeter`, a frozen copy of the previous per-filter ``ComfortMeter``
+(``scipy.signal.sosfilt`` per axis, running r.m.s. by cumulative sums over the tail plus the
+block, ``lfilter`` for the exponential one). The bank and the meter built on it must agree with
+it to 1e-12 relative for any split of the record into blocks.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+import scipy.signal
+
+from wbv_ros.core import comfort as c
+from wbv_ros.core.errors import ConfigError, DataError
+from wbv_ros.core.weighting import WeightingFilter
+
+RTOL = 1e-12
+
+
+class RefMeter:
+    """The previous ComfortMeter's arithmetic (sums only; metrics via the module)."""
+
+    def __init__(self, fs: float, p: c.LocationPreset, running: str = 'linear',
+                 tau: float = 1.0, motion_sickness: bool = True,
+                 dc_window_s: float | None = 1.0) -> None:
+        self.fs, self.p, self.running, self.tau = fs, p, running, tau
+        self.filters = [WeightingFilter(w, fs, 1, initial='zero') for w in p.weightings]
+        self.wf = WeightingFilter('Wf', fs, 1, initial='zero') if motion_sickness else None
+        self.window = max(1, int(round(tau * fs)))
+        self.alpha = -math.expm1(-1.0 / (tau * fs))
+        self.tail = np.zeros((self.window, 3))
+        self.state = np.zeros((1, 3))
+        self.n_dc = 0 if dc_window_s is None else max(1, int(round(dc_window_s * fs)))
+        self.pending: list[np.ndarray] = []
+        self.primed = self.n_dc == 0
+        if self.primed:
+            self.prime(np.zeros(3))
+        self.n = 0
+        self.sum2, self.sum4, self.peak = np.zeros(3), np.zeros(3), np.zeros(3)
+        self.mtvv, self.current, self.sum2_f = np.zeros(3), np.zeros(3), 0.0
+
+    def prime(self, level: np.ndarray) -> None:
+        for i, f in enumerate(self.filters):
+            f.prime(level[i:i + 1])
+        if self.wf is not None:
+            self.wf.prime(level[2:3])
+
+    def update(self, arr: np.ndarray) -> None:
+        if not self.primed:
+            self.pending.append(arr)
+            if sum(b.shape[0] for b in self.pending) < self.n_dc:
+                return
+            data = np.concatenate(self.pending)
+            self.pending = []
+            self.prime(np.mean(data[:self.n_dc], axis=0))
+            self.primed = True
+            arr = data
+        y = np.column_stack([f.process(arr[:, i]) for i, f in enumerate(self.filters)])
+        self.n += y.shape[0]
+        y2 = y * y
+        self.sum2 += np.sum(y2, axis=0)
+        self.sum4 += np.sum(y2 * y2, axis=0)
+        self.peak = np.maximum(self.peak, np.max(np.abs(y), axis=0))
+        if self.running == 'exponential':
+            ms, self.state = scipy.signal.lfilter([self.alpha], [1.0, self.alpha - 1.0], y2,
+                                                  axis=0, zi=self.state)
+        else:
+            ext = np.concatenate([self.tail, y2], axis=0)
+            cs = np.cumsum(ext, axis=0)
+            ms = (cs[self.window:] - cs[:-self.window]) / self.window
+            self.tail = ext[-self.window:]
+        run = np.sqrt(np.maximum(ms, 0.0))
+        self.mtvv = np.maximum(self.mtvv, np.max(run, axis=0))
+        self.current = run[-1]
+        if self.wf is not None:
+            self.sum2_f += float(np.sum(self.wf.process(arr[:, 2]) ** 2))
+
+    def values(self) -> dict[str, np.ndarray]:
+        return {'a_w': np.sqrt(self.sum2 / self.n), 'vdv': (self.sum4 / self.fs) ** 0.25,
+                'peak': self.peak, 'mtvv': self.mtvv, 'running_rms': self.current,
+                'msdv': np.array([math.sqrt(self.sum2_f / self.fs) if self.wf else math.nan])}
+
+
+def _values(m: c.ComfortMetrics) -> dict[str, np.ndarray]:
+    return {'a_w': np.array(m.a_w), 'vdv': np.array(m.vdv), 'peak': np.array(m.peak),
+            'mtvv': np.array(m.mtvv), 'running_rms': np.array(m.running_rms),
+            'msdv': np.array([m.msdv if m.msdv is not None else math.nan])}
+
+
+def _check(got: dict[str, np.ndarray], want: dict[str, np.ndarray]) -> None:
+    for k, v in want.items():
+        np.testing.assert_allclose(got[k], v, rtol=RTOL, atol=0.0, equal_nan=True,
+                                   err_msg=k)
+
+
+def _splits(rng: np.random.Generator, n: int, small: bool) -> list[int]:
+    edges, k = [0], 0
+    while k < n:
+        k = min(n, k + int(rng.integers(1, 80 if small else 3000)))
+        edges.append(k)
+    return edges
+
+
+def _record(rng: np.random.Generator, n: int, locations: int) -> np.ndarray:
+    acc = 0.7 * rng.standard_normal((n, 3 * locations))
+    acc += np.tile([0.1, -0.2, 9.81], locations)
+    burst = slice(n // 3, n // 3 + 200)  # a shock, so MTVV and the peak are not trivial
+    acc[burst] += 5.0 * rng.standard_normal((200, 3 * locations))
+    return acc
+
+
+PRESETS = [c.preset('seated'), c.preset('seated', 'backrest'), c.preset('standing'),
+           c.preset('recumbent', 'head'), c.custom_preset(('Wb', 'We', 'Wm'))]
+
+
+@pytest.mark.parametrize('running', ['linear', 'exponential'])
+@pytest.mark.parametrize('tau', [0.125, 1.0])
+@pytest.mark.parametrize('dc', [1.0, 0.0, None])
+def test_bank_equals_reference_for_any_split(running: str, tau: float,
+                                             dc: float | None) -> None:
+    fs = 400.0
+    rng = np.random.default_rng(int(tau * 8) + (dc is None) + 2 * (running == 'linear'))
+    n = 101 * 400 + 17  # longer than MSDV_MIN_DURATION_S
+    acc = _record(rng, n, 1)
+    for p, small, batch in ((PRESETS[0], True, 1), (PRESETS[0], True, 1000),
+                            (PRESETS[1], False, 1), (PRESETS[2], False, 1000)):
+        # The reference's running r.m.s. sums run over the window plus its block, so it is
+        # fed the same blocks (in one block its own rounding would reach 1e-12).
+        ref = RefMeter(fs, p, running, tau, dc_window_s=dc)
+        bank = c.ComfortBank(fs, [p], running=running, tau=tau,  # type: ignore[arg-type]
+                             dc_window_s=dc, batch_samples=batch)
+        edges = _splits(rng, n, small)
+        for a, b in zip(edges[:-1], edges[1:]):
+            bank.update(acc[a:b])
+            ref.update(acc[a:b])
+            if b == edges[len(edges) // 2]:
+                bank.metrics(0)  # processes what waits; must not change the results
+        m = bank.metrics(0)
+        _check(_values(m), ref.values())
+        assert m.duration_s == n / fs
+
+
+@pytest.mark.parametrize('running', ['linear', 'exponential'])
+def test_bank_equals_one_meter_per_location(running: str) -> None:
+    fs, n = 400.0, 41_000
+    rng = np.random.default_rng(7)
+    acc = _record(rng, n, len(PRESETS))
+    bank = c.ComfortBank(fs, PRESETS, running=running)  # type: ignore[arg-type]
+    for a, b in zip(*(lambda e: (e[:-1], e[1:]))(_splits(rng, n, True))):
+        bank.update(acc[a:b])
+    got = bank.metrics_all()
+    for i, p in enumerate(PRESETS):
+        ref = RefMeter(fs, p, running)
+        ref.update(acc[:, 3 * i:3 * i + 3])
+        _check(_values(got[i]), ref.values())
+        meter = c.ComfortMeter(fs, custom=p, running=running)  # type: ignore[arg-type]
+        meter.update(acc[:, 3 * i:3 * i + 3])
+        want = meter.metrics()
+        assert got[i].preset == p
+        assert got[i].label == want.label
+        assert (got[i].health is None) == (want.health is None)
+        if want.health is not None:
+            np.testing.assert_allclose(dataclasses.astuple(got[i].health),
+                                       dataclasses.astuple(want.health), rtol=RTOL)
+        assert got[i].bandwidth_hz == want.bandwidth_hz
+        assert got[i].flags == want.flags
+
+
+def test_long_record_and_whole_chunks() -> None:
+    """Records over the 65536-sample chunk, and a long window (tau 8 s)."""
+    fs, n = 1000.0, 140_000
+    rng = np.random.default_rng(3)
+    acc = _record(rng, n, 2)
+    bank = c.ComfortBank(fs, 2, tau=8.0)
+    bank.update(acc[:70_001])
+    bank.update(acc[70_001:])
+    for i in range(2):
+        ref = RefMeter(fs, c.preset('seated'), 'linear', 8.0)
+        ref.update(acc[:, 3 * i:3 * i + 3])
+        _check(_values(bank.metrics(i)), ref.values())
+
+
+def test_running_rms_equals_reference_everywhere() -> None:
+    fs = 200.0
+    rng = np.random.default_rng(5)
+    y = rng.standard_normal((5000, 2)) * np.linspace(0.2, 3.0, 5000)[:, None]
+    for method in ('linear', 'exponential'):
+        rr = c.RunningRms(fs, 0.5, method, 2)  # type: ignore[arg-type]
+        got = np.concatenate([rr.process(y[a:b]) for a, b in
+                              ((0, 1), (1, 40), (40, 4000), (4000, 5000))])
+        ref = RefMeter(fs, c.preset('seated'), method, 0.5)
+        window, alpha = ref.window, ref.alpha
+        q = y * y
+        if method == 'linear':
+            cs = np.cumsum(np.concatenate([np.zeros((window, 2)), q]), axis=0)
+            want = np.sqrt((cs[window:] - cs[:-window]) / window)
+        else:
+            want = np.sqrt(scipy.signal.lfilter([alpha], [1.0, alpha - 1.0], q, axis=0))
+        np.testing.assert_allclose(got, want, rtol=1e-11, atol=1e-15)
+
+
+def test_public_sosfilt_fallback(monkeypatch: pytest.MonkeyPatch) -> None:
+    fs, n = 500.0, 3000
+    acc = _record(np.random.default_rng(11), n, 2)
+    fast = c.ComfortBank(fs, 2, running='exponential')
+    fast.update(acc)
+    monkeypatch.setattr(c, '_SOSFILT_KERNEL', None)
+    slow = c.ComfortBank(fs, 2, running='exponential')
+    for k in range(0, n, 64):
+        slow.update(acc[k:k + 64])
+    for i in range(2):
+        _check(_values(slow.metrics(i)), _values(fast.metrics(i)))
+
+
+def test_bank_shapes_pending_and_reset() -> None:
+    fs = 500.0
+    bank = c.ComfortBank(fs, 2, motion_sickness=False)
+    acc = _record(np.random.default_rng(2), 1500, 2)
+    with pytest.raises(DataError, match=r'\(n, 6\)'):
+        bank.update(acc[:, :3])
+    bad = acc[:10].copy()
+    bad[3, 4] = math.nan
+    with pytest.raises(DataError, match='non-finite'):
+        bank.update(bad)
+    bank.update(acc[:100].reshape(100, 2, 3))  # (n, L, 3) accepted; still in the DC window
+    assert bank.duration_s == pytest.approx(0.2)
+    early = bank.metrics(1)  # primes a copy only
+    assert early.duration_s == pytest.approx(0.2) and early.msdv is None
+    assert bank.duration_s == pytest.approx(0.2)
+    bank.update(acc[100:])
+    whole = c.ComfortBank(fs, 2, motion_sickness=False)
+    whole.update(acc)
+    _check(_values(bank.metrics(1)), _values(whole.metrics(1)))
+    bank.reset()
+    assert bank.duration_s == 0.0
+    bank.update(acc)
+    _check(_values(bank.metrics(0)), _values(whole.metrics(0)))
+    assert len(bank.bandwidth(1)) == 3
+    with pytest.raises(ConfigError):
+        c.ComfortBank(fs, 0)
+    with pytest.raises(ConfigError, match='Wk'):
+        c.ComfortBank(50.0, 2)
