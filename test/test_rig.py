@@ -95,3 +95,18 @@ def test_rig_config_validation():
         RigConfig(segments=('knee',))
     with pytest.raises(ConfigError, match='twice the band'):
         RigConfig(band_hz=(0.5, 120.0))
+
+
+def test_vectorized_summary_equals_find_peaks_and_band_mean(long_run):
+    from wbv_ros.core.pipeline import summarize
+    from wbv_ros.core.spectral import band_mean, find_peaks
+    _, _, pl = long_run
+    tr = pl.estimate()
+    for s in summarize(tr, (0.5, 20.0), all_peaks=False):
+        j, i = tr.output_labels.index(s.output), tr.input_labels.index(s.input)
+        ref = find_peaks(tr.f, np.abs(tr.h1[:, j, i]), (0.5, 20.0))
+        assert s.peak_frequency_hz == pytest.approx(ref[0].frequency_hz, rel=1e-12)
+        assert s.peak_magnitude == pytest.approx(ref[0].magnitude, rel=1e-12)
+        assert s.mean_coherence == pytest.approx(
+            band_mean(tr.f, tr.coherence[:, j, i], (0.5, 20.0)), rel=1e-12)
+        assert s.peaks == ()

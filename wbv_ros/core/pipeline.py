@@ -19,7 +19,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from wbv_ros.core.align import AlignConfig, AlignedBlock, Event, StreamAligner
 from wbv_ros.core.errors import ConfigError
-from wbv_ros.core.spectral import (Averaging, band_mean, CrossSpectra, CrossSpectralAccumulator,
+from wbv_ros.core.spectral import (Averaging, CrossSpectra, CrossSpectralAccumulator,
                                    find_peaks,
                                    parse_averaging, Peak, transmissibility, Transmissibility,
                                    WelchConfig)
@@ -258,10 +258,11 @@ class TransmissibilityPipeline:
         cs = self._acc.estimate()
         return transmissibility(cs, self.config.input_labels, self.config.output_labels)
 
-    def summaries(self, tr: Transmissibility | None = None) -> list[ChannelSummary]:
+    def summaries(self, tr: Transmissibility | None = None,
+                  all_peaks: bool = True) -> list[ChannelSummary]:
         """Peak frequency, peak |H1| and mean coherence in band for every channel."""
         tr = self.estimate() if tr is None else tr
-        return summarize(tr, self.config.band_hz)
+        return summarize(tr, self.config.band_hz, all_peaks)
 
     def health(self) -> dict[str, Any]:
         """Counters per stream plus pipeline totals."""
@@ -275,23 +276,50 @@ class TransmissibilityPipeline:
         }
 
 
-def summarize(tr: Transmissibility, band_hz: Sequence[float]) -> list[ChannelSummary]:
-    """Per-channel summary of a transmissibility estimate (outputs outer, inputs inner)."""
+def summarize(tr: Transmissibility, band_hz: Sequence[float],
+              all_peaks: bool = True) -> list[ChannelSummary]:
+    """
+    Per-channel summary of a transmissibility estimate (outputs outer, inputs inner).
+
+    The peak of a channel is its largest local maximum of |H1| in ``band_hz``, refined by a
+    parabola through the bin and its neighbours (as :func:`find_peaks`); it is found for all
+    channels at once. ``all_peaks`` also lists every prominent peak per channel (offline
+    reports); the live node leaves it out, because it costs more than the estimate itself.
+    """
     band = (float(band_hz[0]), float(band_hz[1]))
+    f = tr.f
+    nf, q, p = tr.h1.shape
+    mag = np.abs(tr.h1).reshape(nf, q * p)
+    sel = (f >= band[0]) & (f <= band[1])
+    inner = np.zeros(nf, dtype=bool)
+    inner[1:-1] = sel[1:-1] & sel[:-2] & sel[2:]
+    with np.errstate(invalid='ignore'):
+        local = np.zeros_like(mag, dtype=bool)
+        local[1:-1] = (mag[1:-1] > mag[:-2]) & (mag[1:-1] >= mag[2:])
+        local &= inner[:, None] & np.isfinite(mag)
+        y0, y1, y2 = np.roll(mag, 1, axis=0), mag, np.roll(mag, -1, axis=0)
+        den = y0 - 2 * y1 + y2
+        d = np.where(den < 0, 0.5 * (y0 - y2) / np.where(den < 0, den, -1.0), 0.0)
+        d = np.clip(d, -1.0, 1.0)
+        top = y1 - 0.25 * (y0 - y2) * d
+    df = f[1] - f[0] if f.size > 1 else 0.0
+    score = np.where(local, top, -np.inf)
+    k = np.argmax(score, axis=0)
+    has = np.isfinite(score[k, np.arange(q * p)])
+    coh = tr.coherence.reshape(nf, q * p)
+    mean_coh = np.nanmean(np.where(sel[:, None], coh, np.nan), axis=0) if np.any(sel) \
+        else np.full(q * p, math.nan)
     out = []
-    for j, o in enumerate(tr.output_labels):
-        for i, inp in enumerate(tr.input_labels):
-            mag = np.abs(tr.h1[:, j, i])
-            peaks = find_peaks(tr.f, mag, band)
-            if peaks:
-                pf, pm = peaks[0].frequency_hz, peaks[0].magnitude
-            else:
-                sel = (tr.f >= band[0]) & (tr.f <= band[1]) & np.isfinite(mag)
-                k = int(np.argmax(np.where(sel, mag, -np.inf))) if np.any(sel) else 0
-                pf, pm = float(tr.f[k]), float(mag[k]) if np.any(sel) else math.nan
-            out.append(ChannelSummary(o, inp, pf, pm,
-                                      band_mean(tr.f, tr.coherence[:, j, i], band),
-                                      tuple(peaks)))
+    for c, (o, inp) in enumerate(tr.channel_labels()):
+        if has[c]:
+            pf, pm = float(f[k[c]] + d[k[c], c] * df), float(top[k[c], c])
+        else:
+            inband = sel & np.isfinite(mag[:, c])
+            kk = int(np.argmax(np.where(inband, mag[:, c], -np.inf))) if np.any(inband) else 0
+            pf = float(f[kk])
+            pm = float(mag[kk, c]) if np.any(inband) else math.nan
+        peaks = tuple(find_peaks(f, mag[:, c], band)) if all_peaks else ()
+        out.append(ChannelSummary(o, inp, pf, pm, float(mean_coh[c]), peaks))
     return out
 
 

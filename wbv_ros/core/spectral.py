@@ -504,11 +504,20 @@ def transmissibility(cs: CrossSpectra, input_labels: Sequence[str] = (),
 
 
 def _solve_or_nan(a: ComplexArray, b: ComplexArray) -> ComplexArray:
+    """
+    Solve ``a x = b`` for a stack of Hermitian PSD matrices; NaN where ``a`` is singular.
+
+    Singularity is judged by the Hadamard ratio ``det(a) / Π diag(a)`` (1 for uncorrelated
+    inputs, 0 for fully coherent ones) from a batched determinant: numpy's batched ``cond``
+    (an SVD per bin) cost more than the whole Welch update.
+    """
     out = np.full(b.shape, np.nan + 0j)
     finite = np.all(np.isfinite(a), axis=(1, 2))
-    cond = np.full(a.shape[0], np.inf)
-    cond[finite] = np.linalg.cond(a[finite])
-    ok = cond < 1e12
+    diag = np.real(np.einsum('kii->ki', a))
+    with np.errstate(divide='ignore', invalid='ignore'):
+        ratio = np.real(np.linalg.det(np.where(finite[:, None, None], a, 0.0))) \
+            / np.prod(diag, axis=1)
+    ok = finite & np.all(diag > 0, axis=1) & (ratio > 1e-12)
     if np.any(ok):
         out[ok] = np.linalg.solve(a[ok], b[ok])
     return out

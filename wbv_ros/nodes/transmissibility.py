@@ -162,7 +162,7 @@ class TransmissibilityNode(Node):
         for key, msg in transmissibility_msgs(tr).items():
             self._pubs[key].publish(msg)
         t_last = max(self._latest.values())
-        self._summary_pub.publish(summary_msg(self.pipeline.summaries(tr),
+        self._summary_pub.publish(summary_msg(self.pipeline.summaries(tr, all_peaks=False),
                                               self.pipeline.n_averages, t_last,
                                               self.get_fully_qualified_name()))
         self._published_segments = seg
