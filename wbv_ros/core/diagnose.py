@@ -524,6 +524,8 @@ def _fit(structure: _Structure, recs: Sequence[_Rec], passive: Sequence[str],
          start: Mapping[str, float], template: BiodynamicModel,
          max_nfev: int = 200) -> _Fit:
     obj = _Objective(structure, recs, passive, template)
+    # scipy's lsmr trust-region step needs a 2-D subspace: one parameter takes the exact one
+    tr_solver = 'lsmr' if len(obj.names) > 1 else 'exact'
     best = None
     starts = structure.starts or [{}]
     for extra_start in starts:
@@ -533,7 +535,7 @@ def _fit(structure: _Structure, recs: Sequence[_Rec], passive: Sequence[str],
         u0 = obj.to_u(vals)
         try:
             sol = scipy.optimize.least_squares(
-                obj, u0, jac=obj.jac, bounds=(obj.lo, obj.hi), method='trf', tr_solver='lsmr',
+                obj, u0, jac=obj.jac, bounds=(obj.lo, obj.hi), method='trf', tr_solver=tr_solver,
                 x_scale=1.0, ftol=1e-5, xtol=1e-6,
                 max_nfev=max_nfev if len(starts) == 1 else max(20, max_nfev // 4))
         except (ValueError, np.linalg.LinAlgError):
@@ -546,7 +548,7 @@ def _fit(structure: _Structure, recs: Sequence[_Rec], passive: Sequence[str],
     if len(starts) > 1:
         sol = scipy.optimize.least_squares(
             obj, sol.x, jac=obj.jac, bounds=(obj.lo, obj.hi), method='trf', x_scale=1.0,
-            tr_solver='lsmr', ftol=1e-5, xtol=1e-6, max_nfev=max_nfev)
+            tr_solver=tr_solver, ftol=1e-5, xtol=1e-6, max_nfev=max_nfev)
     r = sol.fun
     chi2 = float(r @ r)
     jm = np.asarray(sol.jac, float)
@@ -1050,6 +1052,12 @@ def diagnose(model: str | BiodynamicModel, records: FrfData | Sequence[FrfData],
     structs, skipped = _candidates(fam, passive, pairs, lv)
     if effects is not None:
         structs = [s for s in structs if s.effect in effects]
+    # the same candidates on the nominal values of the parameters the re-fit does not free:
+    # a poor base fit has pushed them to absorb part of the effect
+    nominal_structs: dict[str, _Structure] = {}
+    if refit and base.chi2_red > 2.0 and nominal_start:
+        nominal_structs = {s.label: s for s in _candidates(
+            _Family(nominal_template), passive, pairs, lv)[0]}
     n_eff = base.n / kappa
     cands: list[dict[str, Any]] = []
     fits: dict[str, _Fit] = {}
@@ -1061,6 +1069,11 @@ def diagnose(model: str | BiodynamicModel, records: FrfData | Sequence[FrfData],
                 alt = _fit(st, recs, passive, nominal_start, template)
                 if alt.chi2 < fc.chi2:
                     fc = alt
+                if st.label in nominal_structs:
+                    alt = _fit(nominal_structs[st.label], recs, passive, nominal_start,
+                               nominal_template)
+                    if alt.chi2 < fc.chi2:
+                        fc = alt
         except FitError as err:
             cands.append({'effect': st.effect, 'accepted': False, 'params': {},
                           'evidence': {'variant': st.label, 'error': str(err)}})

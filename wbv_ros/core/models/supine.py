@@ -6,11 +6,12 @@ Supine three-segment models of the thesis: planar 6-DOF (Sec. 4.3) and 3D 18-DOF
 Segments head+neck, torso+arms, pelvis+legs (Table 12), body axis x from head to feet, z up.
 Coordinates are displacements relative to the platform; contact springs/dampers act between
 each segment centre and the platform (rigid support) or through the litter (series springs,
-lumped as k_eq = mu^k k, c_eq = mu^c c, Eq. 4.26/5.32). Joint elements act on the gap between
-the two joint points of adjacent segments and on their relative rotation. K and C are
-assembled from these joint Jacobians (the printed Eqs. 4.18/4.19 and Appendix C carry typos:
-research/thesis_check.md sections 4 and 6). The pre-load terms of Appendix C are not used
-(physical linearisation with coincident joint points).
+lumped as k_eq = mu^k k, c_eq = mu^c c, Eq. 4.26/5.32; the planar model also offers the
+litter as a board mass in series, option ``litter_form: series``). Joint elements act on
+the gap between the two joint points of adjacent segments and on their relative rotation.
+K and C are assembled from these joint Jacobians (the printed Eqs. 4.18/4.19 and Appendix C
+carry typos: research/thesis_check.md sections 4 and 6). The pre-load terms of Appendix C are
+not used (physical linearisation with coincident joint points).
 """
 
 from __future__ import annotations
@@ -56,6 +57,11 @@ TABLE18 = {
     3: ((0.531199, 0.94016), (1.0, 0.52112), (0.61578, 0.14479)),
 }
 
+#: Litter board mass [kg] of the series litter form. The thesis gives no board mass; assumed:
+#: a rigid stretcher / spine board of the kind used in its litter experiments (6-10 kg).
+LITTER_BOARD_KG = 8.0
+
+_SRC_BOARD = 'assumption: rigid stretcher board 6-10 kg (no value in Wang 2012)'
 _SRC13 = 'Wang 2012 Table 13'
 _SRC14 = 'Wang 2012 Table 14'
 _SRC17 = 'Wang 2012 Table 17'
@@ -104,7 +110,11 @@ def build_planar(name: str, family: str, subject: dict[str, Any], ps: ParamSet,
     Coordinates [z1, z2, z3, theta1, theta2, theta3] relative to the platform. Options:
     ``lb1x_reading`` ('stature' default), ``litter_mu`` 'table14' (mu from Table 14, i.e.
     Table 15 with its rows swapped; default) or 'table15_printed', ``delay_s``,
-    ``pade_order``.
+    ``pade_order``. On the litter, ``litter_form`` 'lumped' (default: the thesis'
+    mu-softened contacts, Eq. 4.26) or 'series': the contacts act between each segment and a
+    litter board mass ``mb_kg`` (coordinate ``board.z`` relative to the platform, vertical
+    translation only) that rides on the Table 14 springs and dampers in parallel, a real
+    extra degree of freedom (``litter_mu`` is then not used).
     """
     _check_posture(subject)
     delay = ps.option('delay_s', 0.0, kind=float)
@@ -121,7 +131,24 @@ def build_planar(name: str, family: str, subject: dict[str, Any], ps: ParamSet,
     mu_c = [1.0, 1.0, 1.0]
     notes = [f"rigid-support K, C assembled from joint Jacobians; "
              f"lb1x_reading={ps.options['lb1x_reading']}"]
-    if litter:
+    form = ps.option('litter_form', 'lumped', choices=('lumped', 'series')) if litter \
+        else 'lumped'
+    if form == 'lumped' and 'litter_form' not in ps.overrides:
+        ps.options.pop('litter_form', None)     # the default form: model files stay as they were
+    if litter and form == 'series':
+        kb_sum, cb_sum = 0.0, 0.0
+        for i in range(3):
+            kb_sum += ps.value(f'kb{i + 1}', TABLE14[f'kb{i + 1}'], 'N/m', _SRC14,
+                               'litter spring', positive=True)
+            cb_sum += ps.value(f'cb{i + 1}', TABLE14[f'cb{i + 1}'], 'N s/m', _SRC14,
+                               'litter damper', positive=True)
+        m_board = ps.value('mb_kg', LITTER_BOARD_KG, 'kg', _SRC_BOARD, 'litter board mass',
+                           positive=True)
+        notes.append('litter in series: contacts k_i, c_i act between each segment and a '
+                     'board mass (vertical translation), the board rides on the Table 14 '
+                     f'springs/dampers in parallel (sum k_b = {kb_sum:.4g} N/m, sum c_b = '
+                     f'{cb_sum:.4g} N s/m); board mass {m_board:.3g} kg')
+    elif litter:
         mode = ps.option('litter_mu', 'table14', choices=('table14', 'table15_printed'))
         if mode == 'table14':
             for i in range(3):
@@ -143,13 +170,21 @@ def build_planar(name: str, family: str, subject: dict[str, Any], ps: ParamSet,
                                    positive=True)
             notes.append('litter mu from Table 15 as printed (rows swapped against Table 14: '
                          'does not reproduce the experiment)')
+    series = litter and form == 'series'
     dofs = ('head.z', 'torso.z', 'pelvis.z', 'head.pitch', 'torso.pitch', 'pelvis.pitch')
+    if series:
+        dofs = dofs + ('board.z',)
+    ndof = len(dofs)
     asm = Assembly(dofs, ('platform.z',))
-    e = [unit(6, i) for i in range(6)]
+    e = [unit(ndof, i) for i in range(ndof)]
     for i in range(3):
         asm.add_body(geo[f'm{i + 1}'], e[i], [[1.0]])
         asm.add_inertia(geo[f'I{i + 1}'] * np.outer(e[3 + i], e[3 + i]))
-        asm.add_element(e[i], mu_k[i] * par[f'k{i + 1}'], mu_c[i] * par[f'c{i + 1}'])
+        gap = e[i] - e[6] if series else e[i]
+        asm.add_element(gap, mu_k[i] * par[f'k{i + 1}'], mu_c[i] * par[f'c{i + 1}'])
+    if series:
+        asm.add_body(m_board, e[6], [[1.0]])
+        asm.add_element(e[6], kb_sum, cb_sum)
     g1 = e[1] - e[0] + geo['la2x'] * e[4] - geo['lb1x'] * e[3]
     g2 = e[2] - e[1] + geo['la3x'] * e[5] - geo['lb2x'] * e[4]
     asm.add_element(g1, par['kt1'], par['ct1'])
