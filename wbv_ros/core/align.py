@@ -113,6 +113,81 @@ class StreamCounters:
 
 
 @dataclass(frozen=True)
+class Screened:
+    """
+    The samples of one push that survive the per-sample checks, and what was dropped.
+
+    Attributes
+    ----------
+    t, v : ndarray
+        Kept stamps [ns] and accelerations (n, 3) [m/s²].
+    last_t : int or None
+        Newest stamp seen so far, kept or not (ordering is judged against it).
+    received, non_finite, saturated, duplicates, out_of_order : int
+        Counts of this push.
+    """
+
+    t: NDArray[np.int64]
+    v: NDArray[np.float64]
+    last_t: int | None
+    received: int
+    non_finite: int
+    saturated: int
+    duplicates: int
+    out_of_order: int
+
+    def count(self, counters: object) -> None:
+        """Add these counts to any counters object that has the same attribute names."""
+        for name in ('received', 'non_finite', 'saturated', 'duplicates', 'out_of_order'):
+            if hasattr(counters, name):
+                setattr(counters, name, getattr(counters, name) + getattr(self, name))
+        counters.accepted += int(self.t.size)  # type: ignore[attr-defined]
+
+
+def screen_samples(stream: str, t_ns: ArrayLike, acc: ArrayLike, last_t: int | None,
+                   saturation_mps2: float = 0.0) -> Screened:
+    """
+    Drop non-finite, saturated, duplicate and out-of-order samples of one stream.
+
+    Shared by the aligner and the comfort meters so that every stream sees the same rules.
+
+    Parameters
+    ----------
+    stream : str
+        Stream name (for error messages).
+    t_ns : array_like of int (n,)
+        ``header.stamp`` [ns].
+    acc : array_like (n, 3)
+        Accelerations [m/s²].
+    last_t : int or None
+        Newest stamp seen before this push.
+    saturation_mps2 : float
+        Any axis at or beyond this magnitude is clipped (0: no check) [m/s²].
+    """
+    t = np.asarray(t_ns, dtype=np.int64).reshape(-1)
+    v = np.asarray(acc, dtype=np.float64).reshape(-1, 3)
+    if t.shape[0] != v.shape[0]:
+        raise DataError(f'{stream}: {t.shape[0]} stamps but {v.shape[0]} samples')
+    if t.size == 0:
+        return Screened(t, v, last_t, 0, 0, 0, 0, 0)
+    ok = np.all(np.isfinite(v), axis=1)
+    non_finite = int(np.count_nonzero(~ok))
+    saturated = 0
+    if saturation_mps2 > 0:
+        sat = ok & np.any(np.abs(v) >= saturation_mps2, axis=1)
+        saturated = int(np.count_nonzero(sat))
+        ok &= ~sat
+    # Ordering is judged against every stamp seen before, accepted or not.
+    start = last_t if last_t is not None else np.iinfo(np.int64).min
+    prev = np.maximum.accumulate(np.concatenate([[start], t]))[:-1]
+    dup = t == prev
+    ooo = t < prev
+    keep = ok & ~dup & ~ooo
+    return Screened(t[keep], v[keep], int(max(prev[-1], t[-1])), int(t.size), non_finite,
+                    saturated, int(np.count_nonzero(dup)), int(np.count_nonzero(ooo)))
+
+
+@dataclass(frozen=True)
 class Event:
     """A break (discard the partial segment) or a restart (reset the averages) at a stamp."""
 
@@ -202,34 +277,12 @@ class StreamAligner:
         st = self._streams.get(stream)
         if st is None:
             raise DataError(f'unknown stream {stream!r}; configured: {list(self.names)}')
-        t = np.asarray(t_ns, dtype=np.int64).reshape(-1)
-        v = np.asarray(acc, dtype=np.float64).reshape(-1, 3)
-        if t.shape[0] != v.shape[0]:
-            raise DataError(f'{stream}: {t.shape[0]} stamps but {v.shape[0]} samples')
-        c = st.counters
-        c.received += t.size
-        if t.size == 0:
+        sc = screen_samples(stream, t_ns, acc, st.last_t, self.config.saturation_mps2)
+        sc.count(st.counters)
+        st.last_t = sc.last_t
+        if sc.t.size == 0:
             return
-        ok = np.all(np.isfinite(v), axis=1)
-        c.non_finite += int(np.count_nonzero(~ok))
-        lim = self.config.saturation_mps2
-        if lim > 0:
-            sat = ok & np.any(np.abs(v) >= lim, axis=1)
-            c.saturated += int(np.count_nonzero(sat))
-            ok &= ~sat
-        # Ordering is judged against every stamp seen before, accepted or not.
-        prev = np.maximum.accumulate(np.concatenate(
-            [[st.last_t if st.last_t is not None else np.iinfo(np.int64).min], t]))[:-1]
-        dup = t == prev
-        ooo = t < prev
-        c.duplicates += int(np.count_nonzero(dup))
-        c.out_of_order += int(np.count_nonzero(ooo))
-        st.last_t = int(max(prev[-1], t[-1]))
-        keep = ok & ~dup & ~ooo
-        t, v = t[keep], v[keep]
-        if t.size == 0:
-            return
-        c.accepted += t.size
+        t, v = sc.t, sc.v
         self._append(st, t, v)
 
     def _append(self, st: _Stream, t: NDArray[np.int64], v: NDArray[np.float64]) -> None:

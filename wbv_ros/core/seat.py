@@ -43,7 +43,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from wbv_ros.core.align import AlignedBlock
+from wbv_ros.core.align import AlignedBlock, screen_samples
 from wbv_ros.core.comfort import (ComfortMeter, ComfortMetrics, EAV_A8, EAV_VDV, ELV_A8,
                                   ELV_VDV, preset, RunningMethod, RunningRms, T0_S, Triple)
 from wbv_ros.core.errors import ConfigError, DataError
@@ -368,26 +368,12 @@ class LocationMeter:
         int
             Samples accepted.
         """
-        t = np.asarray(t_ns, dtype=np.int64).reshape(-1)
-        a = np.asarray(acc, dtype=np.float64).reshape(-1, 3)
-        if t.shape[0] != a.shape[0]:
-            raise DataError(f'{self.name}: {t.shape[0]} stamps but {a.shape[0]} samples')
-        c = self.counters
-        c.received += t.size
+        sc = screen_samples(self.name, t_ns, acc, self.t_last_ns)
+        sc.count(self.counters)
+        self.t_last_ns = sc.last_t
+        t, a = sc.t, sc.v
         if t.size == 0:
             return 0
-        ok = np.all(np.isfinite(a), axis=1)
-        c.non_finite += int(np.count_nonzero(~ok))
-        start = np.iinfo(np.int64).min if self.t_last_ns is None else self.t_last_ns
-        prev = np.maximum.accumulate(np.concatenate([[start], t]))[:-1]
-        c.duplicates += int(np.count_nonzero(t == prev))
-        c.out_of_order += int(np.count_nonzero(t < prev))
-        self.t_last_ns = int(max(prev[-1], t[-1]))
-        keep = ok & (t > prev)
-        t, a = t[keep], a[keep]
-        if t.size == 0:
-            return 0
-        c.accepted += t.size
         if self.t_first_ns is None:
             self.t_first_ns = int(t[0])
         if not self.started:
