@@ -16,7 +16,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from wbv_ros.offline.cmd_analyze import _add_pipeline_options, _float, _pipeline_values
+from wbv_ros.offline.cmd_analyze import _add_pipeline_options, _float
 
 
 def recording_frf_halves(bag: str, overrides: dict[str, str], vals: dict[str, Any]
@@ -81,22 +81,9 @@ def cmd_diagnose(args: argparse.Namespace) -> int:
     """Diagnose model mismatch in recordings (JSON and report)."""
     from wbv_ros.core.diagnose import diagnose, EFFECTS
     from wbv_ros.core.errors import ConfigError
-    from wbv_ros.offline.bag import parse_topic_overrides
-    from wbv_ros.offline.cmd_identify import _template
+    from wbv_ros.offline.cmd_identify import fit_setup
     from wbv_ros.offline.report import write_json
-    template = _template(args)
-    overrides = parse_topic_overrides(args.topic)
-    vals = _pipeline_values(args)
-    if not args.inputs:
-        vals['input_axes'] = sorted({lab.split('.')[1] for lab in template.input_labels})
-    if not args.outputs:
-        vals['output_axes'] = sorted({lab.split('.')[1] for lab in template.output_labels})
-    band = (0.5, 20.0)
-    if args.band:
-        parts = [_float(b, '--band') for b in args.band.split(',')]
-        if len(parts) != 2:
-            raise ConfigError(f'--band {args.band!r} must be lo,hi')
-        band = (parts[0], parts[1])
+    template, overrides, vals, band = fit_setup(args)
     effects = None
     if args.effects:
         effects = [e.strip() for e in args.effects.split(',') if e.strip()]

@@ -99,13 +99,15 @@ def _template(args: argparse.Namespace) -> Any:
     return build_model(spec, args.mass, args.height, args.posture)
 
 
-def cmd_identify(args: argparse.Namespace) -> int:
-    """Identify model parameters from recordings (model file, JSON, report)."""
+def fit_setup(args: argparse.Namespace) -> tuple[Any, dict[str, str], dict[str, Any],
+                                                 tuple[float, float]]:
+    """
+    Model template, topic map, pipeline values and band shared by ``identify`` and ``diagnose``.
+
+    The Welch axes default to the model's input and output axes; ``--band`` is lo,hi [Hz].
+    """
     from wbv_ros.core.errors import ConfigError
-    from wbv_ros.core.identify import identify, prediction_error
-    from wbv_ros.core.models import save_model_file
     from wbv_ros.offline.bag import parse_topic_overrides
-    from wbv_ros.offline.report import atomic_write, write_json
     template = _template(args)
     overrides = parse_topic_overrides(args.topic)
     vals = _pipeline_values(args)
@@ -119,6 +121,16 @@ def cmd_identify(args: argparse.Namespace) -> int:
         if len(parts) != 2:
             raise ConfigError(f'--band {args.band!r} must be lo,hi')
         band = (parts[0], parts[1])
+    return template, overrides, vals, band
+
+
+def cmd_identify(args: argparse.Namespace) -> int:
+    """Identify model parameters from recordings (model file, JSON, report)."""
+    from wbv_ros.core.errors import ConfigError
+    from wbv_ros.core.identify import identify, prediction_error
+    from wbv_ros.core.models import save_model_file
+    from wbv_ros.offline.report import atomic_write, write_json
+    template, overrides, vals, band = fit_setup(args)
     free = [p.strip() for p in args.free.split(',') if p.strip()] if args.free else None
     if args.workers is not None and args.workers < 1:
         raise ConfigError(f'--workers {args.workers} must be >= 1')
