@@ -35,16 +35,6 @@ DOMAIN = 40 + os.getpid() % 10
 NAME = 'supine_planar_rigid'
 
 
-@pytest.fixture
-def ros(monkeypatch):
-    monkeypatch.setenv('ROS_DOMAIN_ID', str(DOMAIN))
-    monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    yield context
-    rclpy.try_shutdown(context=context)
-
-
 def _messages(delay_s: float) -> tuple[dict, DiagnosticArray]:
     truth = build_model(NAME, overrides={'delay_s': delay_s})
     u, y, ins, outs = synthetic_recording(truth, 90.0, 100.0, seed=2, output_noise=0.3)

@@ -14,12 +14,11 @@ from pathlib import Path
 import signal
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
 
-from conftest import dds_env, REPO
+from conftest import REPO, dds_env, spin_until
 
 rclpy = pytest.importorskip('rclpy')
 
@@ -38,25 +37,6 @@ from wbv_ros.offline.bag import default_topics, ImuSeries, write_imu_bag  # noqa
 
 # Concurrent runs of this suite on one machine must not hear each other: a domain per process.
 DOMAIN = 120 + 4 * (os.getpid() % 25)
-
-
-@pytest.fixture
-def ros(monkeypatch):
-    monkeypatch.setenv('ROS_DOMAIN_ID', str(DOMAIN))
-    monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    yield context
-    rclpy.try_shutdown(context=context)
-
-
-def _spin_until(executor, cond, timeout: float) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        executor.spin_once(timeout_sec=0.02)
-        if cond():
-            return True
-    return False
 
 
 def _h1_from_msg(msg: Float64MultiArray) -> np.ndarray:
@@ -93,8 +73,8 @@ def test_publisher_to_node_to_subscriber_in_process(ros):
     ex.add_node(node)
     ex.add_node(peer)
     try:
-        assert _spin_until(ex, lambda: all(p.get_subscription_count() for p in pubs.values()),
-                           10.0)
+        assert spin_until(ex, lambda: all(p.get_subscription_count() for p in pubs.values()),
+                          10.0)
         # Interleave the streams in stamp order, as sensors would deliver them.
         order = sorted(((int(t), n, i) for n, c in rec.items() for i, t in enumerate(c.t_ns)))
         for k, (_, name, i) in enumerate(order):
@@ -109,8 +89,8 @@ def test_publisher_to_node_to_subscriber_in_process(ros):
 
         def done() -> bool:
             return bool(got) and float(got[-1].status[0].values[3].value) == want
-        assert _spin_until(ex, done, 20.0), (len(got), node.pipeline.health())
-        assert _spin_until(ex, lambda: len(h1s) >= len(got), 5.0)
+        assert spin_until(ex, done, 20.0), (len(got), node.pipeline.health())
+        assert spin_until(ex, lambda: len(h1s) >= len(got), 5.0)
         h = node.pipeline.health()['streams']
         assert h['platform']['received'] == rec['platform'].t_ns.size  # nothing lost
         np.testing.assert_allclose(_h1_from_msg(h1s[-1]), _offline_h1(ref.estimate()),
@@ -152,12 +132,12 @@ def test_node_runs_with_params_file_and_rejects_invalid_values(tmp_path):
         from rclpy.executors import SingleThreadedExecutor
         ex = SingleThreadedExecutor(context=context)
         ex.add_node(node)
-        assert _spin_until(ex, client.service_is_ready, 30.0), _stop(proc)
+        assert spin_until(ex, client.service_is_ready, 30.0), _stop(proc)
 
         def set_param(name: str, value: ParameterValue):
             fut = client.call_async(SetParameters.Request(
                 parameters=[ParameterMsg(name=name, value=value)]))
-            assert _spin_until(ex, fut.done, 10.0)
+            assert spin_until(ex, fut.done, 10.0)
             return fut.result().results[0]
         bad = set_param('welch.overlap', ParameterValue(type=ParameterType.PARAMETER_DOUBLE,
                                                         double_value=0.99))
@@ -219,8 +199,8 @@ def test_live_node_fed_by_play_equals_offline_analysis(tmp_path):
     ex.add_node(node)
     player = None
     try:
-        assert _spin_until(ex, lambda: node.count_publishers('/wbv/transmissibility/h1') > 0,
-                           30.0), _stop(proc)
+        assert spin_until(ex, lambda: node.count_publishers('/wbv/transmissibility/h1') > 0,
+                          30.0), _stop(proc)
         player = subprocess.Popen(
             [sys.executable, '-m', 'wbv_ros.offline.cli', 'play', str(bag), '--rate', '2',
              '--reliable', '--wait-subscribers', '20'], env=dds_env(domain),
@@ -231,10 +211,10 @@ def test_live_node_fed_by_play_equals_offline_analysis(tmp_path):
 
         def done() -> bool:
             return bool(got) and float(got[-1].status[0].values[3].value) >= want
-        ok = _spin_until(ex, done, 60.0)
+        ok = spin_until(ex, done, 60.0)
         assert player.wait(timeout=30) == 0, player.communicate()
         assert ok, (len(got), got[-1].status[0].values[3].value if got else None)
-        assert _spin_until(ex, lambda: len(h1s) >= len(got), 5.0)
+        assert spin_until(ex, lambda: len(h1s) >= len(got), 5.0)
         np.testing.assert_allclose(_h1_from_msg(h1s[-1]), _offline_h1(ref.estimate()),
                                    rtol=1e-9, atol=1e-12)
     finally:

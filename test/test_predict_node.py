@@ -9,10 +9,11 @@ bounded in time.
 
 from __future__ import annotations
 
-import time
 
 import numpy as np
 import pytest
+
+from conftest import spin_until
 
 rclpy = pytest.importorskip('rclpy')
 
@@ -31,25 +32,6 @@ from wbv_ros.nodes.prediction import imu_sample, PredictionNode  # noqa: E402
 pytestmark = pytest.mark.dds
 DOMAIN = 64
 T0 = 1_700_000_000 * 10 ** 9
-
-
-@pytest.fixture
-def ros(monkeypatch):
-    monkeypatch.setenv('ROS_DOMAIN_ID', str(DOMAIN))
-    monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    yield context
-    rclpy.try_shutdown(context=context)
-
-
-def _spin_until(executor, cond, timeout: float) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        executor.spin_once(timeout_sec=0.02)
-        if cond():
-            return True
-    return False
 
 
 def _platform(n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -85,17 +67,17 @@ def test_predicted_samples_over_dds_match_the_core_predictor(ros):
         diags: list[DiagnosticArray] = []
         io.create_subscription(DiagnosticArray, '/diagnostics', diags.append, 10)
         # Matched both ways before anything is sent (best-effort input: nothing is resent).
-        assert _spin_until(ex, lambda: pub.get_subscription_count() > 0
-                           and node.count_publishers('/wbv/platform/imu') > 0
-                           and all(p.get_subscription_count() > 0
-                                   for p in node._pubs.values()), 10.0)
-        _spin_until(ex, lambda: False, 0.3)
+        assert spin_until(ex, lambda: pub.get_subscription_count() > 0
+                          and node.count_publishers('/wbv/platform/imu') > 0
+                          and all(p.get_subscription_count() > 0
+                                  for p in node._pubs.values()), 10.0)
+        spin_until(ex, lambda: False, 0.3)
         t, acc = _platform(600)
         for i0 in range(0, t.size, 20):  # bursts, with time for the node between them
             for i in range(i0, min(i0 + 20, t.size)):
                 pub.publish(imu_msg(int(t[i]), acc[i], 'platform_imu'))
-            _spin_until(ex, lambda: False, 0.03)
-        assert _spin_until(ex, lambda: all(len(v) >= t.size for v in got.values()), 15.0), \
+            spin_until(ex, lambda: False, 0.03)
+        assert spin_until(ex, lambda: all(len(v) >= t.size for v in got.values()), 15.0), \
             ({k: len(v) for k, v in got.items()}, node.predictor.counters, len(node._buf))
         ref = predictor_from_params({p.name: p.default for p in PREDICTION_PARAMS}).predict(
             t, acc)
@@ -113,7 +95,7 @@ def test_predicted_samples_over_dds_match_the_core_predictor(ros):
                     if s.name.endswith(': model'):
                         return s, {kv.key: kv.value for kv in s.values}
             return None, {}
-        assert _spin_until(ex, lambda: status()[1].get('predicted') == str(t.size), 5.0)
+        assert spin_until(ex, lambda: status()[1].get('predicted') == str(t.size), 5.0)
         st, vals = status()
         assert 'supine_planar_rigid at 200.' in st.message and st.level == b'\x00'
         assert vals['stable'] == 'True' and vals['gaps'] == '0' and vals['resets'] == '1'
