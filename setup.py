@@ -38,7 +38,9 @@ setup(
             'ros-jazzy-common-interfaces==5.3.6',
             'ros-jazzy-rmw-fastrtps-cpp==8.4.3',
         ],
-        'test': ['pytest>=7', 'hypothesis>=6', 'colcon-core', 'colcon-ros'],
+        # dask: the test suite also runs identification on a local dask.distributed cluster.
+        'test': ['pytest>=7', 'hypothesis>=6', 'colcon-core', 'colcon-ros', 'flake8>=6',
+                 'dask[distributed]>=2024.1'],
         'dask': ['dask[distributed]>=2024.1'],
     },
     zip_safe=True,
