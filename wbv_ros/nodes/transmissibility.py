@@ -206,8 +206,8 @@ def make_executor(kind: str) -> Any:
     """
     Make an executor: 'events' (``rclpy.experimental.EventsExecutor``) or 'single'.
 
-    'events' costs ≈3× less per message (perf_baselines.md) but in rclpy 7.1.6 it does not
-    serve services, so parameters cannot be changed at run time under it.
+    'events' costs ≈2–3× less per message (bench/README.md). Drive either with ``spin_once``
+    in a loop: ``EventsExecutor.spin()`` of rclpy 7.1.6 dispatches nothing.
     """
     if kind == 'events':
         try:
@@ -228,11 +228,11 @@ def spin_node(factory: Callable[[], Node], args: list[str] | None = None,
     """
     argv = sys.argv if args is None else args
     parser = argparse.ArgumentParser(description=description)
-    # EventsExecutor is ≈3× cheaper per message but, in rclpy 7.1.6, does not answer service
-    # calls (parameter services included; fixed upstream in 7.1.11): opt-in for high rates.
-    parser.add_argument('--executor', choices=('events', 'single'), default='single',
-                        help="'events' for 4 IMUs at 1 kHz (runtime parameter changes are "
-                             "then unavailable with rclpy 7.1.6)")
+    # EventsExecutor is ≈2–3× cheaper per message; its spin() delivers nothing in rclpy 7.1.6,
+    # so every executor is driven by spin_once in a loop (services and timers work that way).
+    parser.add_argument('--executor', choices=('events', 'single'), default='events',
+                        help="'events' (rclpy.experimental.EventsExecutor, default) or "
+                             "'single' (SingleThreadedExecutor)")
     opts = parser.parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
     rclpy.init(args=argv)
     node = None
