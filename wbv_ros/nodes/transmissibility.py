@@ -135,9 +135,10 @@ class TransmissibilityNode(Node):
             if not buf:
                 continue
             # Stamps stay integers: float64 would lose the nanoseconds of an epoch stamp.
-            t = np.fromiter((s[0] for s in buf), dtype=np.int64, count=len(buf))
-            acc = np.array([s[1:] for s in buf], dtype=np.float64)
+            stamps, xs, ys, zs = zip(*buf)
             buf.clear()
+            t = np.array(stamps, dtype=np.int64)
+            acc = np.array((xs, ys, zs), dtype=np.float64).T
             try:
                 new += self.pipeline.push(name, t, acc)
             except DataError as err:  # never raise out of a callback: report it
