@@ -144,6 +144,22 @@ def auto_fs(streams: Mapping[str, ImuSeries]) -> float:
     return float(round(min(rates)))
 
 
+def recording_config(vals: Mapping[str, Any], segments: Sequence[str],
+                     streams: Mapping[str, ImuSeries]) -> PipelineConfig:
+    """
+    Validated pipeline settings of one recording from parameter values.
+
+    ``fs_hz: 'auto'`` becomes the slowest stream's rate (:func:`auto_fs` over the platform and
+    the segments) and the band's upper edge is clipped to 0.45 of it.
+    """
+    from wbv_ros.core.params import pipeline_config
+    v = dict(vals, segments=list(segments))
+    if v['fs_hz'] == 'auto':
+        v['fs_hz'] = auto_fs({k: streams[k] for k in ('platform', *segments)})
+        v['band_hz'] = [float(v['band_hz'][0]), min(float(v['band_hz'][1]), 0.45 * v['fs_hz'])]
+    return pipeline_config(v)
+
+
 PLAIN_SUFFIXES_NOT = ('.bag', '.db3', '.mcap', '.yaml', '.yml')
 
 
@@ -327,7 +343,8 @@ class RecordingResult:
 def analyze_streams(path: str, streams: Mapping[str, ImuSeries],
                     config: PipelineConfig | None, chunk_s: float = FEED_CHUNK_S,
                     settings: MeterSettings | None = None,
-                    axes: Mapping[str, Sequence[str]] | None = None) -> RecordingResult:
+                    axes: Mapping[str, Sequence[str]] | None = None,
+                    comfort: bool = True) -> RecordingResult:
     """
     Run the transmissibility pipeline (when ``config`` is given) and the comfort meters.
 
@@ -345,10 +362,12 @@ def analyze_streams(path: str, streams: Mapping[str, ImuSeries],
         Comfort meter settings (default seated).
     axes : mapping, optional
         Axes really measured per location (default all three).
+    comfort : bool
+        Run the comfort meters (identification and diagnosis need only the spectra).
     """
     settings = settings if settings is not None else MeterSettings()
     meters = {}
-    for name, s in streams.items():
+    for name, s in streams.items() if comfort else ():
         meter = LocationMeter(name, settings)
         meter.push(s.t_ns, s.acc)
         meters[name] = meter

@@ -69,7 +69,6 @@ def _float(text: str, name: str) -> float:
 def cmd_analyze(args: argparse.Namespace) -> int:
     """Transmissibility and comfort of recordings (JSON and report)."""
     from wbv_ros.core.errors import BagError
-    from wbv_ros.core.params import pipeline_config
     from wbv_ros.core.seat import MeterSettings
     from wbv_ros.offline import analyze as A
     from wbv_ros.offline.bag import parse_topic_overrides
@@ -97,12 +96,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
             with_body = True
         cfg = None
         if with_body:
-            v = dict(vals, segments=segments)
-            if v['fs_hz'] == 'auto':
-                v['fs_hz'] = A.auto_fs({k: streams[k] for k in ('platform', *segments)})
-                hi = min(float(v['band_hz'][1]), 0.45 * v['fs_hz'])
-                v['band_hz'] = [float(v['band_hz'][0]), hi]
-            cfg = config = pipeline_config(v)
+            cfg = config = A.recording_config(vals, segments, streams)
         results.append(A.analyze_streams(str(path), streams, cfg, settings=settings,
                                          axes=axes))
         if args.report:

@@ -43,17 +43,11 @@ def recording_frf_halves(bag: str, overrides: dict[str, str], vals: dict[str, An
 
     from wbv_ros.core.errors import BagError
     from wbv_ros.core.identify import FrfData
-    from wbv_ros.core.params import pipeline_config
     from wbv_ros.offline import analyze as A
-    from wbv_ros.offline.bag import ImuSeries, read_imu_streams
-    segments, topics = A.discover_segments(Path(bag), overrides)
-    streams = read_imu_streams(Path(bag), topics)
-    v = dict(vals, segments=segments)
-    if v['fs_hz'] == 'auto':
-        v['fs_hz'] = A.auto_fs(streams)
-        v['band_hz'] = [float(v['band_hz'][0]), min(float(v['band_hz'][1]), 0.45 * v['fs_hz'])]
-    config = pipeline_config(v)
-    res = A.analyze_streams(str(bag), streams, config)
+    from wbv_ros.offline.bag import ImuSeries
+    segments, streams = A.read_bag(Path(bag), overrides)
+    config = A.recording_config(vals, segments, streams)
+    res = A.analyze_streams(str(bag), streams, config, comfort=False)
     full = FrfData.from_transmissibility(res.transmissibility, source=str(bag), welch=config)
     plat = streams['platform'].acc
     level = float(np.sqrt(np.sum(np.var(plat, axis=0))))
@@ -68,7 +62,7 @@ def recording_frf_halves(bag: str, overrides: dict[str, str], vals: dict[str, An
             part[name] = ImuSeries(s.t_ns[sel], s.acc[sel], s.frame_id,
                                    None if s.record_ns is None else s.record_ns[sel])
         try:
-            r = A.analyze_streams(str(bag), part, config)
+            r = A.analyze_streams(str(bag), part, config, comfort=False)
         except BagError:
             return full, None, None, level
         halves.append(FrfData.from_transmissibility(r.transmissibility, source=str(bag) +

@@ -41,16 +41,10 @@ def recording_frf(bag: str, overrides: dict[str, str], vals: dict[str, Any]) -> 
     FrfData
     """
     from wbv_ros.core.identify import FrfData
-    from wbv_ros.core.params import pipeline_config
     from wbv_ros.offline import analyze as A
-    from wbv_ros.offline.bag import read_imu_streams
-    segments, topics = A.discover_segments(Path(bag), overrides)
-    v = dict(vals, segments=segments)
-    if v['fs_hz'] == 'auto':
-        v['fs_hz'] = A.auto_fs(read_imu_streams(Path(bag), topics))
-        v['band_hz'] = [float(v['band_hz'][0]), min(float(v['band_hz'][1]), 0.45 * v['fs_hz'])]
-    config = pipeline_config(v)
-    res = A.analyze_recording(Path(bag), topics, config)
+    segments, streams = A.read_bag(Path(bag), overrides)  # one open, one read
+    config = A.recording_config(vals, segments, streams)
+    res = A.analyze_streams(str(bag), streams, config, comfort=False)
     return FrfData.from_transmissibility(res.transmissibility, source=str(bag), welch=config)
 
 
