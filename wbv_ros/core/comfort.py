@@ -605,8 +605,25 @@ class AdditionalMethodFlags:
         return any(self.crest_factor) or any(self.mtvv_ratio) or any(self.vdv_ratio)
 
 
+class ExposureLimits:
+    """EU 2002/44/EC action/limit checks of anything with ``a8`` and ``vdv_exposure``."""
+
+    a8: float
+    vdv_exposure: float
+
+    @property
+    def eav_exceeded(self) -> bool:
+        """A(8) or the VDV exceeds the exposure action value."""
+        return self.a8 > EAV_A8 or self.vdv_exposure > EAV_VDV
+
+    @property
+    def elv_exceeded(self) -> bool:
+        """A(8) or the VDV exceeds the exposure limit value."""
+        return self.a8 > ELV_A8 or self.vdv_exposure > ELV_VDV
+
+
 @dataclass(frozen=True)
-class HealthExposure:
+class HealthExposure(ExposureLimits):
     """
     Daily exposure against Directive 2002/44/EC (worst k-weighted axis).
 
@@ -643,16 +660,6 @@ class HealthExposure:
     vdv_exposure: float
     time_to_vdv_eav_s: float
     time_to_vdv_elv_s: float
-
-    @property
-    def eav_exceeded(self) -> bool:
-        """A(8) or the VDV exceeds the exposure action value."""
-        return self.a8 > EAV_A8 or self.vdv_exposure > EAV_VDV
-
-    @property
-    def elv_exceeded(self) -> bool:
-        """A(8) or the VDV exceeds the exposure limit value."""
-        return self.a8 > ELV_A8 or self.vdv_exposure > ELV_VDV
 
 
 @dataclass(frozen=True)

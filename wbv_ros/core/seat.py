@@ -44,8 +44,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from wbv_ros.core.align import AlignedBlock, screen_samples
-from wbv_ros.core.comfort import (ComfortMeter, ComfortMetrics, EAV_A8, EAV_VDV, ELV_A8,
-                                  ELV_VDV, preset, RunningMethod, RunningRms, T0_S, Triple)
+from wbv_ros.core.comfort import (ComfortMeter, ComfortMetrics, EAV_A8, EAV_VDV, ELV_A8, ELV_VDV,
+                                  ExposureLimits, preset, RunningMethod, RunningRms, T0_S, Triple)
 from wbv_ros.core.errors import ConfigError, DataError
 from wbv_ros.core.pipeline import AXES, TransmissibilityPipeline
 from wbv_ros.core.spectral import CrossSpectralAccumulator, Transmissibility
@@ -542,7 +542,7 @@ NUMERIC_KEYS = tuple(f'{m}_{a}' for m in AXIS_METRICS + BODY_METRICS for a in AX
 
 
 @dataclass(frozen=True)
-class ExposureValues:
+class ExposureValues(ExposureLimits):
     """
     Daily exposure of a location against Directive 2002/44/EC, with a reference duration.
 
@@ -573,16 +573,6 @@ class ExposureValues:
     vdv_exposure: float
     time_to_vdv_eav_s: float
     time_to_vdv_elv_s: float
-
-    @property
-    def eav_exceeded(self) -> bool:
-        """A(T0) or the VDV is above the exposure action value."""
-        return self.a8 > EAV_A8 or self.vdv_exposure > EAV_VDV
-
-    @property
-    def elv_exceeded(self) -> bool:
-        """A(T0) or the VDV is above the exposure limit value."""
-        return self.a8 > ELV_A8 or self.vdv_exposure > ELV_VDV
 
 
 def exposure_values(m: ComfortMetrics, reference_s: float | None = None
