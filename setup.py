@@ -31,6 +31,8 @@ setup(
         'matplotlib>=3.6',
         'rosbags>=0.11',
         'tqdm>=4.60',
+        'jinja2>=3.1',     # HTML reports
+        'aiohttp>=3.9',    # dashboard_node's web server
     ],
     extras_require={
         'ros': [
@@ -39,8 +41,9 @@ setup(
             'ros-jazzy-rmw-fastrtps-cpp==8.4.3',
         ],
         # dask: the test suite also runs identification on a local dask.distributed cluster.
+        # playwright: the browser tests drive Debian's /usr/bin/chromium (never its own download).
         'test': ['pytest>=7', 'hypothesis>=6', 'colcon-core', 'colcon-ros', 'flake8>=6',
-                 'dask[distributed]>=2024.1'],
+                 'dask[distributed]>=2024.1', 'playwright>=1.40'],
         'dask': ['dask[distributed]>=2024.1'],
     },
     zip_safe=True,

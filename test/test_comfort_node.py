@@ -18,7 +18,9 @@ from typing import Any, Callable
 import numpy as np
 import pytest
 
-DOMAIN = '53'
+from conftest import claim_domains
+
+DOMAIN = str(claim_domains())
 
 rclpy = pytest.importorskip('rclpy')
 

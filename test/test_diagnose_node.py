@@ -14,6 +14,8 @@ import time
 
 import pytest
 
+from conftest import claim_domains
+
 rclpy = pytest.importorskip('rclpy')
 
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
@@ -31,7 +33,7 @@ from wbv_ros.nodes.diagnosis import DiagnosisNode  # noqa: E402
 from wbv_ros.nodes.messages import summary_msg, transmissibility_msgs  # noqa: E402
 
 pytestmark = pytest.mark.dds
-DOMAIN = 40 + os.getpid() % 10
+DOMAIN = claim_domains()
 NAME = 'supine_planar_rigid'
 
 

@@ -18,7 +18,7 @@ import time
 import numpy as np
 import pytest
 
-from conftest import dds_env
+from conftest import claim_domains, dds_env
 
 rclpy = pytest.importorskip('rclpy')
 
@@ -26,7 +26,7 @@ from sensor_msgs.msg import Imu  # noqa: E402
 
 from wbv_ros.nodes.messages import imu_msg  # noqa: E402
 
-DOMAIN = 221 + os.getpid() % 10
+DOMAIN = claim_domains()
 
 
 def _cli(*args: str) -> subprocess.CompletedProcess:

@@ -18,7 +18,7 @@ import sys
 import numpy as np
 import pytest
 
-from conftest import REPO, dds_env, spin_until
+from conftest import claim_domains, REPO, dds_env, spin_until
 
 rclpy = pytest.importorskip('rclpy')
 
@@ -36,7 +36,7 @@ from wbv_ros.offline.analyze import feed  # noqa: E402
 from wbv_ros.offline.bag import default_topics, ImuSeries, write_imu_bag  # noqa: E402
 
 # Concurrent runs of this suite on one machine must not hear each other: a domain per process.
-DOMAIN = 120 + 4 * (os.getpid() % 25)
+DOMAIN = claim_domains(4)
 
 
 def _h1_from_msg(msg: Float64MultiArray) -> np.ndarray:

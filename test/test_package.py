@@ -28,7 +28,8 @@ ROSDEP = {
     'std_msgs': 'std_msgs', 'diagnostic_msgs': 'diagnostic_msgs', 'std_srvs': 'std_srvs',
     'rosgraph_msgs': 'rosgraph_msgs', 'builtin_interfaces': 'builtin_interfaces',
     'rcl_interfaces': 'rcl_interfaces', 'ament_index_python': 'ament_index_python',
-    'launch': 'launch', 'launch_ros': 'launch_ros',
+    'launch': 'launch', 'launch_ros': 'launch_ros', 'jinja2': 'python3-jinja2',
+    'aiohttp': 'python3-aiohttp',
 }
 OPTIONAL = {'dask', 'distributed', 'control'}  # extras, imported lazily
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import spin_until
+from conftest import claim_domains, spin_until
 
 rclpy = pytest.importorskip('rclpy')
 
@@ -30,7 +30,7 @@ from wbv_ros.nodes.messages import imu_msg, stamp_ns  # noqa: E402
 from wbv_ros.nodes.prediction import imu_sample, PredictionNode  # noqa: E402
 
 pytestmark = pytest.mark.dds
-DOMAIN = 64
+DOMAIN = claim_domains()
 T0 = 1_700_000_000 * 10 ** 9
 
 

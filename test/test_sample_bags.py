@@ -58,4 +58,7 @@ def test_make_bags_recreates_the_committed_bags(tmp_path, monkeypatch):
         b = read_imu_streams(tmp_path / name, roles)
         for t in counts:
             assert np.array_equal(a[t].t_ns, b[t].t_ns), (name, t)
-            assert np.array_equal(a[t].acc, b[t].acc, equal_nan=True), (name, t)
+            # Values to floating-point tolerance: the simulation is re-run with whatever numpy
+            # and scipy are installed, and their last bits differ between versions.
+            np.testing.assert_allclose(b[t].acc, a[t].acc, rtol=1e-9, atol=1e-9,
+                                       equal_nan=True, err_msg=f'{name} {t}')
