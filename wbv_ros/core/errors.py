@@ -36,3 +36,7 @@ class FitError(WbvError, RuntimeError):
 
 class BagError(WbvError):
     """A recording (bag or file) cannot be read or lacks what was asked for."""
+
+
+class OutputError(WbvError, OSError):
+    """An output path cannot be written safely (device, FIFO, symlink, directory, no room)."""

@@ -24,6 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from wbv_ros.core.errors import BagError, ConfigError
+from wbv_ros.core.files import check_output_dir
 
 IMU_TYPE = 'sensor_msgs/msg/Imu'
 PLATFORM_TOPIC = '/wbv/platform/imu'
@@ -277,6 +278,34 @@ def imu_cdr(t_ns: NDArray[np.int64], acc: NDArray[np.float64], frame_id: str = '
     return [row.tobytes() for row in buf]
 
 
+# What a rosbag2 directory holds: its metadata and its storage files (sqlite3 with journal
+# files, or mcap); anything else means the directory is not (only) a bag.
+_BAG_FILE_SUFFIXES = ('.db3', '.db3-shm', '.db3-wal', '.db3-journal', '.mcap', '.zstd')
+
+
+def check_replaceable_bag(path: Path) -> None:
+    """
+    Refuse to replace ``path`` unless it is a rosbag2 directory and nothing else.
+
+    ``--overwrite`` deletes the old bag; a directory with other files in it (or a file, a
+    symlink, a device) is not a bag and must never be removed on that flag.
+
+    Raises
+    ------
+    BagError
+        ``path`` is not a plain directory holding only metadata.yaml and storage files.
+    """
+    if path.is_symlink() or not path.is_dir():
+        raise BagError(f'{path} is not a bag directory: refusing to replace it')
+    names = [e.name for e in path.iterdir()]
+    others = [n for n in names if n != 'metadata.yaml' and not n.endswith(_BAG_FILE_SUFFIXES)]
+    if 'metadata.yaml' not in names or others:
+        what = f'holds {others[0]!r}' if others else 'has no metadata.yaml'
+        raise BagError(f'{path} is not a bag ({what}): refusing to replace it')
+    if any(not (path / n).is_file() or (path / n).is_symlink() for n in names):
+        raise BagError(f'{path} holds something other than bag files: refusing to replace it')
+
+
 def write_imu_bag(path: Path, streams: Mapping[str, ImuSeries], storage: str = 'sqlite3',
                   overwrite: bool = False) -> Path:
     """
@@ -302,9 +331,11 @@ def write_imu_bag(path: Path, streams: Mapping[str, ImuSeries], storage: str = '
     if storage not in plugins:
         raise ConfigError(f'storage={storage!r} must be sqlite3 or mcap')
     path = Path(path)
-    if path.exists():
+    if path.exists() or path.is_symlink():
         if not overwrite:
             raise BagError(f'{path} exists (pass overwrite to replace it)')
+        check_replaceable_bag(path)
+    check_output_dir(path.parent)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix='.wbv-bag-', dir=path.parent))
     inner = tmp / path.name

@@ -84,6 +84,27 @@ def _command_modules() -> list[Any]:
     return [importlib.import_module(f'wbv_ros.offline.{n}') for n in names]
 
 
+# Output options per command beyond --json (a file) and --report (a directory).
+_OUTPUT_FILES = {'identify': ('out',)}
+_OUTPUT_PARENTS = {'simulate': ('out',)}  # a bag directory: its parent must be writable
+
+
+def _check_outputs(args: argparse.Namespace) -> None:
+    """
+    Check every output path of the command before any work is done.
+
+    A bad last path must not leave the first outputs written (a partial set of results).
+    """
+    from wbv_ros.core.files import check_outputs
+    cmd = args.command
+    files = [getattr(args, 'json', None)] + [getattr(args, a, None)
+                                             for a in _OUTPUT_FILES.get(cmd, ())]
+    dirs = [getattr(args, 'report', None)] + [Path(getattr(args, a)).parent
+                                              for a in _OUTPUT_PARENTS.get(cmd, ())
+                                              if getattr(args, a, None) is not None]
+    check_outputs(files, dirs)
+
+
 def main(argv: Sequence[str] | None = None) -> None:
     """Entry point of ``wbv-ros``."""
     parser = build_parser()
@@ -92,6 +113,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         # JSON goes to stdout (write_json uses sys.__stdout__); human text to stderr.
         sys.stdout = sys.stderr
     try:
+        _check_outputs(args)
         code = args.func(args)
     except WbvError as err:
         msg = str(err).splitlines()[0] if str(err) else type(err).__name__

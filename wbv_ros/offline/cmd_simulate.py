@@ -11,8 +11,11 @@ excitation, per-IMU rates, clocks, stamp jitter, noise, bias and gravity.
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 from typing import Any
+
+MAX_DURATION_S = 3600.0
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
@@ -20,11 +23,17 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from wbv_ros.core.errors import ConfigError
     from wbv_ros.core.predict import parse_overrides, prediction_system, RIG_MODEL
     from wbv_ros.core.rig import CHAIN, model_segments, record, RigConfig
-    from wbv_ros.offline.bag import default_topics, ImuSeries, write_imu_bag
-    if not args.duration > 0:
-        raise ConfigError(f'--duration {args.duration} must be > 0 s')
-    if args.out.exists() and not args.overwrite:
-        raise ConfigError(f'--out {args.out} exists (pass --overwrite to replace it)')
+    from wbv_ros.offline.bag import (check_replaceable_bag, default_topics, ImuSeries,
+                                     write_imu_bag)
+    # Bounded: the whole recording is simulated in memory (≈ 100 MB per hour of 4 IMUs).
+    if not 0 < args.duration <= MAX_DURATION_S:
+        raise ConfigError(f'--duration {args.duration} must be in (0, {MAX_DURATION_S:g}] s')
+    if not (math.isfinite(args.start) and 0 <= args.start < 4e9):
+        raise ConfigError(f'--start {args.start} must be a finite time in [0, 4e9) s')
+    if args.out.exists() or args.out.is_symlink():
+        if not args.overwrite:
+            raise ConfigError(f'--out {args.out} exists (pass --overwrite to replace it)')
+        check_replaceable_bag(args.out)  # before the work: never remove what is not a bag
     model = None
     subject = args.mass is not None or args.height is not None or args.posture or args.set
     if args.name != RIG_MODEL or subject:

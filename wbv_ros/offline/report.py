@@ -11,40 +11,21 @@ from __future__ import annotations
 
 import html
 import json
-import os
 import re
 from pathlib import Path
 import sys
-import tempfile
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
 from wbv_ros.core.comfort import preset, third_octave_spectrum
 from wbv_ros.core.errors import WbvError
+from wbv_ros.core.files import atomic_write
 from wbv_ros.core.pipeline import AXES
 from wbv_ros.core.seat import comfort_history, MeterSettings
 from wbv_ros.core.spectral import Transmissibility
 
 AXIS_COLOURS = {'x': '#1f77b4', 'y': '#2ca02c', 'z': '#d62728'}
-
-
-def atomic_write(path: Path, write: Callable[[Path], None]) -> Path:
-    """Call ``write(tmp)`` then rename ``tmp`` to ``path`` (same directory)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f'.{path.name}.', dir=path.parent)
-    os.close(fd)
-    umask = os.umask(0o022)
-    os.umask(umask)
-    os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; outputs are ordinary files
-    try:
-        write(Path(tmp))
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return path
 
 
 def write_json(path: Path, doc: Mapping[str, Any]) -> Path:

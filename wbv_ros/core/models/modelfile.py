@@ -25,14 +25,13 @@ from __future__ import annotations
 
 import dataclasses
 import os
-from pathlib import Path
 import re
-import tempfile
 from typing import Any
 
 import yaml
 
 from wbv_ros.core.errors import ModelError
+from wbv_ros.core.files import atomic_write_text
 from wbv_ros.core.models.catalog import build_model, list_models
 from wbv_ros.core.models.model import BiodynamicModel, Parameter
 
@@ -98,16 +97,7 @@ def save_model_file(model: BiodynamicModel, path: str | os.PathLike[str]) -> Non
     """
     text = yaml.dump(model_to_dict(model), Dumper=_Dumper, sort_keys=False,
                      default_flow_style=False, allow_unicode=True, width=99)
-    dest = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=dest.name + '.', suffix='.tmp', dir=dest.parent or '.')
-    try:
-        with os.fdopen(fd, 'w', encoding='utf-8') as fh:
-            fh.write(text)
-        os.replace(tmp, dest)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    atomic_write_text(path, text)
 
 
 def load_model_file(path: str | os.PathLike[str]) -> BiodynamicModel:
