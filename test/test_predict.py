@@ -57,7 +57,7 @@ def supine():
 
 
 @pytest.mark.parametrize('system', ['rig', 'supine'])
-def test_any_block_split_is_bit_identical_to_one_shot(system, supine):
+def test_any_block_split_equals_one_shot_and_dlsim(system, supine):
     ss = chain_state_space() if system == 'rig' else supine
     t, acc = _platform(3000, seed=1, jitter_ns=50_000)
     one = Predictor(ss).predict(t, acc)
@@ -72,8 +72,11 @@ def test_any_block_split_is_bit_identical_to_one_shot(system, supine):
     for seg in one:
         np.testing.assert_array_equal(np.concatenate([q[seg].t_ns for q in parts]),
                                       one[seg].t_ns)
-        np.testing.assert_array_equal(np.concatenate([q[seg].acc for q in parts]),
-                                      one[seg].acc)
+        # The lifted recursion sums in another order for another split: equal to rounding.
+        split = np.concatenate([q[seg].acc for q in parts])
+        np.testing.assert_array_equal(np.isnan(split), np.isnan(one[seg].acc))
+        assert_allclose(split, one[seg].acc, rtol=0,
+                        atol=1e-10 * np.nanmax(np.abs(one[seg].acc)))
     assert one[ss.output_labels[0].partition('.')[0]].t_ns.size == t.size
     assert p.counters.resets == 1 and p.counters.gaps == 0
 
@@ -263,3 +266,21 @@ def test_shipped_parameter_file_is_valid():
                             ('wbv_prediction',))
     assert vals == {p.name: p.default for p in PREDICTION_PARAMS}
     assert predictor_from_params(vals).model_name == 'supine_planar_rigid'
+
+
+@pytest.mark.parametrize('block', [1, 10, 50, 1000])
+def test_lifted_blocks_equal_dlsim_on_the_34_state_model(block):
+    """Every block size, fast path and lifted recursion included, against scipy's dlsim."""
+    ss = build_model('supine_3d_litter').state_space()
+    fs = 1000.0
+    t, acc = _platform(3000, seed=7, fs=fs)
+    p = Predictor(ss, PredictorConfig(rate_hz=fs))
+    parts = [p.push(t[i:i + block], acc[i:i + block]) for i in range(0, t.size, block)]
+    y = np.concatenate([_stack(q, ss.output_labels) for q in parts])
+    sd = p.discrete
+    u = acc[:, p.input_columns]
+    x0 = np.linalg.solve(ss.a, -ss.b @ u[0]) - p._disc.g @ u[0]  # noqa: SLF001
+    _, ref, _ = scipy.signal.dlsim((sd.a, sd.b, sd.c, sd.d, sd.dt), u, x0=x0)
+    assert y.shape == ref.shape
+    assert_allclose(y, ref, rtol=0, atol=1e-10 * np.ptp(ref))
+    assert p.counters.predicted == t.size and p.counters.resets == 1

@@ -6,9 +6,9 @@ Streaming model prediction: platform IMU samples in, predicted body acceleration
 :class:`Predictor` runs a continuous biodynamic model (``StateSpace`` with inputs
 ``platform.<axis>`` and outputs ``<segment>.<axis>``) on the platform IMU stream, discretised
 at the stream's measured rate, with the state carried across calls: splitting a stream into
-blocks of any size gives bit-identical outputs (every decision below depends on the samples
-only, never on how they were split). One predicted sample per accepted platform sample, with
-the platform sample's stamp.
+blocks of any size gives the same outputs to rounding (every decision below depends on the
+samples only, never on how they were split). One predicted sample per accepted platform
+sample, with the platform sample's stamp.
 
 Numerics
 --------
@@ -17,6 +17,12 @@ when the input is linear between samples, which is how a sampled band-limited ac
 behaves, and free of the half-sample delay of zero-order hold ('zoh', also available). Both
 keep the continuous state up to a known input feed-through (``x = xi + G u``, G = 0 for zoh),
 so the state survives a change of sample time.
+
+The recursion runs lifted: over a block of ``LIFT`` samples the outputs are one matrix
+product of the block's start state and inputs with precomputed observability and Markov
+(Toeplitz) matrices, and the state jumps to the block's end by ``A^LIFT`` -- BLAS instead
+of one small product per sample (bench/bench_predict.py). Regular blocks (no holes, no rate
+decision) skip the per-sample bookkeeping too.
 
 Gravity and start-up
 --------------------
@@ -286,9 +292,21 @@ class PredictedBlock:
     acc: FloatArray
 
 
+LIFT = 32
+"""Samples per lifted step of the recursion."""
+
+
 @dataclass(frozen=True)
 class _Disc:
-    """One discretisation: xi[k+1] = ad xi[k] + bd u[k]; y = c xi + dd u; x = xi + g u."""
+    """
+    One discretisation: xi[k+1] = ad xi[k] + bd u[k]; y = c xi + dd u; x = xi + g u.
+
+    Row-vector form (``x @ at``) with the lifted matrices over ``LIFT`` samples: ``obs``
+    (n, L·p) maps the start state to the block's outputs, ``toe`` (L·m, L·p) the block's
+    inputs to its outputs (block upper triangular: input j reaches outputs k >= j), ``reach``
+    (L·m, n) the inputs to the end state and ``phi`` = at^L. The leading r samples of a block
+    use the leading rows/columns of ``obs`` and ``toe`` and the trailing rows of ``reach``.
+    """
 
     dt_ns: float
     at: FloatArray
@@ -296,6 +314,31 @@ class _Disc:
     ct: FloatArray
     ddt: FloatArray
     g: FloatArray
+    obs: FloatArray
+    toe: FloatArray
+    reach: FloatArray
+    phi: FloatArray
+    powers: tuple[FloatArray, ...]
+
+
+def _lift(at: FloatArray, bt: FloatArray, ct: FloatArray, ddt: FloatArray, lift: int
+          ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, tuple[FloatArray, ...]]:
+    """Lifted matrices of :class:`_Disc` (``obs``, ``toe``, ``reach``, ``phi``, powers)."""
+    n, m, p = at.shape[0], bt.shape[0], ct.shape[1]
+    powers = [np.eye(n)]
+    for _ in range(lift):
+        powers.append(powers[-1] @ at)
+    obs = np.concatenate([pw @ ct for pw in powers[:lift]], axis=1) if n else \
+        np.zeros((0, lift * p))
+    # Markov parameters: h[0] = D, h[k] = B A^(k-1) C (row form).
+    h = [ddt] + [bt @ powers[k - 1] @ ct if n else np.zeros((m, p)) for k in range(1, lift)]
+    toe = np.zeros((lift * m, lift * p))
+    for j in range(lift):
+        for k in range(j, lift):
+            toe[j * m:(j + 1) * m, k * p:(k + 1) * p] = h[k - j]
+    reach = np.concatenate([bt @ powers[lift - 1 - j] for j in range(lift)], axis=0) if n \
+        else np.zeros((lift * m, 0))
+    return obs, toe, reach, powers[lift], tuple(powers)
 
 
 class Predictor:
@@ -425,10 +468,9 @@ class Predictor:
                 g = np.zeros((n, m))
         else:
             ad, bd, cd, dd, g = s.a, s.b, s.c, s.d, np.zeros((0, m))
-        disc = _Disc(key, np.ascontiguousarray(np.asarray(ad).T),
-                     np.ascontiguousarray(np.asarray(bd).T),
-                     np.ascontiguousarray(np.asarray(cd).T),
-                     np.ascontiguousarray(np.asarray(dd).T), g)
+        at, bt, ct, ddt = (np.ascontiguousarray(np.asarray(x, dtype=np.float64).T)
+                           for x in (ad, bd, cd, dd))
+        disc = _Disc(key, at, bt, ct, ddt, g, *_lift(at, bt, ct, ddt, LIFT))
         if len(self._cache) > 16:
             self._cache.clear()
         self._cache[key] = disc
@@ -462,6 +504,8 @@ class Predictor:
         u_all = v[:, self.input_columns]
         out_t: list[int] = []
         out_y: list[FloatArray] = []
+        if self._regular_block(t, u_all, ok, out_t, out_y):
+            return self._assemble(out_t, out_y)
         run: _Run | None = None
         last_t = self._last_t
         for i in np.flatnonzero(ok).tolist():
@@ -491,6 +535,63 @@ class Predictor:
             self._finish(run, out_t, out_y)
         c.held = len(self._held_t)
         return self._assemble(out_t, out_y)
+
+    def _regular_block(self, t: NDArray[np.int64], u_all: FloatArray, ok: NDArray[np.bool_],
+                       out_t: list[int], out_y: list[FloatArray]) -> bool:
+        """
+        Predict a block at once when the per-sample rules have nothing to do; else False.
+
+        Regular means: rate known and nothing held, stamps increasing from the last sample,
+        every interval one nominal period (no hole to bridge, no gap), and no completed
+        rate group that changes the rate. Non-finite samples are dropped first, as in the
+        per-sample path, so the result is what that path would give.
+        """
+        if self._disc is None or self._held_t or self._dyn_t is None or \
+                self._last_t != self._dyn_t or self._nominal is None:
+            return False
+        if self.config.gap_factor <= 1.5:
+            return False
+        if t.size <= 4:  # a live message or a few: Python scalars beat numpy reductions
+            if not all(ok.tolist()):
+                t, u_all = t[ok], u_all[ok]
+            ts = t.tolist()
+            if not ts:
+                return True
+            prev, d = self._dyn_t, []
+            for ti in ts:
+                d.append(ti - prev)
+                prev = ti
+            # round(q) == 1 for every interval: no duplicate, no hole, no gap.
+            lo, hi = 0.5 * self._nominal, 1.5 * self._nominal
+            if not all(lo <= di < hi for di in d):
+                return False
+            group = self._group + d
+        else:
+            if not ok.all():
+                t, u_all = t[ok], u_all[ok]
+            if t.size == 0:
+                return True
+            dd = np.diff(t, prepend=np.int64(self._dyn_t))
+            q = dd / self._nominal
+            if not (np.all(q >= 0.5) and np.all(q < 1.5)):
+                return False
+            group = self._group + dd.tolist()
+            ts = None
+        w = self.config.rate_window
+        full = len(group) // w * w
+        if full:
+            med = np.median(np.asarray(group[:full], dtype=np.int64).reshape(-1, w), axis=1)
+            if np.any(np.abs(med / self._nominal - 1.0) > self.config.rate_tolerance):
+                return False
+        self._group = group[full:]
+        self._lifted(self._disc, u_all, out_y)
+        out_t.extend(t.tolist() if ts is None else ts)
+        self.counters.predicted += t.size
+        ti = out_t[-1]
+        self._last_t = self._dyn_t = ti
+        self._dyn_u = u_all[-1].copy()
+        self.counters.held = 0
+        return True
 
     def flush(self) -> dict[str, PredictedBlock]:
         """
@@ -596,32 +697,50 @@ class Predictor:
         """Run the model over a run's inputs; collect the real samples' outputs."""
         if not run.u:
             return
-        disc = run.disc
         uu = np.asarray(run.u, dtype=np.float64)
-        x = self._x
-        if self._shift is not None:
-            x = x + np.einsum('nm,m->n', self._shift, uu[0], optimize=False)
-            self._shift = None
-        n = x.size
-        xs = np.empty((uu.shape[0], n))
-        # einsum (no BLAS) gives every row the same summation order whatever the run length:
-        # any block split of a stream yields bit-identical outputs.
-        bu = np.einsum('km,mn->kn', uu, disc.bt, optimize=False)
-        at = disc.at
-        for k in range(uu.shape[0]):
-            xs[k] = x
-            x = np.einsum('m,mn->n', x, at, optimize=False) + bu[k]
-        self._x = x
-        y = (np.einsum('kn,np->kp', xs, disc.ct, optimize=False)
-             + np.einsum('km,mp->kp', uu, disc.ddt, optimize=False))
-        if self._dc_fix is not None:
-            y = y + np.einsum('m,mp->p', self._ref, self._dc_fix, optimize=False)
-        out_y.append(y if len(run.t) == len(run.real) else y[np.asarray(run.real, dtype=bool)])
+        y: list[FloatArray] = []
+        self._lifted(run.disc, uu, y)
+        out_y.append(y[0] if len(run.t) == len(run.real)
+                     else y[0][np.asarray(run.real, dtype=bool)])
         out_t.extend(run.t)
         self.counters.predicted += len(run.t)
         run.u.clear()
         run.real.clear()
         run.t.clear()
+
+    def _lifted(self, disc: _Disc, uu: FloatArray, out_y: list[FloatArray]) -> None:
+        """
+        Run the model over inputs ``uu`` (k, m) from the carried state; append the outputs.
+
+        Whole blocks of ``LIFT`` samples: the block-start states follow one by one
+        (``x <- x phi + u reach``), then every output of every block in one product. The
+        last partial block uses the leading part of the same matrices.
+        """
+        x = self._x
+        if self._shift is not None:
+            x = x + self._shift @ uu[0]
+            self._shift = None
+        k, m = uu.shape
+        p = disc.ct.shape[1]
+        nb, r = divmod(k, LIFT)
+        y = np.empty((k, p))
+        if nb:
+            ub = uu[:nb * LIFT].reshape(nb, LIFT * m)
+            drive = ub @ disc.reach
+            xs = np.empty((nb, x.size))
+            for b in range(nb):
+                xs[b] = x
+                x = x @ disc.phi + drive[b]
+            y[:nb * LIFT] = (xs @ disc.obs + ub @ disc.toe).reshape(nb * LIFT, p)
+        if r:
+            ur = uu[nb * LIFT:].reshape(r * m)
+            y[nb * LIFT:] = (x @ disc.obs[:, :r * p] + ur @ disc.toe[:r * m, :r * p]
+                             ).reshape(r, p)
+            x = x @ disc.powers[r] + ur @ disc.reach[(LIFT - r) * m:]
+        self._x = x
+        if self._dc_fix is not None:
+            y += self._ref @ self._dc_fix
+        out_y.append(y)
 
     def _assemble(self, out_t: list[int], out_y: list[FloatArray]) -> dict[str, PredictedBlock]:
         t = np.array(out_t, dtype=np.int64)

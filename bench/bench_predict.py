@@ -1,0 +1,123 @@
+# Copyright 2026 wbv_ros contributors
+# SPDX-License-Identifier: Apache-2.0
+"""
+Benchmark of the streaming predictor against scipy's dlsim and lsim (not a test).
+
+Workload: band-limited platform specific force (3 axes, gravity on z) at 1 kHz, fed to
+:class:`wbv_ros.core.predict.Predictor` in blocks of 1, 10, 50 and 1000 samples, for catalog
+models of 6 to 36 states. Peers, measured in the same run on the same discrete system and
+input: ``scipy.signal.dlsim`` (the discrete recursion, whole record in one call) and
+``scipy.signal.lsim`` (the continuous model, foh, whole record). Every predictor run is
+checked against dlsim (max error relative to the output range) before its time is counted.
+
+Targets (issue 14): >= 20x dlsim at blocks >= 50, >= 2x dlsim sample by sample.
+
+Usage: ``python bench/bench_predict.py [--seconds 20] [--models a,b] [--json out.json]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+from pathlib import Path
+import sys
+import time
+
+import numpy as np
+import scipy.signal
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import Run, table, verdict  # noqa: E402
+
+from wbv_ros.core.models import build_model  # noqa: E402
+from wbv_ros.core.predict import Predictor, PredictorConfig  # noqa: E402
+
+FS = 1000.0
+MODELS = ('seated_headneck_2dof_passive', 'supine_planar_rigid', 'supine_planar_litter',
+          'seated_headneck_3d_muscle', 'supine_3d_litter')
+BLOCKS = (1, 10, 50, 1000)
+
+
+def platform(n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Stamps [ns] and band-limited platform specific force [m/s²] (n, 3)."""
+    rng = np.random.default_rng(seed)
+    sos = scipy.signal.butter(4, [0.5, 40.0], btype='bandpass', fs=FS, output='sos')
+    acc = scipy.signal.sosfilt(sos, rng.standard_normal((n, 3)), axis=0)
+    acc[:, 2] += 9.80665
+    t = 1_700_000_000 * 10 ** 9 + np.arange(n, dtype=np.int64) * 1_000_000
+    return t, acc
+
+
+def run_predictor(ss, t, acc, block: int) -> tuple[float, np.ndarray]:
+    """Wall time [s] of pushing the record in ``block``-sample pieces; outputs (n, p)."""
+    p = Predictor(ss, PredictorConfig(rate_hz=FS))
+    outs = []
+    t0 = time.perf_counter()
+    for i in range(0, t.size, block):
+        outs.append(p.push(t[i:i + block], acc[i:i + block]))
+    wall = time.perf_counter() - t0
+    cols = []
+    for lab in ss.output_labels:
+        seg, _, ax = lab.partition('.')
+        cols.append(np.concatenate([o[seg].acc[:, 'xyz'.index(ax)] for o in outs]))
+    return wall, np.stack(cols, axis=1)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    ap.add_argument('--seconds', type=float, default=20.0, help='record length [s]')
+    ap.add_argument('--models', default=','.join(MODELS))
+    ap.add_argument('--repeat', type=int, default=3)
+    ap.add_argument('--json', type=Path)
+    args = ap.parse_args()
+    os.environ.setdefault('OPENBLAS_NUM_THREADS', '1')
+    n = int(args.seconds * FS)
+    t, acc = platform(n)
+    rows = []
+    with Run('bench_predict', args) as run:
+        for name in args.models.split(','):
+            ss = build_model(name).state_space()
+            p = Predictor(ss, PredictorConfig(rate_hz=FS))
+            d = p.discrete
+            u = acc[:, p.input_columns]
+            x0 = np.linalg.solve(ss.a, -ss.b @ u[0]) - p._disc.g @ u[0]  # noqa: SLF001
+            dl = []
+            for _ in range(args.repeat):
+                t0 = time.perf_counter()
+                _, ref, _ = scipy.signal.dlsim((d.a, d.b, d.c, d.d, d.dt), u, x0=x0)
+                dl.append(time.perf_counter() - t0)
+            ls = []
+            tt = (t - t[0]) * 1e-9
+            for _ in range(max(1, args.repeat - 1)):
+                t0 = time.perf_counter()
+                scipy.signal.lsim((ss.a, ss.b, ss.c, ss.d), u, tt, X0=x0 + p._disc.g @ u[0],
+                                  interp=True)  # noqa: SLF001
+                ls.append(time.perf_counter() - t0)
+            rate_dl, rate_ls = n / min(dl), n / min(ls)
+            scale = float(np.ptp(ref)) or 1.0
+            for block in BLOCKS:
+                walls, err = [], 0.0
+                for _ in range(args.repeat):
+                    wall, y = run_predictor(ss, t, acc, block)
+                    walls.append(wall)
+                    err = max(err, float(np.nanmax(np.abs(y - ref))) / scale)
+                rate = n / min(walls)
+                target = 20.0 if block >= 50 else (2.0 if block == 1 else None)
+                ok = '' if target is None else verdict(rate / rate_dl >= target)
+                rows.append([name, ss.nstates, block, f'{rate / 1e3:.0f}k',
+                             f'{rate / rate_dl:.2f}', f'{rate / rate_ls:.2f}', f'{err:.1e}',
+                             f'{target:g}x {ok}' if target else '-'])
+                run.doc.setdefault('rows', []).append(
+                    dict(model=name, states=ss.nstates, block=block, samples_per_s=rate,
+                         dlsim_samples_per_s=rate_dl, lsim_samples_per_s=rate_ls,
+                         max_rel_error=err))
+            print(f'# {name}: {ss.nstates} states, dlsim {rate_dl / 1e3:.0f}k samples/s, '
+                  f'lsim {rate_ls / 1e3:.0f}k samples/s', flush=True)
+    print(table(['model', 'states', 'block', 'predictor samples/s', '× dlsim', '× lsim',
+                 'max err / range', 'target'], rows))
+    run.write(args.json)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
