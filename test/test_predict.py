@@ -132,7 +132,8 @@ def test_gap_resets_the_state_and_counts(supine):
     assert p.counters.gaps == 1 and p.counters.resets == 2
     fresh = Predictor(supine, PredictorConfig(rate_hz=p.rate_hz)).predict(t[600:], acc[600:])
     for seg in out:
-        np.testing.assert_array_equal(out[seg].acc[600:], fresh[seg].acc)
+        # A reset forgets everything: the second piece is a fresh start (to rounding).
+        assert_allclose(out[seg].acc[600:], fresh[seg].acc, rtol=1e-12)
         np.testing.assert_array_equal(out[seg].t_ns, t)
 
 

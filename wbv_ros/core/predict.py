@@ -497,6 +497,12 @@ class Predictor:
         v = np.asarray(acc, dtype=np.float64).reshape(-1, 3)
         if t.shape[0] != v.shape[0]:
             raise DataError(f'platform: {t.shape[0]} stamps but {v.shape[0]} samples')
+        if self._dyn_t is None and self._disc is not None and t.size > 64:
+            # The start (state at steady state) goes sample by sample; the rest of a long
+            # block may then take the regular path.
+            a, b = self.push(t[:1], v[:1]), self.push(t[1:], v[1:])
+            return {s: PredictedBlock(np.concatenate([a[s].t_ns, b[s].t_ns]),
+                                      np.concatenate([a[s].acc, b[s].acc])) for s in a}
         c = self.counters
         c.received += t.size
         ok = np.all(np.isfinite(v), axis=1)
