@@ -123,7 +123,22 @@ def test_refuses_non_mapping_and_bad_yaml(tmp_path: Path) -> None:
 
 def test_save_is_atomic_on_failure(tmp_path: Path) -> None:
     model = build_model('seated_headneck_1dof_passive')
-    with pytest.raises(OSError):
-        save_model_file(model, tmp_path / 'no_such_dir' / 'm.yaml')
-    assert list(tmp_path.iterdir()) == []
+    (tmp_path / 'afile').write_text('x')
+    with pytest.raises(OSError):  # OutputError: the parent is a file
+        save_model_file(model, tmp_path / 'afile' / 'm.yaml')
+    assert [p.name for p in tmp_path.iterdir()] == ['afile']
+    (tmp_path / 'old.yaml').write_text('old')
+
+    def broken(*args, **kwargs):
+        raise OSError(28, 'No space left on device')
+    import wbv_ros.core.files as files
+    real = files.os.replace
+    files.os.replace = broken
+    try:
+        with pytest.raises(OSError, match='No space'):
+            save_model_file(model, tmp_path / 'old.yaml')
+    finally:
+        files.os.replace = real
+    assert (tmp_path / 'old.yaml').read_text() == 'old'
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['afile', 'old.yaml']
     assert np.isfinite(model.mass).all()

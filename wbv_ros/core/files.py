@@ -19,10 +19,10 @@ import stat
 import tempfile
 from typing import Callable, Iterable
 
-from wbv_ros.core.errors import OutputError
+from wbv_ros.core.errors import ConfigError, OutputError
 
 __all__ = ['atomic_write', 'atomic_write_text', 'check_output_dir', 'check_output_file',
-           'check_outputs']
+           'check_outputs', 'read_yaml']
 
 _KINDS = ((stat.S_ISCHR, 'a character device'), (stat.S_ISBLK, 'a block device'),
           (stat.S_ISFIFO, 'a FIFO'), (stat.S_ISSOCK, 'a socket'), (stat.S_ISDIR, 'a directory'))
@@ -135,3 +135,91 @@ def atomic_write(path: str | os.PathLike[str], write: Callable[[Path], None]) ->
 def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
     """Write ``text`` (UTF-8) atomically to ``path``; see :func:`atomic_write`."""
     return atomic_write(path, lambda p: p.write_text(text, encoding='utf-8'))
+
+
+# Bounds of a YAML input (parameter and model files are a few kB; a bag's metadata less).
+YAML_MAX_BYTES = 16 * 1024 * 1024
+YAML_MAX_DEPTH = 64
+YAML_MAX_NODES = 2_000_000
+
+
+def read_yaml(path: str | os.PathLike[str], max_bytes: int = YAML_MAX_BYTES,
+              max_depth: int = YAML_MAX_DEPTH, max_nodes: int = YAML_MAX_NODES) -> object:
+    """
+    Read one YAML document safely: size, nesting depth and alias expansion bounded.
+
+    Uses libyaml's ``CSafeLoader`` when PyYAML has it (a 4 MB matrix loads in well under a
+    second instead of a minute), only the safe tags (no ``!!python``), UTF-8 only.
+
+    Raises
+    ------
+    ConfigError
+        Unreadable, too large, not UTF-8, not YAML, nested deeper than ``max_depth`` or more
+        than ``max_nodes`` nodes once aliases are expanded (a "billion laughs" file); the
+        message starts with the path.
+    """
+    import yaml
+    loader_cls = getattr(yaml, 'CSafeLoader', yaml.SafeLoader)
+    try:
+        with open(path, 'rb') as fh:
+            raw = fh.read(max_bytes + 1)
+    except OSError as err:
+        raise ConfigError(f'{path}: cannot read: {err.strerror or err}') from None
+    if len(raw) > max_bytes:
+        raise ConfigError(f'{path}: larger than {max_bytes // 1024 // 1024} MB: not a '
+                          'parameter or model file')
+    try:
+        text = raw.decode('utf-8')
+    except UnicodeDecodeError as err:
+        raise ConfigError(f'{path}: not UTF-8 text (byte {err.start})') from None
+    depth = _flow_depth(text)
+    if depth > max_depth:
+        raise ConfigError(f'{path}: nested {depth} levels deep (more than {max_depth})')
+    loader = loader_cls(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        _check_nodes(node, max_depth, max_nodes, str(path))
+        return loader.construct_document(node)
+    except yaml.YAMLError as err:
+        first = str(err).strip().splitlines()
+        raise ConfigError(f'{path}: not valid YAML: {" ".join(first[:3])}') from None
+    except RecursionError:
+        raise ConfigError(f'{path}: nested too deeply') from None
+    finally:
+        loader.dispose()
+
+
+def _flow_depth(text: str) -> int:
+    """Deepest nesting of ``[``/``{`` (an upper bound of flow nesting; quotes not parsed)."""
+    depth = best = 0
+    for ch in text:
+        if ch in '[{':
+            depth += 1
+            if depth > best:
+                best = depth
+        elif ch in ']}':
+            depth = max(depth - 1, 0)
+    return best
+
+
+def _check_nodes(root: object, max_depth: int, max_nodes: int, where: str) -> None:
+    """Depth and expanded node count of a composed YAML tree, without recursion."""
+    import yaml
+    stack = [(root, 1)]
+    count = 0
+    while stack:
+        node, depth = stack.pop()
+        count += 1
+        if count > max_nodes:
+            raise ConfigError(f'{where}: more than {max_nodes} YAML nodes once aliases are '
+                              'expanded')
+        if depth > max_depth:
+            raise ConfigError(f'{where}: nested more than {max_depth} levels deep')
+        if isinstance(node, yaml.SequenceNode):
+            stack.extend((v, depth + 1) for v in node.value)
+        elif isinstance(node, yaml.MappingNode):
+            for k, v in node.value:
+                stack.append((k, depth + 1))
+                stack.append((v, depth + 1))

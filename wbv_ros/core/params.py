@@ -14,7 +14,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-import yaml
 
 from wbv_ros.core.errors import ConfigError
 from wbv_ros.core.pipeline import PipelineConfig
@@ -80,10 +79,8 @@ def load_params_file(path: Path, table: Sequence[Param],
     Nested keys are joined with dots (``welch: {nperseg: 1024}`` → ``welch.nperseg``). Keys
     not in ``table`` are refused, naming the key.
     """
-    try:
-        doc = yaml.safe_load(Path(path).read_text())
-    except (OSError, yaml.YAMLError) as err:
-        raise ConfigError(f'cannot read parameter file {path}: {err}') from err
+    from wbv_ros.core.files import read_yaml
+    doc = read_yaml(path)
     out = defaults(table)
     if not isinstance(doc, dict):
         raise ConfigError(f'{path}: not a ROS 2 parameter file (no mapping at the top)')

@@ -165,11 +165,11 @@ def load_model(spec: str, mass_kg: float | None = None, height_m: float | None =
         raise ModelError(f'model file {spec} does not exist')
     if mass_kg is None and height_m is None and not posture and not overrides:
         return load_model_file(spec)
-    import yaml
+    from wbv_ros.core.files import read_yaml
     try:
-        doc = yaml.safe_load(Path(spec).read_text(encoding='utf-8'))
-    except (OSError, yaml.YAMLError) as err:
-        raise ModelError(f'{spec}: cannot read: {err}') from err
+        doc = read_yaml(spec)
+    except ConfigError as err:
+        raise ModelError(str(err)) from None
     if not isinstance(doc, dict):
         raise ModelError(f'{spec}: top level must be a mapping')
     subject = dict(doc.get('subject') or {})

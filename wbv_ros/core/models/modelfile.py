@@ -30,8 +30,8 @@ from typing import Any
 
 import yaml
 
-from wbv_ros.core.errors import ModelError
-from wbv_ros.core.files import atomic_write_text
+from wbv_ros.core.errors import ConfigError, ModelError
+from wbv_ros.core.files import atomic_write_text, read_yaml
 from wbv_ros.core.models.catalog import build_model, list_models
 from wbv_ros.core.models.model import BiodynamicModel, Parameter
 
@@ -113,12 +113,9 @@ def load_model_file(path: str | os.PathLike[str]) -> BiodynamicModel:
     """
     src = str(path)
     try:
-        with open(path, encoding='utf-8') as fh:
-            doc = yaml.safe_load(fh)
-    except OSError as err:
-        raise ModelError(f'{src}: cannot read: {err}') from err
-    except yaml.YAMLError as err:
-        raise ModelError(f'{src}: not valid YAML: {err}') from err
+        doc = read_yaml(path)
+    except ConfigError as err:
+        raise ModelError(str(err)) from None
     try:
         return model_from_dict(doc)
     except ModelError as err:
