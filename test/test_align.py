@@ -214,3 +214,29 @@ def test_unknown_stream_and_shape_errors():
         AlignConfig(fs=100.0, max_bridge_s=0.0)
     with pytest.raises(ConfigError, match='gap_factor'):
         AlignConfig(fs=100.0, gap_factor=1.0)
+
+
+def test_epoch_stamps_give_scipy_csd_of_the_same_arrays():
+    """2023-era stamps on the grid: the pipeline's spectra equal scipy.signal.csd (1e-12)."""
+    import scipy.signal
+    from wbv_ros.core.pipeline import PipelineConfig, TransmissibilityPipeline
+    fs, n = 200.0, 8192
+    t = 1_700_000_000_125_000_000 + np.arange(n, dtype=np.int64) * 5_000_000  # on the grid
+    rng = np.random.default_rng(11)
+    u = rng.standard_normal((n, 3))
+    y = u @ rng.standard_normal((3, 3)) + 0.1 * rng.standard_normal((n, 3))
+    cfg = PipelineConfig(fs=fs, segments=('head',), nperseg=512, noverlap=256)
+    pipe = TransmissibilityPipeline(cfg)
+    for i in range(0, n, 1000):  # interleaved, as live (one stream alone is bounded)
+        pipe.push('platform', t[i:i + 1000], u[i:i + 1000])
+        pipe.push('head', t[i:i + 1000], y[i:i + 1000])
+    cs = pipe.cross_spectra()
+    m = pipe.samples  # the aligned samples the estimate used: the first m of each array
+    assert m >= n - 4
+    kw = dict(fs=fs, window='hann', nperseg=512, noverlap=256, detrend='constant',
+              return_onesided=True, scaling='density')
+    _, gxy = scipy.signal.csd(u[:m, :, None], y[:m, None, :], axis=0, **kw)
+    _, gxx = scipy.signal.csd(u[:m, :, None], u[:m, None, :], axis=0, **kw)
+    tol = 1e-12 * np.abs(gxx).max()
+    np.testing.assert_allclose(cs.gxy, gxy, rtol=0, atol=tol)
+    np.testing.assert_allclose(cs.gxx, gxx, rtol=0, atol=tol)

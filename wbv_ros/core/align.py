@@ -34,6 +34,7 @@ buffer overflow        **drop** the oldest buffered samples when one stream runs
 from __future__ import annotations
 
 from dataclasses import dataclass, field, fields
+from fractions import Fraction
 import math
 from typing import Iterator, Sequence
 
@@ -244,6 +245,10 @@ class StreamAligner:
             raise ConfigError(f'streams={list(streams)!r} must be distinct and not empty')
         self.config = config
         self.names = tuple(streams)
+        # fs as num/den with num·1e9·den < 2^63 (the largest product in _grid_t); a rate that
+        # is not such a ratio is approximated to ~1e-10 relative.
+        frac = Fraction(config.fs).limit_denominator(max(1, math.isqrt(int(9e9 / config.fs))))
+        self._grid_ratio = (frac.numerator, 1_000_000_000 * frac.denominator)
         self.reset()
 
     def reset(self) -> None:
@@ -367,7 +372,15 @@ class StreamAligner:
         return int(st.t[-2])
 
     def _grid_t(self, k: NDArray[np.int64]) -> NDArray[np.int64]:
-        return np.round(k.astype(np.float64) * self.config.period_ns).astype(np.int64)
+        """
+        Grid instants t_k = round(k · 1e9 / fs) [ns], in exact integer arithmetic.
+
+        float64 would quantize epoch stamps (≈ 1.7e18 ns) to 256 ns. With fs = num/den and
+        A = 1e9·den, k = a·num + b gives t_k = a·A + round(b·A / num), every term in int64.
+        """
+        num, a_ns = self._grid_ratio
+        a, b = np.divmod(k, num)
+        return a * a_ns + (b * a_ns + num // 2) // num
 
     def pull(self) -> Iterator[AlignedBlock | Event]:
         """
