@@ -4,7 +4,8 @@
 Real-DDS tests of the comfort node: publisher -> comfort node -> subscriber, every wait bounded.
 
 The node's a_w must equal the core ComfortMeter on the same samples; SEAT of a body IMU that
-sees twice the platform's vibration is 2; the action value raises a WARN on /diagnostics;
+sees twice the platform's vibration is 2; the action value raises a WARN on
+/wbv/comfort/alarms while /diagnostics (graph health) stays OK;
 ``~/reset`` restarts the exposure; a 50 Hz stream is refused with the reason while the node
 keeps running; invalid parameters are refused with a reason.
 """
@@ -63,12 +64,15 @@ class Graph:
             ('predicted/head', '/wbv/predicted/head/imu'))}
         self.comfort: list[DiagnosticArray] = []
         self.diags: list[DiagnosticArray] = []
+        self.alarms: list[DiagnosticArray] = []
         self.floats: list[float] = []
         self.test.create_subscription(DiagnosticArray, '/wbv/comfort', self.comfort.append, 50)
         self.test.create_subscription(DiagnosticArray, '/diagnostics', self.diags.append, 50)
+        self.test.create_subscription(DiagnosticArray, '/wbv/comfort/alarms',
+                                      self.alarms.append, 50)
         self.test.create_subscription(Float64, '/wbv/comfort/platform/aw_z',
                                       lambda m: self.floats.append(m.data), 50)
-        self.reset_client = self.test.create_client(Trigger, '/wbv_comfort/reset')
+        self.reset_client = self.test.create_client(Trigger, '/wbv/wbv_comfort/reset')
         self.ex = SingleThreadedExecutor()
         self.ex.add_node(self.node)
         self.ex.add_node(self.test)
@@ -179,12 +183,13 @@ def test_aw_equals_core_meter_and_seat(graph: Graph) -> None:
 def test_low_rate_stream_refused_node_keeps_running(graph: Graph) -> None:
     t, vib = record(3.0, 0.3, seed=2, fs=50.0)
     graph.send({'sternum': (t, vib + G)})
-    name = f'{graph.node.get_fully_qualified_name()}: comfort sternum'
+    name = 'wbv_comfort: sternum'  # diagnostic_updater's 'node name: task'
     n0 = len(graph.diags)
     assert graph.wait_for(lambda: len(graph.diags) > n0 + 1)
     st = graph.latest_status(graph.diags, name)
     assert st.level == b'\x02'
     assert 'refused' in st.message and 'fs=50' in st.message and 'Wk' in st.message
+    assert st.hardware_id == 'imu'  # the sensor's frame_id, not the node name
     comfort = graph.latest_status(graph.comfort, 'sternum')
     assert comfort is not None and 'refused' in comfort.message
     n1 = len(graph.comfort)
@@ -214,12 +219,18 @@ def test_reset_service_then_action_value_warns(graph: Graph) -> None:
     t, vib = record(5.0, 0.0, seed=3, start_s=100.0)
     vib[:, 2] = 0.5 * np.sin(2.0 * np.pi * 5.0 * (t - t[0]) * 1e-9)
     graph.send({'platform': (t, vib + G)})
-    name = f'{graph.node.get_fully_qualified_name()}: comfort platform'
 
     def warned() -> bool:
-        st = graph.latest_status(graph.diags, name)
+        st = graph.latest_status(graph.alarms, 'platform')
         return st is not None and st.level == b'\x01' and 'action value' in st.message
     assert graph.wait_for(warned)
+    alarm = graph.latest_status(graph.alarms, 'platform')
+    assert values_of(alarm)['eav_exceeded'] == 'True' and alarm.hardware_id == 'imu'
+    # The person's exposure is no system fault: the graph's health stays OK meanwhile.
+    n0 = len(graph.diags)
+    assert graph.wait_for(lambda: len(graph.diags) > n0 + 1)
+    health = graph.latest_status(graph.diags, 'wbv_comfort: platform')
+    assert health.level == b'\x00' and 'action value' not in health.message
     n0 = len(graph.comfort)
     graph.node.publish_metrics()  # everything is drained now
     assert graph.wait_for(lambda: len(graph.comfort) > n0)

@@ -128,7 +128,7 @@ def test_node_runs_with_params_file_and_rejects_invalid_values(tmp_path):
     rclpy.init(context=context)
     node = rclpy.create_node('test_param_client', context=context)
     try:
-        client = node.create_client(SetParameters, '/wbv_transmissibility/set_parameters')
+        client = node.create_client(SetParameters, '/wbv/wbv_transmissibility/set_parameters')
         from rclpy.executors import SingleThreadedExecutor
         ex = SingleThreadedExecutor(context=context)
         ex.add_node(node)

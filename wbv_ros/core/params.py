@@ -35,10 +35,10 @@ class Param:
 TRANSMISSIBILITY_PARAMS: tuple[Param, ...] = (
     Param('segments', ['head', 'sternum', 'pelvis'],
           'Body segments; each has an IMU on body_topic with {segment} filled in'),
-    Param('platform_topic', '/wbv/platform/imu', 'Platform (excitation) IMU topic',
+    Param('platform_topic', 'platform/imu', 'Platform (excitation) IMU topic',
           read_only=True),
-    Param('body_topic', '/wbv/body/{segment}/imu', 'Body IMU topic pattern', read_only=True),
-    Param('output_prefix', '/wbv/transmissibility', 'Prefix of the published topics',
+    Param('body_topic', 'body/{segment}/imu', 'Body IMU topic pattern', read_only=True),
+    Param('output_prefix', 'transmissibility', 'Prefix of the published topics',
           read_only=True),
     Param('fs_hz', 200.0, 'Common grid rate the streams are resampled to [Hz]', 10.0, 10000.0),
     Param('input_axes', ['x', 'y', 'z'], 'Platform axes used as inputs (multi-input H1)'),
@@ -162,13 +162,13 @@ COMFORT_PARAMS: tuple[Param, ...] = (
           'Body segments; each has an IMU on body_topic with {segment} filled in'),
     Param('predicted', True,
           'Also meter the predicted IMUs on predicted_topic (optional: used when published)'),
-    Param('platform_topic', '/wbv/platform/imu', 'Platform (excitation) IMU topic',
+    Param('platform_topic', 'platform/imu', 'Platform (excitation) IMU topic',
           read_only=True),
-    Param('body_topic', '/wbv/body/{segment}/imu', 'Body IMU topic pattern', read_only=True),
-    Param('predicted_topic', '/wbv/predicted/{segment}/imu', 'Predicted IMU topic pattern',
+    Param('body_topic', 'body/{segment}/imu', 'Body IMU topic pattern', read_only=True),
+    Param('predicted_topic', 'predicted/{segment}/imu', 'Predicted IMU topic pattern',
           read_only=True),
-    Param('output_prefix', '/wbv/comfort', 'DiagnosticArray topic and prefix of the Float64 '
-          'topics <prefix>/<location>/<metric>', read_only=True),
+    Param('output_prefix', 'comfort', 'DiagnosticArray topic, prefix of the Float64 topics '
+          '<prefix>/<location>/<metric> and of the alarms <prefix>/alarms', read_only=True),
     Param('posture', 'seated', 'ISO 2631-1 preset of every location: seated, standing or '
           'recumbent'),
     Param('location', '', "Preset location within the posture ('' = its default: seat, "
@@ -189,7 +189,7 @@ COMFORT_PARAMS: tuple[Param, ...] = (
           "(0.8: Annex C 'uncomfortable'); 0 = off [m/s^2]", 0.0, 1000.0),
     Param('thresholds.comfort_error_mps2', 2.0, 'Vector sum from which a location is ERROR '
           "(2.0: 'extremely uncomfortable'); 0 = off [m/s^2]", 0.0, 1000.0),
-    Param('publish_period_s', 0.2, 'Period of /wbv/comfort and the Float64 topics [s]',
+    Param('publish_period_s', 0.2, 'Period of comfort and the Float64 topics [s]',
           0.01, 3600.0),
     Param('float_topics', list(DEFAULT_FLOAT_TOPICS),
           'Metrics also published as std_msgs/Float64 on <prefix>/<location>/<metric>'),
@@ -198,7 +198,7 @@ COMFORT_PARAMS: tuple[Param, ...] = (
     Param('transmissibility.fs_hz', 200.0, 'Grid rate of the weighted transmissibility [Hz]',
           10.0, 10000.0),
     Param('transmissibility.nperseg', 1024, 'Welch segment length [samples]', 16, 1 << 20),
-    Param('diagnostics_period_s', 1.0, 'Period of /diagnostics health reports [s]', 0.05,
+    Param('diagnostics_period_s', 1.0, 'Period of /diagnostics and comfort/alarms [s]', 0.05,
           3600.0),
 )
 

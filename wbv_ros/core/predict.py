@@ -708,8 +708,8 @@ PREDICTION_PARAMS: tuple[Param, ...] = (
           1e-4, 10.0),
     Param('gap_factor', 2.5, 'Interval/period ratio that is a gap (state reset)', 1.01,
           1000.0),
-    Param('platform_topic', '/wbv/platform/imu', 'Platform IMU topic', read_only=True),
-    Param('predicted_topic', '/wbv/predicted/{segment}/imu',
+    Param('platform_topic', 'platform/imu', 'Platform IMU topic', read_only=True),
+    Param('predicted_topic', 'predicted/{segment}/imu',
           'Predicted IMU topic pattern', read_only=True),
     Param('batch', 1, 'Platform messages per prediction step (1 = each as it arrives; more '
           'is cheaper and adds batch/rate latency, the predictions are identical)', 1, 10000),

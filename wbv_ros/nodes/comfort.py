@@ -17,8 +17,15 @@ The subscription callbacks only append ``(stamp, x, y, z)`` to a list; a timer e
   :func:`wbv_ros.core.seat.location_values`;
 * ``/wbv/comfort/<location>/<metric>`` (``std_msgs/Float64``) for each metric listed in
   ``float_topics`` (publishers appear with the location's first metrics);
-* ``/diagnostics``: per location the stream health (rate, counters, refusal reason) and the
-  alarm (action / limit values, comfort thresholds), every ``diagnostics_period_s``.
+* ``/wbv/comfort/alarms`` (``diagnostic_msgs/DiagnosticArray``): the person's exposure
+  alarms, one status per metered location (name = location, level OK / WARN for the EU
+  action value or the comfort warning threshold / ERROR for the limit value or the comfort
+  error threshold), every ``diagnostics_period_s``;
+* ``/diagnostics``: the graph's health only - per location the stream health (rate,
+  counters, refusal reason), every ``diagnostics_period_s``. An uncomfortable ride on a
+  healthy graph is OK there: the alarms are not system faults.
+
+Names are relative to the node's namespace (``/wbv`` by default).
 
 ``~/reset`` (``std_srvs/Trigger``) starts a new exposure: every meter, SEAT and spectrum is
 cleared (so is any change of a meter parameter, posture or segments).
@@ -47,12 +54,17 @@ from wbv_ros.core.seat import (alarm, ComfortConfig, exposure_values, InputSpect
                                weighted_transmissibilities)
 from wbv_ros.nodes.messages import status, time_msg
 from wbv_ros.nodes.params import declare, values
+from wbv_ros.nodes.runtime import (ALARMS_SUFFIX, DIAGNOSTICS_TOPIC, hardware_id, node_kwargs,
+                                   status_name)
 from wbv_ros.nodes.transmissibility import IMU_QOS, spin_node
 
 OK, WARN, ERROR = 0, 1, 2
 PLATFORM = 'platform'
 COUNTERS_WARN = ('duplicates', 'out_of_order', 'non_finite')
 _REBUILD_FIELDS = ('meter', 'segments', 'predicted', 'transmissibility')
+ALARM_KEYS = ('label', 'vector_sum', 'a8', 'exposure_reference_s', 'time_to_eav_s',
+              'time_to_elv_s', 'vdv_exposure', 'time_to_vdv_eav_s', 'time_to_vdv_elv_s',
+              'eav_exceeded', 'elv_exceeded')
 
 
 class _Location:
@@ -72,6 +84,7 @@ class _Location:
         self.reasons: list[str] = []
         self.last_counters: dict[str, int] = {}
         self.values: dict[str, Any] | None = None
+        self.frame_id = ''  # header.frame_id of the stream's first message
 
     def reset(self) -> None:
         self.meter.reset()
@@ -86,14 +99,16 @@ class ComfortNode(Node):
     """Publishes ISO 2631-1 comfort / exposure metrics of the platform and body IMUs."""
 
     def __init__(self, **kwargs: Any) -> None:
-        super().__init__('wbv_comfort', **kwargs)
+        super().__init__('wbv_comfort', **node_kwargs(kwargs))
         declare(self, P.COMFORT_PARAMS)
         self._vals = values(self, P.COMFORT_PARAMS)
         self.config: ComfortConfig = P.comfort_config(self._vals)  # ConfigError: refuse
         self._prefix = str(self._vals['output_prefix']).rstrip('/')
         qos = QoSProfile(depth=10)
         self._comfort_pub = self.create_publisher(DiagnosticArray, self._prefix, qos)
-        self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', qos)
+        self._alarm_pub = self.create_publisher(DiagnosticArray,
+                                                f'{self._prefix}/{ALARMS_SUFFIX}', qos)
+        self._diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, qos)
         self._float_pubs: dict[str, Any] = {}
         self._subs: dict[str, Any] = {}
         self.locations: dict[str, _Location] = {}
@@ -183,8 +198,10 @@ class ComfortNode(Node):
         def cb(msg: Imu) -> None:
             st = msg.header.stamp
             a = msg.linear_acceleration
-            self.locations[name].buf.append((st.sec * 1_000_000_000 + st.nanosec,
-                                             a.x, a.y, a.z))
+            loc = self.locations[name]
+            loc.buf.append((st.sec * 1_000_000_000 + st.nanosec, a.x, a.y, a.z))
+            if not loc.frame_id:
+                loc.frame_id = msg.header.frame_id
         return cb
 
     def drain(self) -> None:
@@ -287,40 +304,61 @@ class ComfortNode(Node):
         self._problems.append(problem)
         self.get_logger().warning(problem, throttle_duration_sec=5.0)
 
+    def _hardware_id(self, name: str) -> str:
+        sub = self._subs.get(name)
+        return hardware_id(self.locations[name].frame_id,
+                           sub.topic_name if sub is not None else self._topic(name))
+
     def publish_diagnostics(self) -> None:
-        """Stream health and alarms of every location on ``/diagnostics``."""
+        """Stream health on ``/diagnostics``, then the exposure alarms (``publish_alarms``)."""
         msg = DiagnosticArray()
         msg.header.stamp = self.get_clock().now().to_msg()
-        me = self.get_fully_qualified_name()
         for name, loc in self.locations.items():
             c = loc.meter.counters.as_dict()
             if c['received'] == 0 and name.startswith('predicted/'):
                 continue
             grew = [k for k in COUNTERS_WARN if c[k] > loc.last_counters.get(k, 0)]
             loc.last_counters = dict(c)
-            level, parts = loc.level, list(loc.reasons)
+            # Health only: the person's exposure (loc.level) goes on the alarms topic.
+            level, text = OK, loc.meter.status()
             if loc.meter.refused:
-                level, parts = ERROR, [loc.meter.status()]
+                level = ERROR
             elif c['received'] == 0:
-                level, parts = max(level, WARN), ['no data yet']
+                level, text = WARN, 'no data yet'
             elif grew:
-                level, parts = max(level, WARN), parts + ['bad input: ' + ', '.join(grew)]
-            text = '; '.join(parts) if parts else loc.meter.status()
+                level, text = WARN, 'bad input: ' + ', '.join(grew)
             info: dict[str, Any] = dict(c)
             info['rate_hz'] = loc.meter.fs if loc.meter.fs is not None else float('nan')
             info['topic'] = self._topic(name)
-            if loc.values is not None:
-                for key in ('label', 'vector_sum', 'a8', 'vdv_exposure', 'time_to_eav_s',
-                            'eav_exceeded', 'elv_exceeded', 'reduced_bandwidth'):
-                    info[key] = loc.values[key]
-            msg.status.append(status(f'{me}: comfort {name}', level, text, info, me))
+            msg.status.append(status(status_name(self, name), level, text, info,
+                                     self._hardware_id(name)))
         level = ERROR if self._problems else OK
         text = '; '.join(self._problems[-3:]) if self._problems else 'ok'
         self._problems.clear()
-        msg.status.append(status(f'{me}: node', level, text,
+        msg.status.append(status(status_name(self, 'node'), level, text,
                                  {'publications': self.publications, 'resets': self.resets},
-                                 me))
+                                 hardware_id(None, self._comfort_pub.topic_name)))
         self._diag_pub.publish(msg)
+        self.publish_alarms()
+
+    def publish_alarms(self) -> None:
+        """
+        The exposure alarms on ``<output_prefix>/alarms``: one status per metered location.
+
+        Level OK, WARN (EU action value, comfort warning threshold) or ERROR (EU limit value,
+        comfort error threshold); message = the reasons, or 'no alarm'.
+        """
+        msg = DiagnosticArray()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        for name, loc in self.locations.items():
+            if loc.values is None:
+                continue  # nothing metered yet (or refused: /diagnostics says why)
+            info = {k: loc.values[k] for k in ALARM_KEYS if k in loc.values}
+            info['comfort_warn_mps2'] = self.config.comfort_warn_mps2
+            info['comfort_error_mps2'] = self.config.comfort_error_mps2
+            text = '; '.join(loc.reasons) if loc.reasons else 'no alarm'
+            msg.status.append(status(name, loc.level, text, info, self._hardware_id(name)))
+        self._alarm_pub.publish(msg)
 
 
 def main(args: list[str] | None = None) -> None:

@@ -42,6 +42,7 @@ def run_demo(args: argparse.Namespace) -> int:
     from wbv_ros.nodes.messages import imu_sample
     from wbv_ros.nodes.prediction import PredictionNode
     from wbv_ros.nodes.rig import SimulatedRigNode
+    from wbv_ros.nodes.runtime import DEFAULT_NAMESPACE, DIAGNOSTICS_TOPIC
     from wbv_ros.nodes.transmissibility import IMU_QOS, make_executor, TransmissibilityNode
 
     rclpy.init(args=None)
@@ -54,15 +55,15 @@ def run_demo(args: argparse.Namespace) -> int:
         pn = PredictionNode(parameter_overrides=[
             rclpy.parameter.Parameter('model', value=RIG_MODEL)])
         cn = ComfortNode()
-        monitor = rclpy.create_node('wbv_demo_monitor')
+        monitor = rclpy.create_node('wbv_demo_monitor', namespace=DEFAULT_NAMESPACE)
         nodes = [tn, rig, pn, cn, monitor]
         updates: list[Any] = []
         diags: list[Any] = []
-        monitor.create_subscription(DiagnosticArray, '/wbv/transmissibility/summary',
+        monitor.create_subscription(DiagnosticArray, 'transmissibility/summary',
                                     updates.append, 10)
-        monitor.create_subscription(DiagnosticArray, '/diagnostics', diags.append, 10)
+        monitor.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, diags.append, 10)
         comfort: list[Any] = []
-        monitor.create_subscription(DiagnosticArray, '/wbv/comfort', comfort.append, 10)
+        monitor.create_subscription(DiagnosticArray, 'comfort', comfort.append, 10)
         measured: dict[str, list[Any]] = {s: [] for s in rig.rig_config.segments}
         predicted: dict[str, list[tuple[int, float, float, float]]] = \
             {s: [] for s in pn.predictor.segments if s in measured}
@@ -74,7 +75,7 @@ def run_demo(args: argparse.Namespace) -> int:
         for seg, rows in predicted.items():
             def on_pred(raw: bytes, rows: list[Any] = rows) -> None:
                 rows.append(imu_sample(raw))
-            monitor.create_subscription(Imu, f'/wbv/predicted/{seg}/imu', on_pred, IMU_QOS,
+            monitor.create_subscription(Imu, f'predicted/{seg}/imu', on_pred, IMU_QOS,
                                         raw=True)
         ex = make_executor('events')
         for n in nodes:

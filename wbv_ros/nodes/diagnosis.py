@@ -29,6 +29,7 @@ from wbv_ros.core.diagnose import LiveMonitor
 from wbv_ros.core.errors import ConfigError, WbvError
 from wbv_ros.core.identify import FrfData
 from wbv_ros.nodes.messages import from_multiarray, status
+from wbv_ros.nodes.runtime import DIAGNOSTICS_TOPIC, hardware_id, node_kwargs, status_name
 
 OK, WARN, ERROR = 0, 1, 2
 
@@ -47,10 +48,10 @@ class DiagnosisNode(Node):
     """Live mismatch alerts of the running model."""
 
     def __init__(self, **kwargs: Any) -> None:
-        super().__init__('wbv_diagnosis', **kwargs)
+        super().__init__('wbv_diagnosis', **node_kwargs(kwargs))
         p = {
             'model': 'supine_planar_rigid', 'mass_kg': 0.0, 'height_m': 0.0, 'posture': '',
-            'input_prefix': '/wbv/transmissibility', 'output_topic': '/wbv/diagnosis',
+            'input_prefix': 'transmissibility', 'output_topic': 'diagnosis',
             'band_hz': [0.5, 20.0], 'alpha': 0.01, 'min_averages': 20.0,
             'min_coherence': 0.3, 'nperseg': 512, 'window': 'hann',
             'diagnostics_period_s': 1.0,
@@ -71,9 +72,10 @@ class DiagnosisNode(Node):
             self.create_subscription(Float64MultiArray, f'{prefix}/{key}',
                                      lambda msg, key=key: self._latest.__setitem__(key, msg),
                                      qos)
-        self.create_subscription(DiagnosticArray, f'{prefix}/summary', self._on_summary, qos)
+        self._summary_sub = self.create_subscription(DiagnosticArray, f'{prefix}/summary',
+                                                     self._on_summary, qos)
         self._pub = self.create_publisher(DiagnosticArray, str(val['output_topic']), qos)
-        self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', qos)
+        self._diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, qos)
         self.create_timer(float(val['diagnostics_period_s']), self._publish_health)
         self.last: dict[str, Any] | None = None
         self.checks = 0
@@ -159,8 +161,9 @@ class DiagnosisNode(Node):
             self.problems.clear()
         arr = DiagnosticArray()
         arr.header.stamp = self.get_clock().now().to_msg()
-        arr.status.append(status(f'{self.get_name()}: {self.model.name}', level, msg,
-                                 {'checks': self.checks}, self.get_fully_qualified_name()))
+        arr.status.append(status(status_name(self, self.model.name), level, msg,
+                                 {'checks': self.checks},
+                                 hardware_id(None, self._summary_sub.topic_name)))
         self._diag_pub.publish(arr)
 
 

@@ -5,7 +5,14 @@
 
 Messages go out as their serialized CDR bytes (ROS 1 bags are converted by rosbags), so the
 live graph receives exactly what was recorded. Timing follows the bag's record timestamps,
-scaled by ``--rate``; ``/clock`` carries the bag time.
+scaled by ``--rate``; ``/clock`` carries the bag time (nodes started with
+``use_sim_time:=true`` follow it).
+
+The player is a node in the ``/wbv`` namespace like the others: topics recorded under
+``--namespace`` (default ``/wbv``) are published relative to it, so a bag recorded under
+``/rig1`` plays into the default graph with ``--namespace /rig1``, and any bag plays into
+another graph with ``--ros-args -r __ns:=/rig2``. Other topics keep their recorded names;
+``--remap FROM=TO`` names a topic outright.
 """
 
 from __future__ import annotations
@@ -28,6 +35,13 @@ def _msg_class(msgtype: str) -> Any:
         return None
 
 
+def relative_topic(topic: str, namespace: str) -> str:
+    """``topic`` relative to ``namespace`` when it lies under it, else unchanged (absolute)."""
+    prefix = namespace.rstrip('/') + '/'
+    return topic[len(prefix):] if topic.startswith(prefix) and len(topic) > len(prefix) \
+        else topic
+
+
 def _remaps(items: list[str]) -> dict[str, str]:
     out = {}
     for item in items:
@@ -47,6 +61,7 @@ def play(args: argparse.Namespace) -> int:
     from rosgraph_msgs.msg import Clock
 
     from wbv_ros.nodes.messages import time_msg
+    from wbv_ros.nodes.runtime import DEFAULT_NAMESPACE
     from wbv_ros.offline.bag import _anyreader
 
     if not args.rate > 0:
@@ -55,21 +70,24 @@ def play(args: argparse.Namespace) -> int:
     path = Path(args.bag)
     reader: AnyReader = _anyreader([path])
     store = get_typestore(Stores.ROS2_JAZZY)
-    rclpy.init(args=None)
-    node = rclpy.create_node('wbv_player')
+    namespace = getattr(args, 'namespace', DEFAULT_NAMESPACE)
+    # --ros-args (e.g. -r __ns:=/rig2) apply to the player as to any node.
+    rclpy.init(args=['wbv-ros', *getattr(args, 'ros_args', [])])
+    node = rclpy.create_node('wbv_player', namespace=DEFAULT_NAMESPACE)
     try:
         reliability = ReliabilityPolicy.RELIABLE if args.reliable else \
             qos_profile_sensor_data.reliability
         qos = QoSProfile(depth=1000, reliability=reliability)
-        pubs, conns = {}, []
+        pubs, by_topic, conns = {}, {}, []
         for c in reader.connections:
             cls = _msg_class(c.msgtype)
             if cls is None:
                 node.get_logger().warning(f'skipping {c.topic}: no Python type {c.msgtype}')
                 continue
-            topic = remap.get(c.topic, c.topic)
+            topic = remap.get(c.topic) or relative_topic(c.topic, namespace)
             if topic not in pubs:
                 pubs[topic] = node.create_publisher(cls, topic, qos)
+            by_topic[c.topic] = pubs[topic]
             conns.append(c)
         if not conns:
             raise BagError(f'{path}: no topic with a message type this ROS install knows')
@@ -78,8 +96,7 @@ def play(args: argparse.Namespace) -> int:
         _wait_for_subscribers(node, pubs, args.wait_subscribers)
         ros1 = not reader.is2
         while True:
-            _play_once(node, reader, conns, pubs, remap, clock_pub, args, ros1, store,
-                       time_msg)
+            _play_once(node, reader, conns, by_topic, clock_pub, args, ros1, store, time_msg)
             if not args.loop:
                 break
         # Give the last messages time to leave before the publishers go away.
@@ -103,8 +120,8 @@ def _wait_for_subscribers(node: Any, pubs: dict[str, Any], timeout: float) -> No
 
 
 def _play_once(node: Any, reader: Any, conns: list[Any], pubs: dict[str, Any],
-               remap: dict[str, str], clock_pub: Any, args: argparse.Namespace, ros1: bool,
-               store: Any, time_msg: Any) -> None:
+               clock_pub: Any, args: argparse.Namespace, ros1: bool, store: Any,
+               time_msg: Any) -> None:
     from rosgraph_msgs.msg import Clock
     t_bag0 = None
     t_wall0 = time.monotonic()
@@ -121,4 +138,4 @@ def _play_once(node: Any, reader: Any, conns: list[Any], pubs: dict[str, Any],
             clock_pub.publish(Clock(clock=time_msg(t_bag)))
             next_clock = time.monotonic() + clock_period
         data = store.ros1_to_cdr(raw, conn.msgtype) if ros1 else raw
-        pubs[remap.get(conn.topic, conn.topic)].publish(bytes(data))
+        pubs[conn.topic].publish(bytes(data))

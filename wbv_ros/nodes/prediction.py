@@ -31,6 +31,8 @@ from wbv_ros.core.errors import ConfigError
 from wbv_ros.core.predict import PREDICTION_PARAMS, Predictor, predictor_from_params
 from wbv_ros.nodes.messages import imu_sample, status
 from wbv_ros.nodes.params import declare, values
+from wbv_ros.nodes.runtime import (DIAGNOSTICS_TOPIC, hardware_id, imu_frame_id, node_kwargs,
+                                   status_name)
 from wbv_ros.nodes.transmissibility import IMU_QOS, spin_node
 
 OK, WARN = 0, 1
@@ -44,7 +46,7 @@ class PredictionNode(Node):
     """Publishes the model-predicted acceleration of each body segment the model has."""
 
     def __init__(self, **kwargs: Any) -> None:
-        super().__init__('wbv_prediction', **kwargs)
+        super().__init__('wbv_prediction', **node_kwargs(kwargs))
         declare(self, PREDICTION_PARAMS)
         self._vals = values(self, PREDICTION_PARAMS)
         self.predictor: Predictor = predictor_from_params(self._vals)  # ConfigError: refuse
@@ -52,10 +54,11 @@ class PredictionNode(Node):
         self._pubs: dict[str, Any] = {}
         self._make_publishers()
         self._buf: list[tuple[int, float, float, float]] = []
-        self.create_subscription(
+        self._platform_frame = ''
+        self._sub = self.create_subscription(
             Imu, self._vals['platform_topic'], self._on_raw, IMU_QOS, raw=True,
             qos_overriding_options=QoSOverridingOptions.with_default_policies())
-        self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics',
+        self._diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC,
                                                QoSProfile(depth=10))
         self._candidate: Predictor | None = None
         self._refusals: list[str] = []
@@ -116,6 +119,8 @@ class PredictionNode(Node):
     # -- hot path ------------------------------------------------------------------------------
     def _on_raw(self, raw: bytes) -> None:
         self._buf.append(imu_sample(raw))
+        if not self._platform_frame:
+            self._platform_frame = imu_frame_id(raw)
         if len(self._buf) >= self._vals['batch']:
             self._drain()
 
@@ -143,7 +148,6 @@ class PredictionNode(Node):
         self._drain()
         p = self.predictor
         st = p.status()
-        me = self.get_fully_qualified_name()
         c = p.counters
         grew = [k for k in COUNTERS_WARN if st[k] > self._last_counters.get(k, 0)]
         self._last_counters = {k: st[k] for k in COUNTERS_WARN}
@@ -163,7 +167,9 @@ class PredictionNode(Node):
         self._refusals.clear()
         msg = DiagnosticArray()
         msg.header.stamp = self.get_clock().now().to_msg()
-        msg.status.append(status(f'{me}: model', level, text, st, me))
+        # The model's input is the platform sensor: its frame identifies the hardware.
+        msg.status.append(status(status_name(self, 'model'), level, text, st,
+                                 hardware_id(self._platform_frame, self._sub.topic_name)))
         self._diag_pub.publish(msg)
 
 

@@ -22,6 +22,7 @@ from wbv_ros.core.rig import ImuChunk, model_segments, RigConfig, SimulatedRig
 from wbv_ros.nodes.messages import imu_msg
 from wbv_ros.core.params import Param
 from wbv_ros.nodes.params import declare, values
+from wbv_ros.nodes.runtime import node_kwargs
 from wbv_ros.nodes.transmissibility import spin_node
 
 MAX_STEPS_PER_TICK = 15
@@ -43,8 +44,8 @@ RIG_PARAMS = (
           0.001, 1.0),
     Param('speed', 1.0, 'Rig time per wall-clock time (stamps run ahead when > 1)', 0.01,
           100.0),
-    Param('platform_topic', '/wbv/platform/imu', 'Platform IMU topic', read_only=True),
-    Param('body_topic', '/wbv/body/{segment}/imu', 'Body IMU topic pattern', read_only=True),
+    Param('platform_topic', 'platform/imu', 'Platform IMU topic', read_only=True),
+    Param('body_topic', 'body/{segment}/imu', 'Body IMU topic pattern', read_only=True),
 )
 
 
@@ -52,7 +53,7 @@ class SimulatedRigNode(Node):
     """Publishes the simulated rig in real time, stamped with this node's clock."""
 
     def __init__(self, **kwargs: Any) -> None:
-        super().__init__('wbv_simulated_rig', **kwargs)
+        super().__init__('wbv_simulated_rig', **node_kwargs(kwargs))
         declare(self, RIG_PARAMS)
         v = values(self, RIG_PARAMS)
         self.rig_config = rig_config_from_params(v)  # ConfigError: refuse

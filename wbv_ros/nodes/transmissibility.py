@@ -33,6 +33,8 @@ from wbv_ros.core.pipeline import PipelineConfig, TransmissibilityPipeline
 from wbv_ros.core import params as P
 from wbv_ros.nodes.params import declare, values
 from wbv_ros.nodes.messages import imu_sample, status, summary_msg, transmissibility_msgs
+from wbv_ros.nodes.runtime import (DIAGNOSTICS_TOPIC, hardware_id, imu_frame_id, node_kwargs,
+                                   status_name)
 
 OK, WARN, ERROR = 0, 1, 2
 # Sensor-data QoS (best effort, volatile) with room for bursts: drivers and bag players send
@@ -48,7 +50,7 @@ class TransmissibilityNode(Node):
     """Streams transmissibility estimates of the configured body segments."""
 
     def __init__(self, **kwargs: Any) -> None:
-        super().__init__('wbv_transmissibility', **kwargs)
+        super().__init__('wbv_transmissibility', **node_kwargs(kwargs))
         declare(self, P.TRANSMISSIBILITY_PARAMS)
         self._vals = values(self, P.TRANSMISSIBILITY_PARAMS)
         self.config: PipelineConfig = P.pipeline_config(self._vals)  # ConfigError: refuse
@@ -57,8 +59,9 @@ class TransmissibilityNode(Node):
         self._pubs = {k: self.create_publisher(Float64MultiArray, f'{prefix}/{k}', qos)
                       for k in ('frequency', 'h1', 'h2', 'coherence', 'multiple_coherence')}
         self._summary_pub = self.create_publisher(DiagnosticArray, f'{prefix}/summary', qos)
-        self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', qos)
+        self._diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, qos)
         self._subs: dict[str, Any] = {}
+        self._frames: dict[str, str] = {}  # stream -> frame_id of its first message
         self._last_counters: dict[str, dict[str, float]] = {}
         self._problems: list[str] = []
         self._build(self.config)
@@ -117,8 +120,12 @@ class TransmissibilityNode(Node):
     def _callback(self, name: str) -> Callable[[bytes], None]:
         # Raw subscription: the stamp and acceleration are picked out of the CDR bytes,
         # cheaper than rclpy building a whole Imu message per sample.
+        frames = self._frames
+
         def cb(raw: bytes) -> None:
             sample = imu_sample(raw)
+            if name not in frames:
+                frames[name] = imu_frame_id(raw)
             self._buf[name].append(sample)
             t = sample[0]
             latest = self._latest
@@ -180,7 +187,6 @@ class TransmissibilityNode(Node):
         h = self.pipeline.health()
         msg = DiagnosticArray()
         msg.header.stamp = self.get_clock().now().to_msg()
-        me = self.get_fully_qualified_name()
         for name, c in h['streams'].items():
             last = self._last_counters.get(name, {})
             grew = [k for k in COUNTERS_WARN if c[k] > last.get(k, 0)]
@@ -189,17 +195,19 @@ class TransmissibilityNode(Node):
                 level, text = WARN, 'no data yet'
             elif grew:
                 level, text = WARN, 'bad input: ' + ', '.join(grew)
-            msg.status.append(status(f'{me}: {name}', level, text, c, me))
+            sub = self._subs.get(name)
+            hw = hardware_id(self._frames.get(name), sub.topic_name if sub else name)
+            msg.status.append(status(status_name(self, name), level, text, c, hw))
             self._last_counters[name] = dict(c)
         level = ERROR if self._problems else OK
         text = '; '.join(self._problems[-3:]) if self._problems else 'ok'
         self._problems.clear()
         msg.status.append(status(
-            f'{me}: estimate', level, text,
+            status_name(self, 'estimate'), level, text,
             {'n_averages': h['n_averages'], 'n_segments': h['n_segments'],
              'aligned_samples': h['aligned_samples'],
              'discarded_samples': h['discarded_samples'], 'restarts': h['restarts'],
-             'updates': self.updates}, me))
+             'updates': self.updates}, hardware_id(None, self._summary_pub.topic_name)))
         self._diag_pub.publish(msg)
 
 

@@ -94,9 +94,11 @@ def segments_from_topics(path: Path, topics: Mapping[str, str], overrides: Mappi
                       if t.startswith(prefix) and t.endswith('/imu') and ty == IMU_TYPE)
     if not body:
         imus = sorted(t for t, ty in topics.items() if ty == IMU_TYPE)
+        # Recorded under another namespace (a graph started with -r __ns:=/rig2)?
+        others = sorted({t[:t.index('/body/')] or '/' for t in imus if '/body/' in t})
+        hint = f'--namespace {others[0]}' if others else '--topic head=/topic'
         raise BagError(f'{path}: no body IMU topic ({namespace}/body/<segment>/imu); Imu '
-                       f'topics there: {", ".join(imus) or "none"} (map one with --topic '
-                       f'head=/topic)')
+                       f'topics there: {", ".join(imus) or "none"} (try {hint})')
     full = default_topics(body, namespace)
     full.update(roles)
     return body, full

@@ -61,6 +61,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--clock-hz', type=float, default=100.0, help='/clock rate (0: none)')
     p.add_argument('--reliable', action='store_true',
                    help='reliable QoS (default best effort, like sensor drivers)')
+    from wbv_ros.offline.cmd_analyze import namespace_arg
+    p.add_argument('--namespace', default='/wbv', type=namespace_arg, metavar='NS',
+                   help='namespace the bag was recorded under (default /wbv): its topics '
+                        "are published relative to the player's namespace, /wbv unless "
+                        'moved by a trailing --ros-args -r __ns:=/rig2')
     p.set_defaults(func=cmd_play)
 
     for module in _command_modules():
@@ -87,7 +92,13 @@ def _command_modules() -> list[Any]:
 def main(argv: Sequence[str] | None = None) -> None:
     """Entry point of ``wbv-ros``."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    argv = list(sys.argv[1:] if argv is None else argv)
+    # ROS arguments after --ros-args go to rclpy (wbv-ros play BAG --ros-args -r __ns:=/x).
+    ros_args = argv[argv.index('--ros-args'):] if '--ros-args' in argv else []
+    args = parser.parse_args(argv[:len(argv) - len(ros_args)])
+    if ros_args and args.command != 'play':
+        parser.error(f'{args.command} takes no --ros-args')
+    args.ros_args = ros_args
     if str(getattr(args, 'json', '')) == '-':
         # JSON goes to stdout (write_json uses sys.__stdout__); human text to stderr.
         sys.stdout = sys.stderr

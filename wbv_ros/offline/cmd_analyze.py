@@ -31,6 +31,21 @@ def _add_pipeline_options(p: argparse.ArgumentParser) -> None:
     p.add_argument('--band', help='band for peaks and mean coherence, lo,hi [Hz]')
     p.add_argument('--topic', action='append', default=[], metavar='ROLE=/TOPIC',
                    help='map a role (platform, head, ...) to a bag topic; repeatable')
+    p.add_argument('--namespace', default='/wbv', type=namespace_arg, metavar='NS',
+                   help='namespace the bag was recorded under: its topics are '
+                        'NS/platform/imu and NS/body/<segment>/imu (default /wbv)')
+
+
+def namespace_arg(text: str) -> str:
+    """``--namespace``: an absolute ROS namespace, without a trailing slash ('/' = root)."""
+    from wbv_ros.core.errors import ConfigError
+    ns = '/' + text.strip().strip('/')
+    if not text.startswith('/') or '//' in ns or not all(
+            part.replace('_', 'a').isalnum() and not part[0].isdigit()
+            for part in ns.split('/')[1:] if part):
+        raise ConfigError(f'--namespace {text!r} must be an absolute ROS namespace such as '
+                          '/wbv or /rig2')
+    return '' if ns == '/' else ns
 
 
 def _pipeline_values(args: argparse.Namespace) -> dict[str, Any]:
@@ -91,7 +106,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
             segments = [s for s in streams if s != 'platform']
             with_body = bool(segments) and 'platform' in streams
         else:
-            segments, streams = A.read_bag(path, overrides)
+            segments, streams = A.read_bag(path, overrides, args.namespace)
             axes = {k: ('x', 'y', 'z') for k in streams}
             with_body = True
         cfg = None

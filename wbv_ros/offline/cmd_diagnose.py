@@ -19,8 +19,8 @@ from typing import Any
 from wbv_ros.offline.cmd_analyze import _add_pipeline_options, _float
 
 
-def recording_frf_halves(bag: str, overrides: dict[str, str], vals: dict[str, Any]
-                         ) -> tuple[Any, Any, Any, float]:
+def recording_frf_halves(bag: str, overrides: dict[str, str], vals: dict[str, Any],
+                         namespace: str = '/wbv') -> tuple[Any, Any, Any, float]:
     """
     Whole-record and half-record H1 of one bag, and its vibration magnitude.
 
@@ -32,6 +32,8 @@ def recording_frf_halves(bag: str, overrides: dict[str, str], vals: dict[str, An
         Role -> topic (``--topic``).
     vals : dict
         Transmissibility parameter values (``--fs``, ``--nperseg``, ...).
+    namespace : str
+        Namespace the bag was recorded under (``--namespace``).
 
     Returns
     -------
@@ -45,7 +47,7 @@ def recording_frf_halves(bag: str, overrides: dict[str, str], vals: dict[str, An
     from wbv_ros.core.identify import FrfData
     from wbv_ros.offline import analyze as A
     from wbv_ros.offline.bag import ImuSeries
-    segments, streams = A.read_bag(Path(bag), overrides)
+    segments, streams = A.read_bag(Path(bag), overrides, namespace)
     config = A.recording_config(vals, segments, streams)
     res = A.analyze_streams(str(bag), streams, config, comfort=False)
     full = FrfData.from_transmissibility(res.transmissibility, source=str(bag), welch=config)
@@ -89,7 +91,7 @@ def cmd_diagnose(args: argparse.Namespace) -> int:
         levels_arg = [_float(x, '--levels') for x in args.levels.split(',')]
         if len(levels_arg) != len(args.bags) or any(not x > 0 for x in levels_arg):
             raise ConfigError(f'--levels needs one magnitude > 0 per bag ({len(args.bags)})')
-    out = [recording_frf_halves(b, overrides, vals) for b in args.bags]
+    out = [recording_frf_halves(b, overrides, vals, args.namespace) for b in args.bags]
     records = [o[0] for o in out]
     halves = [(o[1], o[2]) for o in out]
     use_halves = None if any(h[0] is None for h in halves) else halves

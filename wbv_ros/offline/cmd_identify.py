@@ -23,7 +23,8 @@ from wbv_ros.offline.cmd_analyze import _add_pipeline_options, _float, _pipeline
 SCHEMA = 'wbv_ros.identification/1'
 
 
-def recording_frf(bag: str, overrides: dict[str, str], vals: dict[str, Any]) -> Any:
+def recording_frf(bag: str, overrides: dict[str, str], vals: dict[str, Any],
+                  namespace: str = '/wbv') -> Any:
     """
     H1 of one recording through the analysis pipeline (runs in a worker process).
 
@@ -35,6 +36,8 @@ def recording_frf(bag: str, overrides: dict[str, str], vals: dict[str, Any]) -> 
         Role -> topic (``--topic``).
     vals : dict
         Transmissibility parameter values (``--fs``, ``--nperseg``, ...).
+    namespace : str
+        Namespace the bag was recorded under (``--namespace``).
 
     Returns
     -------
@@ -42,15 +45,19 @@ def recording_frf(bag: str, overrides: dict[str, str], vals: dict[str, Any]) -> 
     """
     from wbv_ros.core.identify import FrfData
     from wbv_ros.offline import analyze as A
-    segments, streams = A.read_bag(Path(bag), overrides)  # one open, one read
+    segments, streams = A.read_bag(Path(bag), overrides, namespace)  # one open, one read
     config = A.recording_config(vals, segments, streams)
     res = A.analyze_streams(str(bag), streams, config, comfort=False)
     return FrfData.from_transmissibility(res.transmissibility, source=str(bag), welch=config)
 
 
 def _spectra(bags: Sequence[str], overrides: dict[str, str], vals: dict[str, Any],
-             scheduler: str | None, workers: int | None) -> list[Any]:
+             scheduler: str | None, workers: int | None, namespace: str = '/wbv'
+             ) -> list[Any]:
+    from functools import partial
+
     from wbv_ros.core.errors import ConfigError
+    frf = partial(recording_frf, namespace=namespace)  # picklable: workers get it
     if not bags:
         return []
     if scheduler:
@@ -64,17 +71,17 @@ def _spectra(bags: Sequence[str], overrides: dict[str, str], vals: dict[str, Any
         except (OSError, TimeoutError) as err:
             raise ConfigError(f'--scheduler {scheduler}: cannot connect ({err})') from None
         try:
-            futures = client.map(recording_frf, list(bags), [overrides] * len(bags),
+            futures = client.map(frf, list(bags), [overrides] * len(bags),
                                  [vals] * len(bags), pure=False)
             return list(client.gather(futures))
         finally:
             client.close()
     n = min(len(bags), workers or os.cpu_count() or 1)
     if n <= 1 or len(bags) == 1:
-        return [recording_frf(b, overrides, vals) for b in bags]
+        return [frf(b, overrides, vals) for b in bags]
     from concurrent.futures import ProcessPoolExecutor
     with ProcessPoolExecutor(max_workers=n) as pool:
-        return list(pool.map(recording_frf, bags, [overrides] * len(bags),
+        return list(pool.map(frf, bags, [overrides] * len(bags),
                              [vals] * len(bags)))
 
 
@@ -129,8 +136,10 @@ def cmd_identify(args: argparse.Namespace) -> int:
     if args.workers is not None and args.workers < 1:
         raise ConfigError(f'--workers {args.workers} must be >= 1')
     starts: int | str = 'auto' if args.starts == 'auto' else _int(args.starts, '--starts')
-    records = _spectra(args.bags, overrides, vals, args.scheduler, args.workers)
-    holdout = _spectra(args.holdout, overrides, vals, args.scheduler, args.workers)
+    records = _spectra(args.bags, overrides, vals, args.scheduler, args.workers,
+                       args.namespace)
+    holdout = _spectra(args.holdout, overrides, vals, args.scheduler, args.workers,
+                       args.namespace)
     result = identify(template, records, free, band, combine=args.combine,
                       objective=args.objective, min_coherence=args.min_coherence,
                       starts=starts, seed=args.seed)
