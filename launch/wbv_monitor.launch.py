@@ -1,6 +1,15 @@
 # Copyright 2026 wbv_ros contributors
 # SPDX-License-Identifier: Apache-2.0
-"""Launch the transmissibility node (and optionally the simulated rig) in the /wbv graph."""
+"""
+Launch the wbv_ros monitoring graph in one namespace (default /wbv).
+
+``ros2 launch wbv_ros wbv_monitor.launch.py [namespace:=/rig2] [use_sim_time:=true]
+[rig:=true] [dashboard_port:=8766] [<node>_params_file:=my.yaml]`` starts the
+transmissibility, prediction, comfort and diagnosis nodes and the dashboard (and the
+simulated rig with ``rig:=true``). Every node's topics are relative to ``namespace``, so a
+second graph needs only another namespace (and another dashboard port); ``/diagnostics``
+stays absolute.
+"""
 
 import os
 
@@ -11,28 +20,50 @@ from launch.conditions import IfCondition
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
+# (launch name prefix, executable, node name, parameter file in config/, on by default)
+NODES = (
+    ('transmissibility', 'transmissibility_node', 'wbv_transmissibility',
+     'transmissibility.yaml', None),
+    ('prediction', 'prediction_node', 'wbv_prediction', 'prediction.yaml', 'predict'),
+    ('comfort', 'comfort_node', 'wbv_comfort', 'comfort.yaml', None),
+    ('diagnosis', 'diagnosis_node', 'wbv_diagnosis', 'diagnosis.yaml', 'diagnose'),
+    ('dashboard', 'dashboard_node', 'wbv_dashboard', 'dashboard.yaml', 'dashboard'),
+    ('rig', 'simulated_rig_node', 'wbv_simulated_rig', 'simulated_rig.yaml', 'rig'),
+)
+SWITCHES = (
+    ('predict', 'true', 'start the prediction node'),
+    ('diagnose', 'true', 'start the diagnosis node'),
+    ('dashboard', 'true', 'start the dashboard (http://127.0.0.1:<dashboard_port>/)'),
+    ('rig', 'false', 'also start the simulated rig (instead of real IMU drivers)'),
+)
+
 
 def generate_launch_description():
-    """Transmissibility, prediction and comfort nodes; rig:=true adds the simulated rig."""
+    """Every wbv_ros node in ``namespace``; switches and parameter files as arguments."""
     share = get_package_share_directory('wbv_ros')
-    params = os.path.join(share, 'config', 'transmissibility.yaml')
-    prediction = os.path.join(share, 'config', 'prediction.yaml')
-    comfort = os.path.join(share, 'config', 'comfort.yaml')
-    return LaunchDescription([
-        DeclareLaunchArgument('rig', default_value='false',
-                              description='also start the simulated rig'),
-        DeclareLaunchArgument('params_file', default_value=params,
-                              description='transmissibility node parameters'),
-        Node(package='wbv_ros', executable='transmissibility_node',
-             name='wbv_transmissibility', parameters=[LaunchConfiguration('params_file')],
-             output='screen'),
-        DeclareLaunchArgument('predict', default_value='true',
-                              description='also start the prediction node'),
-        Node(package='wbv_ros', executable='prediction_node', name='wbv_prediction',
-             parameters=[prediction], condition=IfCondition(LaunchConfiguration('predict')),
-             output='screen'),
-        Node(package='wbv_ros', executable='comfort_node', name='wbv_comfort',
-             parameters=[comfort], output='screen'),
-        Node(package='wbv_ros', executable='simulated_rig_node', name='wbv_simulated_rig',
-             condition=IfCondition(LaunchConfiguration('rig')), output='screen'),
-    ])
+    namespace = LaunchConfiguration('namespace')
+    use_sim_time = LaunchConfiguration('use_sim_time')
+    actions = [
+        DeclareLaunchArgument('namespace', default_value='/wbv',
+                              description='namespace of every node and topic (/diagnostics '
+                                          'stays absolute)'),
+        DeclareLaunchArgument('use_sim_time', default_value='false',
+                              description='follow /clock (wbv-ros play publishes it)'),
+        DeclareLaunchArgument('dashboard_port', default_value='8765',
+                              description='dashboard TCP port (one per graph on a machine)'),
+    ]
+    actions += [DeclareLaunchArgument(name, default_value=default, description=text)
+                for name, default, text in SWITCHES]
+    for prefix, executable, name, params_file, switch in NODES:
+        arg = f'{prefix}_params_file'
+        actions.append(DeclareLaunchArgument(
+            arg, default_value=os.path.join(share, 'config', params_file),
+            description=f'{name} parameters'))
+        parameters = [LaunchConfiguration(arg), {'use_sim_time': use_sim_time}]
+        if executable == 'dashboard_node':
+            parameters.append({'port': LaunchConfiguration('dashboard_port')})
+        actions.append(Node(
+            package='wbv_ros', executable=executable, name=name, namespace=namespace,
+            parameters=parameters, output='screen',
+            condition=IfCondition(LaunchConfiguration(switch)) if switch else None))
+    return LaunchDescription(actions)

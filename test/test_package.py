@@ -116,9 +116,22 @@ def test_launch_file_compiles_and_names_what_exists():
 def _validators() -> dict[str, tuple]:
     from wbv_ros.core import params
     from wbv_ros.core.predict import PREDICTION_PARAMS, predictor_from_params
-    return {'transmissibility': (params.TRANSMISSIBILITY_PARAMS, params.pipeline_config),
-            'comfort': (params.COMFORT_PARAMS, params.comfort_config),
-            'prediction': (PREDICTION_PARAMS, predictor_from_params)}
+    out = {'transmissibility': (params.TRANSMISSIBILITY_PARAMS, params.pipeline_config),
+           'comfort': (params.COMFORT_PARAMS, params.comfort_config),
+           'prediction': (PREDICTION_PARAMS, predictor_from_params),
+           # The dashboard's own table lives with it; here: the two documented parameters.
+           'dashboard': ((params.Param('host', '127.0.0.1', ''), params.Param('port', 8765, '')),
+                         lambda v: v if v['host'] == '127.0.0.1' and 0 < v['port'] < 65536
+                         else None)}
+    try:  # node modules import rclpy
+        from wbv_ros.nodes.diagnosis import DIAGNOSIS_DEFAULTS
+        from wbv_ros.nodes.rig import RIG_PARAMS, rig_config_from_params
+    except ImportError:
+        return out
+    out['simulated'] = (RIG_PARAMS, rig_config_from_params)
+    out['diagnosis'] = (tuple(params.Param(k, v, '') for k, v in DIAGNOSIS_DEFAULTS.items()),
+                        lambda v: v if set(v) == set(DIAGNOSIS_DEFAULTS) else None)
+    return out
 
 
 @pytest.mark.parametrize('path', sorted((REPO / 'config').glob('*.yaml')), ids=lambda p: p.name)
@@ -127,7 +140,10 @@ def test_parameter_files_validate(path):
     doc = yaml.safe_load(path.read_text())
     assert '/**' in doc and 'ros__parameters' in doc['/**']
     node = path.stem.split('_')[0]
-    table, validate = _validators()[node]
+    validators = _validators()
+    if node in ('simulated', 'diagnosis') and node not in validators:
+        pytest.skip(f'{node}: its node module needs rclpy')
+    table, validate = validators[node]
     assert validate(load_params_file(path, table)) is not None
 
 

@@ -32,6 +32,14 @@ from wbv_ros.nodes.messages import from_multiarray, status
 from wbv_ros.nodes.runtime import DIAGNOSTICS_TOPIC, hardware_id, node_kwargs, status_name
 
 OK, WARN, ERROR = 0, 1, 2
+# Parameters and defaults (config/diagnosis.yaml); topics relative to the node namespace.
+DIAGNOSIS_DEFAULTS: dict[str, Any] = {
+    'model': 'supine_planar_rigid', 'mass_kg': 0.0, 'height_m': 0.0, 'posture': '',
+    'input_prefix': 'transmissibility', 'output_topic': 'diagnosis',
+    'band_hz': [0.5, 20.0], 'alpha': 0.01, 'min_averages': 20.0,
+    'min_coherence': 0.3, 'nperseg': 512, 'window': 'hann',
+    'diagnostics_period_s': 1.0,
+}
 
 
 def _model(spec: str, mass: float, height: float, posture: str) -> Any:
@@ -49,13 +57,7 @@ class DiagnosisNode(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('wbv_diagnosis', **node_kwargs(kwargs))
-        p = {
-            'model': 'supine_planar_rigid', 'mass_kg': 0.0, 'height_m': 0.0, 'posture': '',
-            'input_prefix': 'transmissibility', 'output_topic': 'diagnosis',
-            'band_hz': [0.5, 20.0], 'alpha': 0.01, 'min_averages': 20.0,
-            'min_coherence': 0.3, 'nperseg': 512, 'window': 'hann',
-            'diagnostics_period_s': 1.0,
-        }
+        p = DIAGNOSIS_DEFAULTS
         for k, v in p.items():
             self.declare_parameter(k, v)
         val = {k: self.get_parameter(k).value for k in p}
