@@ -329,7 +329,8 @@ class ComfortNode(Node):
                 level, text = WARN, 'bad input: ' + ', '.join(grew)
             info: dict[str, Any] = dict(c)
             info['rate_hz'] = loc.meter.fs if loc.meter.fs is not None else float('nan')
-            info['topic'] = self._topic(name)
+            sub = self._subs.get(name)
+            info['topic'] = sub.topic_name if sub is not None else self._topic(name)
             msg.status.append(status(status_name(self, name), level, text, info,
                                      self._hardware_id(name)))
         level = ERROR if self._problems else OK

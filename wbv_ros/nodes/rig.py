@@ -50,7 +50,11 @@ RIG_PARAMS = (
 
 
 class SimulatedRigNode(Node):
-    """Publishes the simulated rig in real time, stamped with this node's clock."""
+    """
+    Publishes the simulated rig in real time, stamped with this node's clock.
+
+    With ``use_sim_time`` the rig follows ``/clock`` (stamps and pace), from the first one.
+    """
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('wbv_simulated_rig', **node_kwargs(kwargs))
@@ -77,7 +81,15 @@ class SimulatedRigNode(Node):
         # Catch up with the clock: the rig time follows wall (or sim) time. A tick publishes
         # at most MAX_STEPS_PER_TICK steps: when the process cannot keep up, the rig falls
         # behind (stamps are rig time) instead of sending bursts that overflow the queues.
-        elapsed = (self.get_clock().now().nanoseconds - self._t0) * self._speed
+        now = self.get_clock().now().nanoseconds
+        if self._t0 == 0:
+            # use_sim_time before the first /clock: the clock reads 0. Start the rig at the
+            # first sim time instead of catching up from 1970.
+            if now == 0:
+                return
+            self.rig = SimulatedRig(self.rig_config, start_ns=now)
+            self._t0 = now
+        elapsed = (now - self._t0) * self._speed
         steps = 0
         while self.rig.time_s * 1e9 < elapsed and steps < MAX_STEPS_PER_TICK:
             steps += 1

@@ -195,9 +195,11 @@ class TransmissibilityNode(Node):
                 level, text = WARN, 'no data yet'
             elif grew:
                 level, text = WARN, 'bad input: ' + ', '.join(grew)
-            sub = self._subs.get(name)
-            hw = hardware_id(self._frames.get(name), sub.topic_name if sub else name)
-            msg.status.append(status(status_name(self, name), level, text, c, hw))
+            # The topic tells apart graphs whose sensors share frame names (two rigs).
+            topic = self._subs[name].topic_name if name in self._subs else name
+            msg.status.append(status(status_name(self, name), level, text,
+                                     dict(c, topic=topic),
+                                     hardware_id(self._frames.get(name), topic)))
             self._last_counters[name] = dict(c)
         level = ERROR if self._problems else OK
         text = '; '.join(self._problems[-3:]) if self._problems else 'ok'
