@@ -198,8 +198,8 @@ def _bag_under(tmp_path: Path, namespace: str, seconds: float) -> Path:
     cfg = RigConfig(seed=4, segments=('head',), body=(RigConfig().body[0],))
     rec = record(cfg, seconds, start_ns=T0_NS)
     topics = default_topics(cfg.segments, namespace)
-    return write_imu_bag(tmp_path / 'run', {topics[n]: ImuSeries(c.t_ns, c.acc)
-                                           for n, c in rec.items()}, storage='mcap')
+    streams = {topics[n]: ImuSeries(c.t_ns, c.acc) for n, c in rec.items()}
+    return write_imu_bag(tmp_path / 'run', streams, storage='mcap')
 
 
 def test_every_node_follows_play_clock_with_use_sim_time(contexts, tmp_path) -> None:
