@@ -290,3 +290,14 @@ def test_analyze_reads_a_bag_recorded_under_another_namespace(tmp_path, capsys) 
     with pytest.raises(SystemExit) as exc:
         main(['analyze', str(bag), '--namespace', 'rig1'])
     assert exc.value.code == 2
+
+
+@pytest.mark.parametrize('frame', ['', 'a', 'imu', 'head_imu', 'rig2/platform_imu', 'x' * 13])
+def test_frame_id_read_from_the_cdr_bytes(frame) -> None:
+    from rclpy.serialization import serialize_message
+
+    from wbv_ros.nodes.messages import imu_msg
+    from wbv_ros.nodes.runtime import hardware_id, imu_frame_id
+    raw = serialize_message(imu_msg(1_700_000_000_123_456_789, (0.1, 0.2, 9.8), frame))
+    assert imu_frame_id(raw) == frame
+    assert hardware_id(imu_frame_id(raw), '/wbv/platform/imu') == (frame or 'wbv/platform/imu')

@@ -276,16 +276,17 @@ class ComfortNode(Node):
         if not stamps:
             return
         msg.header.stamp = time_msg(max(stamps))
-        me = self.get_fully_qualified_name()
         for name, loc in self.locations.items():
             if loc.values is None:
                 if loc.meter.counters.received == 0 and name.startswith('predicted/'):
                     continue
                 msg.status.append(status(name, loc.level, loc.meter.status(),
-                                         {'samples': loc.meter.counters.accepted}, me))
+                                         {'samples': loc.meter.counters.accepted},
+                                         self._hardware_id(name)))
                 continue
             text = '; '.join(loc.reasons) if loc.reasons else loc.values['label']
-            msg.status.append(status(name, loc.level, text, loc.values, me))
+            msg.status.append(status(name, loc.level, text, loc.values,
+                                     self._hardware_id(name)))
             for key in self.config.float_topics:
                 v = loc.values.get(key)
                 if v is None:

@@ -172,7 +172,7 @@ class TransmissibilityNode(Node):
         t_last = max(self._latest.values())
         self._summary_pub.publish(summary_msg(self.pipeline.summaries(tr, all_peaks=False),
                                               self.pipeline.n_averages, t_last,
-                                              self.get_fully_qualified_name()))
+                                              hardware_id(None, self._summary_pub.topic_name)))
         self._published_segments = seg
         self._last_pub = now
         self.updates += 1
