@@ -332,6 +332,8 @@ class ComfortNode(Node):
             info['rate_hz'] = loc.meter.fs if loc.meter.fs is not None else float('nan')
             sub = self._subs.get(name)
             info['topic'] = sub.topic_name if sub is not None else self._topic(name)
+            if loc.values is not None:  # the sensor rate limits the weighting band
+                info['reduced_bandwidth'] = loc.values['reduced_bandwidth']
             msg.status.append(status(status_name(self, name), level, text, info,
                                      self._hardware_id(name)))
         level = ERROR if self._problems else OK
