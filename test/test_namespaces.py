@@ -290,6 +290,7 @@ def test_analyze_reads_a_bag_recorded_under_another_namespace(tmp_path, capsys) 
     with pytest.raises(SystemExit) as exc:
         main(['analyze', str(bag), '--namespace', 'rig1'])
     assert exc.value.code == 2
+    assert 'absolute ROS namespace' in capsys.readouterr().err
 
 
 @pytest.mark.parametrize('frame', ['', 'a', 'imu', 'head_imu', 'rig2/platform_imu', 'x' * 13])

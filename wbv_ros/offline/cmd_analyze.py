@@ -38,13 +38,13 @@ def _add_pipeline_options(p: argparse.ArgumentParser) -> None:
 
 def namespace_arg(text: str) -> str:
     """``--namespace``: an absolute ROS namespace, without a trailing slash ('/' = root)."""
-    from wbv_ros.core.errors import ConfigError
     ns = '/' + text.strip().strip('/')
     if not text.startswith('/') or '//' in ns or not all(
             part.replace('_', 'a').isalnum() and not part[0].isdigit()
             for part in ns.split('/')[1:] if part):
-        raise ConfigError(f'--namespace {text!r} must be an absolute ROS namespace such as '
-                          '/wbv or /rig2')
+        # argparse prints an ArgumentTypeError's text as it is (one line, exit 2).
+        raise argparse.ArgumentTypeError(f'{text!r} must be an absolute ROS namespace such as '
+                                         '/wbv or /rig2')
     return '' if ns == '/' else ns
 
 
