@@ -116,12 +116,14 @@ def test_launch_file_compiles_and_names_what_exists():
 def _validators() -> dict[str, tuple]:
     from wbv_ros.core import params
     from wbv_ros.core.predict import PREDICTION_PARAMS, predictor_from_params
+    # The dashboard's table lives with it: here its file must bind 127.0.0.1 on a valid port.
+    dash = params._flatten(yaml.safe_load((REPO / 'config' / 'dashboard.yaml').read_text())
+                           ['/**']['ros__parameters'])
     out = {'transmissibility': (params.TRANSMISSIBILITY_PARAMS, params.pipeline_config),
            'comfort': (params.COMFORT_PARAMS, params.comfort_config),
            'prediction': (PREDICTION_PARAMS, predictor_from_params),
-           # The dashboard's own table lives with it; here: the two documented parameters.
-           'dashboard': ((params.Param('host', '127.0.0.1', ''), params.Param('port', 8765, '')),
-                         lambda v: v if v['host'] == '127.0.0.1' and 0 < v['port'] < 65536
+           'dashboard': (tuple(params.Param(k, v, '') for k, v in dash.items()),
+                         lambda v: v if v['host'] == '127.0.0.1' and 0 < int(v['port']) < 65536
                          else None)}
     try:  # node modules import rclpy
         from wbv_ros.nodes.diagnosis import DIAGNOSIS_DEFAULTS
