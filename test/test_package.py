@@ -29,7 +29,7 @@ ROSDEP = {
     'rosgraph_msgs': 'rosgraph_msgs', 'builtin_interfaces': 'builtin_interfaces',
     'rcl_interfaces': 'rcl_interfaces', 'ament_index_python': 'ament_index_python',
     'launch': 'launch', 'launch_ros': 'launch_ros', 'jinja2': 'python3-jinja2',
-    'aiohttp': 'python3-aiohttp',
+    'aiohttp': 'python3-aiohttp', 'geometry_msgs': 'geometry_msgs',
 }
 OPTIONAL = {'dask', 'distributed', 'control'}  # extras, imported lazily
 

@@ -18,6 +18,7 @@ import yaml
 
 from wbv_ros.core.errors import ConfigError
 from wbv_ros.core.pipeline import PipelineConfig
+from wbv_ros.core.plotbins import plot_settings
 
 
 @dataclass(frozen=True)
@@ -64,6 +65,13 @@ TRANSMISSIBILITY_PARAMS: tuple[Param, ...] = (
           'a new segment is averaged and this much time has passed', 0.0, 3600.0),
     Param('diagnostics_period_s', 1.0, 'Period of /diagnostics health reports [s]', 0.05,
           3600.0),
+    # Plotting topics for Foxglove / PlotJuggler (wbv_ros/core/plotbins.py).
+    Param('plot.enabled', True, 'Also publish <prefix>/spectrum/<out>/<in> (band, full '
+          'resolution) and <prefix>/bins/<out>/<in> (log-binned) per channel'),
+    Param('plot.bins', 100, 'Most log-spaced bins on <prefix>/bins/... (PlotJuggler skips '
+          'arrays over 100 elements by default)', 2, 500),
+    Param('plot.band_hz', [0.5, 30.0], 'Band of the plotting topics [Hz] (upper edge '
+          'clipped to fs/2)'),
 )
 
 
@@ -135,6 +143,7 @@ def pipeline_config(vals: Mapping[str, Any]) -> PipelineConfig:
         Naming the parameter and the reason.
     """
     check_ranges(TRANSMISSIBILITY_PARAMS, vals)
+    plot_settings(vals)  # the plotting topics' parameters are refused like the others
     nperseg = int(vals['welch.nperseg'])
     noverlap = int(round(float(vals['welch.overlap']) * nperseg))
     band = list(vals['band_hz'])

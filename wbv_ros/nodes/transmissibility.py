@@ -33,6 +33,7 @@ from wbv_ros.core.pipeline import PipelineConfig, TransmissibilityPipeline
 from wbv_ros.core import params as P
 from wbv_ros.nodes.params import declare, values
 from wbv_ros.nodes.messages import imu_sample, status, summary_msg, transmissibility_msgs
+from wbv_ros.nodes.plotting_msgs import PlotPublishers
 
 OK, WARN, ERROR = 0, 1, 2
 # Sensor-data QoS (best effort, volatile) with room for bursts: drivers and bag players send
@@ -58,6 +59,7 @@ class TransmissibilityNode(Node):
                       for k in ('frequency', 'h1', 'h2', 'coherence', 'multiple_coherence')}
         self._summary_pub = self.create_publisher(DiagnosticArray, f'{prefix}/summary', qos)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', qos)
+        self._plot = PlotPublishers(self, prefix, qos)  # Foxglove / PlotJuggler topics
         self._subs: dict[str, Any] = {}
         self._last_counters: dict[str, dict[str, float]] = {}
         self._problems: list[str] = []
@@ -166,6 +168,7 @@ class TransmissibilityNode(Node):
         self._summary_pub.publish(summary_msg(self.pipeline.summaries(tr, all_peaks=False),
                                               self.pipeline.n_averages, t_last,
                                               self.get_fully_qualified_name()))
+        self._plot.publish(tr, t_last, self._vals)
         self._published_segments = seg
         self._last_pub = now
         self.updates += 1
