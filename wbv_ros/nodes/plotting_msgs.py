@@ -159,6 +159,19 @@ class PlotPublishers:
         self._prefix = prefix
         self._qos = qos
         self._pubs: dict[tuple[str, str], tuple[Any, Any]] = {}
+        # Switching plot.enabled off removes the topics at once, not at the next update.
+        node.add_post_set_parameters_callback(self._post_set)
+
+    def _post_set(self, changes: list[Any]) -> None:
+        if any(p.name == 'plot.enabled' and not p.value for p in changes):
+            self.close()
+
+    def close(self) -> None:
+        """Destroy every plotting publisher."""
+        for pubs in self._pubs.values():
+            for pub in pubs:
+                self._node.destroy_publisher(pub)
+        self._pubs.clear()
 
     def publish(self, tr: Transmissibility, t_ns: int, vals: Mapping[str, Any]) -> None:
         """Publish the plotting messages of ``tr`` stamped ``t_ns`` [ns]."""
