@@ -23,3 +23,7 @@
       gap_factor: 2.5
       saturation_mps2: 156.9
       rate_tolerance: 0.2
+    plot:  # Foxglove / PlotJuggler topics <prefix>/spectrum/... and <prefix>/bins/...
+      enabled: true
+      bins: 100
+      band_hz: [0.5, 30.0]
