@@ -29,8 +29,8 @@ what the tools read:
     subscriber (plotjuggler-ros-plugins ``plugins/parser_configuration.cpp``; the dialog's
     help: "If the size of an Arrays is larger than this maximum value, the entire array is
     skipped"), 500 with clamping in the newer loaders (PlotJuggler/plotjuggler-ros-plugins#57:
-    a user's arrays over 100 elements). ``sensor_msgs/JointState`` has a parser of its own that names each series after the
-    joint: ``/topic/<name>/position`` (facontidavide/PlotJuggler
+    a user's arrays over 100 elements). ``sensor_msgs/JointState`` has a parser of its own
+    that names each series after the joint: ``/topic/<name>/position`` (facontidavide/PlotJuggler
     ``plotjuggler_plugins/ParserROS/ros_parser.cpp``, ``parseJointStateMsg``), so every bin
     is a series named by its frequency: |H1| at 5 Hz over time is one drag and drop, and the
     topic stays within the array limit either way. PlotJuggler plots time series and XY
