@@ -258,3 +258,26 @@ def test_band_above_nyquist_is_clipped_and_empty_band_gives_empty_messages():
     assert len(joints.name) == 0
     vals['plot.enabled'] = False
     assert plot_messages(tr, 5, vals) == {}
+
+
+def test_a_channel_without_a_valid_topic_name_is_skipped_not_fatal(ros):
+    from rclpy.qos import QoSProfile
+
+    from wbv_ros.core.spectral import Transmissibility
+    from wbv_ros.nodes.plotting_msgs import PlotPublishers
+    f = np.linspace(0, 50.0, 101)
+    h = np.ones((101, 2, 1), complex)
+    tr = Transmissibility(f=f, h1=h, h2=h, coherence=np.ones(h.shape),
+                          multiple_coherence=np.ones((101, 2)), n_averages=3.0,
+                          input_labels=('platform.z',), output_labels=('1st.z', 'head.z'))
+    node = rclpy.create_node('test_plot_names', context=ros)
+    try:
+        plots = PlotPublishers(node, PREFIX, QoSProfile(depth=1))
+        plots.publish(tr, 5, defaults(TRANSMISSIBILITY_PARAMS))  # no exception
+        plots.publish(tr, 6, defaults(TRANSMISSIBILITY_PARAMS))
+        assert plots.topics == [spectrum_topic(PREFIX, 'head.z', 'platform.z'),
+                                bins_topic(PREFIX, 'head.z', 'platform.z')]
+        plots.close()
+        assert plots.topics == []
+    finally:
+        node.destroy_node()

@@ -51,6 +51,7 @@ from typing import Any, Mapping
 
 import numpy as np
 from numpy.typing import NDArray
+from rclpy.exceptions import NameValidationException
 from rclpy.qos import QoSProfile
 
 from wbv_ros.core.plotbins import band_index, bin_labels, bin_spectrum, plot_settings
@@ -158,6 +159,7 @@ class PlotPublishers:
         self._prefix = prefix
         self._qos = qos
         self._pubs: dict[tuple[str, str], tuple[Any, Any]] = {}
+        self._bad: set[tuple[str, str]] = set()
         # Switching plot.enabled off removes the topics at once, not at the next update.
         node.add_post_set_parameters_callback(self._post_set)
 
@@ -181,15 +183,22 @@ class PlotPublishers:
             for pub in self._pubs.pop(key):
                 self._node.destroy_publisher(pub)
         for (o, i), (polygon, joints) in msgs.items():
-            if (o, i) not in self._pubs:
-                self._pubs[(o, i)] = (
-                    self._node.create_publisher(PolygonStamped,
-                                                spectrum_topic(self._prefix, o, i), self._qos),
-                    self._node.create_publisher(JointState,
-                                                bins_topic(self._prefix, o, i), self._qos))
-            spectrum_pub, bins_pub = self._pubs[(o, i)]
-            spectrum_pub.publish(polygon)
-            bins_pub.publish(joints)
+            if (o, i) not in self._pubs and (o, i) not in self._bad:
+                try:
+                    self._pubs[(o, i)] = (
+                        self._node.create_publisher(
+                            PolygonStamped, spectrum_topic(self._prefix, o, i), self._qos),
+                        self._node.create_publisher(
+                            JointState, bins_topic(self._prefix, o, i), self._qos))
+                except NameValidationException as err:
+                    # A segment name that is no ROS name token (e.g. '1st'): the node keeps
+                    # running; that channel has no plotting topics.
+                    self._bad.add((o, i))
+                    self._node.get_logger().warning(f'no plotting topics for {o}/{i}: {err}')
+            if (o, i) in self._pubs:
+                spectrum_pub, bins_pub = self._pubs[(o, i)]
+                spectrum_pub.publish(polygon)
+                bins_pub.publish(joints)
 
     @property
     def topics(self) -> list[str]:
