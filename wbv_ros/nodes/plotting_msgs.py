@@ -39,8 +39,9 @@ what the tools read:
 
 Both carry ``header.stamp`` = the newest sample in the estimate (as ``<prefix>/summary``) and
 ``header.frame_id`` = the channel (``head.z/platform.z``; not a TF frame). The polygon is
-encoded straight into CDR from arrays (building one ``Point32`` object per bin costs ≈ 10×
-more); a test checks it equals rclpy's serialization.
+encoded straight into CDR from arrays (with one rclpy ``Point32`` object per bin an update
+costs ≈ 3× more, bench/bench_plot_topics.py); a test checks rclpy and rosbags read it and
+rosbags writes the same bytes.
 """
 
 from __future__ import annotations
