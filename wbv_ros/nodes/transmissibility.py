@@ -33,6 +33,7 @@ from wbv_ros.core.pipeline import PipelineConfig, TransmissibilityPipeline
 from wbv_ros.core import params as P
 from wbv_ros.nodes.params import declare, values
 from wbv_ros.nodes.messages import imu_sample, status, summary_msg, transmissibility_msgs
+from wbv_ros.nodes.plotting_msgs import PlotPublishers
 from wbv_ros.nodes.runtime import (DIAGNOSTICS_TOPIC, hardware_id, imu_frame_id, node_kwargs,
                                    status_name)
 
@@ -60,6 +61,7 @@ class TransmissibilityNode(Node):
                       for k in ('frequency', 'h1', 'h2', 'coherence', 'multiple_coherence')}
         self._summary_pub = self.create_publisher(DiagnosticArray, f'{prefix}/summary', qos)
         self._diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, qos)
+        self._plot = PlotPublishers(self, prefix, qos)  # Foxglove / PlotJuggler topics
         self._subs: dict[str, Any] = {}
         self._frames: dict[str, str] = {}  # stream -> frame_id of its first message
         self._last_counters: dict[str, dict[str, float]] = {}
@@ -173,6 +175,7 @@ class TransmissibilityNode(Node):
         self._summary_pub.publish(summary_msg(self.pipeline.summaries(tr, all_peaks=False),
                                               self.pipeline.n_averages, t_last,
                                               hardware_id(None, self._summary_pub.topic_name)))
+        self._plot.publish(tr, t_last, self._vals)
         self._published_segments = seg
         self._last_pub = now
         self.updates += 1
