@@ -32,6 +32,17 @@ class Param:
     read_only: bool = False
 
 
+MOUNTING_PARAMS: tuple[Param, ...] = (
+    Param('mounting', '', "Orientation of IMUs in the ISO 2631-1 axes (wbv_ros.core.mounting): "
+          "'location=roll,pitch,yaw' [deg, static_transform_publisher order] or "
+          "'location=quat:x,y,z,w', several separated by ';' (e.g. 'head=0,90,0; "
+          "platform=180,0,0'); '' = every IMU aligned, nothing rotated"),
+    Param('gravity.window_s', 10.0, 'Rest window from the first sample of each IMU over which '
+          'gravity (tilt, gain) is estimated for /diagnostics [s]; 0 = every sample', 0.0,
+          1e6),
+)
+"""Sensor mounting, shared by every node that reads IMUs (appended to their tables)."""
+
 TRANSMISSIBILITY_PARAMS: tuple[Param, ...] = (
     Param('segments', ['head', 'sternum', 'pelvis'],
           'Body segments; each has an IMU on body_topic with {segment} filled in'),
@@ -64,6 +75,7 @@ TRANSMISSIBILITY_PARAMS: tuple[Param, ...] = (
           'a new segment is averaged and this much time has passed', 0.0, 3600.0),
     Param('diagnostics_period_s', 1.0, 'Period of /diagnostics health reports [s]', 0.05,
           3600.0),
+    *MOUNTING_PARAMS,
 )
 
 
@@ -200,6 +212,7 @@ COMFORT_PARAMS: tuple[Param, ...] = (
     Param('transmissibility.nperseg', 1024, 'Welch segment length [samples]', 16, 1 << 20),
     Param('diagnostics_period_s', 1.0, 'Period of /diagnostics health reports [s]', 0.05,
           3600.0),
+    *MOUNTING_PARAMS,
 )
 
 

@@ -62,7 +62,7 @@ import scipy.signal
 
 from wbv_ros.core.errors import ConfigError, DataError, ModelError
 from wbv_ros.core.models import BiodynamicModel, build_model, list_models, StateSpace
-from wbv_ros.core.params import Param
+from wbv_ros.core.params import MOUNTING_PARAMS, Param
 
 FloatArray = NDArray[np.float64]
 AXES = ('x', 'y', 'z')
@@ -715,6 +715,7 @@ PREDICTION_PARAMS: tuple[Param, ...] = (
           'is cheaper and adds batch/rate latency, the predictions are identical)', 1, 10000),
     Param('diagnostics_period_s', 1.0, 'Period of /diagnostics reports [s]; also predicts '
           'what a partial batch holds', 0.05, 3600.0),
+    *MOUNTING_PARAMS,
 )
 
 

@@ -46,6 +46,7 @@ from wbv_ros.core.seat import (alarm, ComfortConfig, exposure_values, InputSpect
                                LocationMeter, location_values, seat_values,
                                weighted_transmissibilities)
 from wbv_ros.nodes.messages import status, time_msg
+from wbv_ros.nodes.mounting import NodeMounting
 from wbv_ros.nodes.params import declare, values
 from wbv_ros.nodes.transmissibility import IMU_QOS, spin_node
 
@@ -101,6 +102,10 @@ class ComfortNode(Node):
         self.publications = 0
         self.resets = 0
         self._build()
+        # Mounting: measured (not predicted) blocks are rotated into the ISO axes in drain.
+        self.mounting = NodeMounting(self, P.COMFORT_PARAMS,
+                                     lambda v: [PLATFORM, *v['segments']],
+                                     lambda v: float(v.get('align.saturation_mps2', 156.9)))
         self.add_on_set_parameters_callback(self._on_set)
         self.add_post_set_parameters_callback(self._post_set)
         self._reset_srv = self.create_service(Trigger, '~/reset', self._on_reset)
@@ -197,6 +202,8 @@ class ComfortNode(Node):
             loc.buf = []
             t = np.fromiter((s[0] for s in buf), dtype=np.int64, count=len(buf))
             acc = np.array([s[1:] for s in buf], dtype=np.float64)
+            if not name.startswith('predicted/'):  # predictions are in ISO axes already
+                acc = self.mounting.apply(name, t, acc)
             arrays[name] = (t, acc)
             try:
                 loc.meter.push(t, acc)
@@ -305,8 +312,14 @@ class ComfortNode(Node):
                 level, parts = max(level, WARN), ['no data yet']
             elif grew:
                 level, parts = max(level, WARN), parts + ['bad input: ' + ', '.join(grew)]
+            if not name.startswith('predicted/'):
+                gravity = self.mounting.warnings(name)
+                if gravity and level == OK:
+                    level, parts = WARN, parts + gravity[:1]
             text = '; '.join(parts) if parts else loc.meter.status()
             info: dict[str, Any] = dict(c)
+            if not name.startswith('predicted/'):
+                info.update(self.mounting.values(name))
             info['rate_hz'] = loc.meter.fs if loc.meter.fs is not None else float('nan')
             info['topic'] = self._topic(name)
             if loc.values is not None:

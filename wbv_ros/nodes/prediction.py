@@ -30,6 +30,7 @@ from sensor_msgs.msg import Imu
 from wbv_ros.core.errors import ConfigError
 from wbv_ros.core.predict import PREDICTION_PARAMS, Predictor, predictor_from_params
 from wbv_ros.nodes.messages import imu_sample, status
+from wbv_ros.nodes.mounting import NodeMounting
 from wbv_ros.nodes.params import declare, values
 from wbv_ros.nodes.transmissibility import IMU_QOS, spin_node
 
@@ -51,6 +52,8 @@ class PredictionNode(Node):
         self._pub_qos = QoSProfile(depth=200)
         self._pubs: dict[str, Any] = {}
         self._make_publishers()
+        # Mounting of the platform IMU: its samples are rotated into the ISO axes in _drain.
+        self.mounting = NodeMounting(self, PREDICTION_PARAMS, lambda v: ['platform'])
         self._buf: list[tuple[int, float, float, float]] = []
         self.create_subscription(
             Imu, self._vals['platform_topic'], self._on_raw, IMU_QOS, raw=True,
@@ -125,7 +128,8 @@ class PredictionNode(Node):
             return
         buf, self._buf = self._buf, []
         arr = np.array(buf)
-        out = self.predictor.push(np.array([b[0] for b in buf], dtype=np.int64), arr[:, 1:])
+        t = np.array([b[0] for b in buf], dtype=np.int64)
+        out = self.predictor.push(t, self.mounting.apply('platform', t, arr[:, 1:]))
         for seg, blk in out.items():
             if not blk.t_ns.size:
                 continue
@@ -158,6 +162,10 @@ class PredictionNode(Node):
             level, text = WARN, f'{text}; platform input: {", ".join(grew)}'
         if self._refusals:
             level, text = WARN, f'{text}; {self._refusals[-1]}'
+        gravity = self.mounting.warnings('platform')
+        if gravity:
+            level, text = WARN, f'{text}; {gravity[0]}'
+        st.update(self.mounting.values('platform'))
         st.update(swaps=self.swaps, published=self.published,
                   segments=','.join(p.segments), refusals=len(self._refusals))
         self._refusals.clear()

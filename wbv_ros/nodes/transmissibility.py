@@ -31,6 +31,7 @@ from std_msgs.msg import Float64MultiArray
 from wbv_ros.core.errors import ConfigError, DataError
 from wbv_ros.core.pipeline import PipelineConfig, TransmissibilityPipeline
 from wbv_ros.core import params as P
+from wbv_ros.nodes.mounting import NodeMounting
 from wbv_ros.nodes.params import declare, values
 from wbv_ros.nodes.messages import imu_sample, status, summary_msg, transmissibility_msgs
 
@@ -62,6 +63,11 @@ class TransmissibilityNode(Node):
         self._last_counters: dict[str, dict[str, float]] = {}
         self._problems: list[str] = []
         self._build(self.config)
+        # Mounting: every sample block is rotated into the ISO axes in _drain (ConfigError:
+        # refuse to start).
+        self.mounting = NodeMounting(
+            self, P.TRANSMISSIBILITY_PARAMS, lambda v: ['platform', *v['segments']],
+            lambda v: float(v['align.saturation_mps2']))
         self.add_on_set_parameters_callback(self._on_set)
         self.add_post_set_parameters_callback(self._post_set)
         self._drain_timer = self.create_timer(0.25, self._drain)
@@ -138,7 +144,7 @@ class TransmissibilityNode(Node):
             stamps, xs, ys, zs = zip(*buf)
             buf.clear()
             t = np.array(stamps, dtype=np.int64)
-            acc = np.array((xs, ys, zs), dtype=np.float64).T
+            acc = self.mounting.apply(name, t, np.array((xs, ys, zs), dtype=np.float64).T)
             try:
                 new += self.pipeline.push(name, t, acc)
             except DataError as err:  # never raise out of a callback: report it
@@ -189,7 +195,11 @@ class TransmissibilityNode(Node):
                 level, text = WARN, 'no data yet'
             elif grew:
                 level, text = WARN, 'bad input: ' + ', '.join(grew)
-            msg.status.append(status(f'{me}: {name}', level, text, c, me))
+            gravity = self.mounting.warnings(name)
+            if gravity and level == OK:
+                level, text = WARN, gravity[0]
+            msg.status.append(status(f'{me}: {name}', level, text,
+                                     {**c, **self.mounting.values(name)}, me))
             self._last_counters[name] = dict(c)
         level = ERROR if self._problems else OK
         text = '; '.join(self._problems[-3:]) if self._problems else 'ok'

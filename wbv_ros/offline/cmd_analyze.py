@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import math
 from pathlib import Path
+import sys
 from typing import Any
 
 
@@ -31,6 +32,8 @@ def _add_pipeline_options(p: argparse.ArgumentParser) -> None:
     p.add_argument('--band', help='band for peaks and mean coherence, lo,hi [Hz]')
     p.add_argument('--topic', action='append', default=[], metavar='ROLE=/TOPIC',
                    help='map a role (platform, head, ...) to a bag topic; repeatable')
+    from wbv_ros.offline.recording import add_mounting_options
+    add_mounting_options(p)
 
 
 def _pipeline_values(args: argparse.Namespace) -> dict[str, Any]:
@@ -68,10 +71,10 @@ def _float(text: str, name: str) -> float:
 
 def cmd_analyze(args: argparse.Namespace) -> int:
     """Transmissibility and comfort of recordings (JSON and report)."""
-    from wbv_ros.core.errors import BagError
     from wbv_ros.core.seat import MeterSettings
     from wbv_ros.offline import analyze as A
     from wbv_ros.offline.bag import parse_topic_overrides
+    from wbv_ros.offline.recording import mounting_options, read_recording
     from wbv_ros.offline.report import write_json, write_report
     overrides = parse_topic_overrides(args.topic)
     vals = _pipeline_values(args)
@@ -81,19 +84,17 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     results = []
     config = None
     sources = []
+    mount_opts = mounting_options(args, vals)
+    sensors = {}
     for item in args.bags:
         path = Path(item)
-        if columns is not None or A.is_plain_file(path):
-            if not path.is_file():
-                raise BagError(f'no such file: {path}')
-            acc_file = A.read_accel_file(path, columns, file_fs)
-            streams, axes = acc_file.streams, acc_file.axes
-            segments = [s for s in streams if s != 'platform']
-            with_body = bool(segments) and 'platform' in streams
-        else:
-            segments, streams = A.read_bag(path, overrides)
-            axes = {k: ('x', 'y', 'z') for k in streams}
-            with_body = True
+        # The one place where samples enter: read, gravity check, mounting (ISO axes).
+        rec = read_recording(path, overrides, columns, file_fs, mount_opts)
+        streams, axes, segments, with_body = rec.streams, rec.axes, rec.segments, rec.with_body
+        sensors[str(path)] = rec.sensors
+        if not args.quiet:
+            for line in rec.warnings:
+                print(f'warning: {line}', file=sys.stderr)
         cfg = None
         if with_body:
             cfg = config = A.recording_config(vals, segments, streams)
@@ -111,6 +112,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
              'noverlap': int(round(float(vals['welch.overlap']) * int(vals['welch.nperseg']))),
              'window': str(vals['welch.window'])}
     doc = A.analysis_json(results, tr, config, welch=welch)
+    doc['sensors'] = sensors
     if args.json:
         write_json(args.json, doc)
     if args.report:
