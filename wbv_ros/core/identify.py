@@ -774,6 +774,40 @@ class IdentificationResult:
                 'output_labels': self.model.output_labels,
                 'input_labels': self.model.input_labels}
 
+    def bound_sides(self) -> dict[str, dict[str, Any]]:
+        """
+        Which bound each parameter in ``at_bound`` ended on.
+
+        Returns
+        -------
+        dict
+            name -> ``{'side': 'lower' | 'upper' | 'bound', 'bound': value or None}`` (the
+            bound in the parameter's unit; ``'bound'`` / None for a Cholesky group, whose
+            bound is on a factor, not on the parameter).
+        """
+        out: dict[str, dict[str, Any]] = {}
+        if self._params is None or not self.at_bound:
+            return {n: {'side': 'bound', 'bound': None} for n in self.at_bound}
+        j = 0
+        for b in self._params.blocks:
+            n = 6 if b.kind == 'chol' else 1
+            names = [x for x in b.names if x in self.at_bound]
+            if names:
+                if b.kind == 'chol':
+                    for x in names:
+                        out[x] = {'side': 'bound', 'bound': None}
+                else:
+                    u, lo, hi = float(self._u[j]), float(b.lo[0]), float(b.hi[0])
+                    lower = u - lo <= hi - u
+                    edge = lo if lower else hi
+                    # exp(log(bound)) is the bound to rounding: 12 digits give it back.
+                    val = float(f'{math.exp(edge):.12g}') if b.kind == 'log' else edge
+                    out[names[0]] = {'side': 'lower' if lower else 'upper', 'bound': _f(val)}
+            j += n
+        for x in self.at_bound:
+            out.setdefault(x, {'side': 'bound', 'bound': None})
+        return out
+
     def fit_summary(self) -> dict[str, Any]:
         """The model-file ``fit`` block (plain YAML types)."""
         strong = []
@@ -796,6 +830,7 @@ class IdentificationResult:
             'relative_standard_errors': {k: _f(v) for k, v in self.relative_se.items()},
             'undetermined': list(self.undetermined),
             'at_bound': list(self.at_bound),
+            'at_bound_sides': self.bound_sides(),
             'derived': {k: {'value': _f(v[0]), 'se': _f(v[1])} for k, v in self.derived.items()},
             'strong_correlations': strong,
             'se_scale': _f(self.se_scale),
@@ -803,6 +838,7 @@ class IdentificationResult:
 
     def to_dict(self) -> dict[str, Any]:
         """The ``wbv_ros.identification/1`` document (JSON types; inf/NaN as None)."""
+        sides = self.bound_sides()
         return {
             'schema': SCHEMA,
             'model': self.model.name,
@@ -817,7 +853,9 @@ class IdentificationResult:
                 'name': k, 'value': _f(self.values[k]), 'unit': self.model.params[k].unit,
                 'start': _f(self.start[k]), 'se': _f(self.standard_errors[k]),
                 'relative_se': _f(self.relative_se[k]),
-                'determined': k not in self.undetermined, 'at_bound': k in self.at_bound}
+                'determined': k not in self.undetermined, 'at_bound': k in self.at_bound,
+                'bound': sides[k]['side'] if k in sides else None,
+                'bound_value': sides[k]['bound'] if k in sides else None}
                 for k in self.free],
             'correlation': [[_f(x) for x in row] for row in self.correlation],
             'derived': {k: {'value': _f(v[0]), 'se': _f(v[1])} for k, v in self.derived.items()},
@@ -1095,6 +1133,26 @@ def identify(model: str | BiodynamicModel, data: FrfData | Sequence[FrfData],
                        'widen the band or record longer', result)
     if require_stable and not result.model.stability_report()['stable']:
         raise FitError(f'identified {template.family} is not stable', result)
+    return _mark_bounds(result)
+
+
+def _mark_bounds(result: IdentificationResult) -> IdentificationResult:
+    """Say in each at-bound parameter's model-file ``source`` that the bound, not the data,
+    set its value (the file must not pass a bound off as an identified value)."""
+    sides = result.bound_sides()
+    if not sides:
+        return result
+    params = dict(result.model.params)
+    for name, side in sides.items():
+        p = params.get(name)
+        if p is None or 'at bound' in p.source:
+            continue
+        where = side['side'] if side['side'] != 'bound' else 'a'
+        val = '' if side['bound'] is None else f" {side['bound']:.6g} {p.unit}"
+        params[name] = dataclasses.replace(
+            p, source=f'{p.source} (at bound: {where} bound{val} - set by the bound, not '
+            'determined by the data)')
+    result.model = dataclasses.replace(result.model, params=params)
     return result
 
 

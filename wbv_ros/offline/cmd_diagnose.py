@@ -19,25 +19,26 @@ from typing import Any
 from wbv_ros.offline.cmd_analyze import _add_pipeline_options, _float
 
 
-def recording_frf_halves(bag: str, overrides: dict[str, str], vals: dict[str, Any]
-                         ) -> tuple[Any, Any, Any, float]:
+def recording_frf_halves(bag: str, overrides: Any, vals: dict[str, Any]
+                         ) -> tuple[Any, Any, Any, float, dict[str, Any]]:
     """
     Whole-record and half-record H1 of one bag, and its vibration magnitude.
 
     Parameters
     ----------
     bag : str
-        Bag path.
-    overrides : dict
-        Role -> topic (``--topic``).
+        Bag or plain accelerometer file.
+    overrides : RecordingSource or dict
+        How to read it (topics, columns, mounting), or just role -> topic (``--topic``).
     vals : dict
         Transmissibility parameter values (``--fs``, ``--nperseg``, ...).
 
     Returns
     -------
-    (full, first, second, level)
+    (full, first, second, level, sensors)
         FrfData of the whole record and of the halves (None when a half is too short for
-        one Welch segment), and the platform vector-sum r.m.s. [m/s^2].
+        one Welch segment), the platform vector-sum r.m.s. [m/s^2] and each sensor's
+        mounting and gravity estimate (``read_recording``).
     """
     import numpy as np
 
@@ -45,7 +46,9 @@ def recording_frf_halves(bag: str, overrides: dict[str, str], vals: dict[str, An
     from wbv_ros.core.identify import FrfData
     from wbv_ros.offline import analyze as A
     from wbv_ros.offline.bag import ImuSeries
-    segments, streams = A.read_bag(Path(bag), overrides)
+    from wbv_ros.offline.recording import body_recording
+    rec = body_recording(overrides, bag)
+    segments, streams = rec.segments, rec.streams
     config = A.recording_config(vals, segments, streams)
     res = A.analyze_streams(str(bag), streams, config, comfort=False)
     full = FrfData.from_transmissibility(res.transmissibility, source=str(bag), welch=config)
@@ -64,11 +67,11 @@ def recording_frf_halves(bag: str, overrides: dict[str, str], vals: dict[str, An
         try:
             r = A.analyze_streams(str(bag), part, config, comfort=False)
         except BagError:
-            return full, None, None, level
+            return full, None, None, level, rec.sensors
         halves.append(FrfData.from_transmissibility(r.transmissibility, source=str(bag) +
                                                     ('#a' if not halves else '#b'),
                                                     welch=config))
-    return full, halves[0], halves[1], level
+    return full, halves[0], halves[1], level, rec.sensors
 
 
 def cmd_diagnose(args: argparse.Namespace) -> int:
@@ -100,6 +103,8 @@ def cmd_diagnose(args: argparse.Namespace) -> int:
     doc = diag.to_dict()
     doc['recordings'] = [str(b) for b in args.bags]
     doc['levels_mps2'] = levels
+    doc['sensors'] = {str(b): o[4] for b, o in zip(args.bags, out)}
+    doc['gravity_evidence'] = gravity_evidence(doc['sensors'])
     if args.report:
         write_report(Path(args.report), diag, doc)
     if args.json:
@@ -109,10 +114,36 @@ def cmd_diagnose(args: argparse.Namespace) -> int:
     return 0
 
 
+def gravity_evidence(sensors: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:
+    """
+    Sensors whose gravity lies off +z after their mounting: independent evidence of a tilt.
+
+    A tilted body sensor shows in the spectra as a coherent cross-axis response with a
+    constant ratio (``sensor_offset``); its static gravity shows the same tilt without any
+    model. Each entry: recording, sensor, tilt [deg], roll, pitch [deg], the warning.
+    """
+    out = []
+    for path, locs in sensors.items():
+        for loc, info in locs.items():
+            g = info.get('gravity') or {}
+            if not g.get('has_gravity') or not g.get('warnings'):
+                continue
+            tilt = g['residual_tilt_deg'] if g.get('residual_tilt_deg') is not None \
+                else g['tilt_deg']
+            out.append({'recording': path, 'sensor': loc, 'tilt_deg': tilt,
+                        'roll_deg': g['roll_deg'], 'pitch_deg': g['pitch_deg'],
+                        'warnings': g['warnings']})
+    return out
+
+
 def _print(doc: dict[str, Any]) -> None:
     v = doc['verdict']
     print(f"{doc['model']}: verdict {v['effect']}")
     print(v['summary'])
+    for ev in doc.get('gravity_evidence', []):
+        print(f"  gravity: {ev['sensor']} in {ev['recording']} lies {ev['tilt_deg']:.1f} deg "
+              f"off z (roll {ev['roll_deg']:.1f}, pitch {ev['pitch_deg']:.1f} deg): evidence "
+              'for sensor_offset (give --mounting or --level-from-rest to rotate it)')
     for m in doc['mismatches'][:6]:
         score = '–' if m.get('score') is None else f"{m['score']:.1f}"
         print(f"  mismatch {m['output']}/{m['input']} {m['band_hz'][0]:.2f}-"
@@ -283,12 +314,14 @@ def register(sub: Any) -> None:
     """Add the ``diagnose`` subcommand."""
     p = sub.add_parser('diagnose', help='where a re-fitted model fails and which physics is '
                        'missing')
-    p.add_argument('bags', nargs='+', metavar='BAG')
+    from wbv_ros.offline.recording import add_columns_option
+    p.add_argument('bags', nargs='+', metavar='BAG|FILE')
     p.add_argument('--model', required=True,
                    help='catalog name (wbv-ros model --help) or a model file (.yaml)')
     p.add_argument('--mass', type=float, help='subject body mass [kg]')
     p.add_argument('--height', type=float, help='subject stature [m]')
     p.add_argument('--posture', help='neutral|flexion|lateral_flexion|rotation (seated)')
+    add_columns_option(p)
     p.add_argument('--levels', help='vibration magnitude per bag [m/s^2 rms], comma-separated '
                    '(default: vector-sum rms of the platform acceleration)')
     p.add_argument('--effects', help='candidate effects to try, comma-separated (default all)')

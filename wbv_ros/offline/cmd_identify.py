@@ -16,6 +16,7 @@ import argparse
 import math
 import os
 from pathlib import Path
+import sys
 from typing import Any, Sequence
 
 from wbv_ros.offline.cmd_analyze import _add_pipeline_options, _float, _pipeline_values
@@ -23,16 +24,17 @@ from wbv_ros.offline.cmd_analyze import _add_pipeline_options, _float, _pipeline
 SCHEMA = 'wbv_ros.identification/1'
 
 
-def recording_frf(bag: str, overrides: dict[str, str], vals: dict[str, Any]) -> Any:
+def recording_frf(bag: str, overrides: Any, vals: dict[str, Any]) -> Any:
     """
     H1 of one recording through the analysis pipeline (runs in a worker process).
 
     Parameters
     ----------
     bag : str
-        Bag path.
-    overrides : dict
-        Role -> topic (``--topic``).
+        Bag or plain accelerometer file.
+    overrides : RecordingSource or dict
+        How to read it (:class:`~wbv_ros.offline.recording.RecordingSource`: topics, columns,
+        mounting), or just role -> topic (``--topic``).
     vals : dict
         Transmissibility parameter values (``--fs``, ``--nperseg``, ...).
 
@@ -42,13 +44,14 @@ def recording_frf(bag: str, overrides: dict[str, str], vals: dict[str, Any]) -> 
     """
     from wbv_ros.core.identify import FrfData
     from wbv_ros.offline import analyze as A
-    segments, streams = A.read_bag(Path(bag), overrides)  # one open, one read
-    config = A.recording_config(vals, segments, streams)
-    res = A.analyze_streams(str(bag), streams, config, comfort=False)
+    from wbv_ros.offline.recording import body_recording
+    rec = body_recording(overrides, bag)  # one open, one read, in ISO axes
+    config = A.recording_config(vals, rec.segments, rec.streams)
+    res = A.analyze_streams(str(bag), rec.streams, config, comfort=False)
     return FrfData.from_transmissibility(res.transmissibility, source=str(bag), welch=config)
 
 
-def _spectra(bags: Sequence[str], overrides: dict[str, str], vals: dict[str, Any],
+def _spectra(bags: Sequence[str], overrides: Any, vals: dict[str, Any],
              scheduler: str | None, workers: int | None) -> list[Any]:
     from wbv_ros.core.errors import ConfigError
     if not bags:
@@ -93,18 +96,20 @@ def _template(args: argparse.Namespace) -> Any:
     return build_model(spec, args.mass, args.height, args.posture)
 
 
-def fit_setup(args: argparse.Namespace) -> tuple[Any, dict[str, str], dict[str, Any],
+def fit_setup(args: argparse.Namespace) -> tuple[Any, Any, dict[str, Any],
                                                  tuple[float, float]]:
     """
-    Model template, topic map, pipeline values and band shared by ``identify`` and ``diagnose``.
+    Model template, recording source, pipeline values and band of ``identify`` and ``diagnose``.
 
+    The source (:class:`~wbv_ros.offline.recording.RecordingSource`) reads bags and plain
+    files (``--topic``, ``--columns``, ``--fs``) and applies the mountings as ``analyze`` does.
     The Welch axes default to the model's input and output axes; ``--band`` is lo,hi [Hz].
     """
     from wbv_ros.core.errors import ConfigError
-    from wbv_ros.offline.bag import parse_topic_overrides
+    from wbv_ros.offline.recording import recording_source
     template = _template(args)
-    overrides = parse_topic_overrides(args.topic)
     vals = _pipeline_values(args)
+    overrides = recording_source(args, vals)
     if not args.inputs:
         vals['input_axes'] = sorted({lab.split('.')[1] for lab in template.input_labels})
     if not args.outputs:
@@ -133,8 +138,9 @@ def cmd_identify(args: argparse.Namespace) -> int:
     holdout = _spectra(args.holdout, overrides, vals, args.scheduler, args.workers)
     result = identify(template, records, free, band, combine=args.combine,
                       objective=args.objective, min_coherence=args.min_coherence,
-                      starts=starts, seed=args.seed)
+                      starts=starts, seed=args.seed, bounds=_bounds(args.bound) or None)
     doc = result.to_dict()
+    doc['warnings'] = fit_warnings(result, args)
     doc['welch'] = {'fs_hz': vals['fs_hz'], 'nperseg': vals['welch.nperseg'],
                     'overlap': vals['welch.overlap'], 'window': vals['welch.window'],
                     'n_averages': [r.n_averages for r in records]}
@@ -161,7 +167,26 @@ def cmd_identify(args: argparse.Namespace) -> int:
         atomic_write(Path(args.out), lambda p: p.write_text(text_model, encoding='utf-8'))
     if not args.quiet:
         _print(result, doc)
+    else:
+        for line in doc['warnings']:
+            print(f'warning: {line}', file=sys.stderr)
     return 0
+
+
+def _bounds(items: Sequence[str]) -> dict[str, tuple[float, float]]:
+    """``--bound NAME=LO,HI`` items (in the parameter's unit)."""
+    from wbv_ros.core.errors import ConfigError
+    out = {}
+    for item in items:
+        name, sep, rest = item.partition('=')
+        parts = rest.split(',')
+        if not sep or not name or len(parts) != 2:
+            raise ConfigError(f'--bound {item!r} must be NAME=LO,HI')
+        lo, hi = (_float(x, '--bound') for x in parts)
+        if not lo < hi:
+            raise ConfigError(f'--bound {item!r}: LO must be below HI')
+        out[name.strip()] = (lo, hi)
+    return out
 
 
 def _int(text: str, name: str) -> int:
@@ -194,6 +219,9 @@ def _print(result: Any, doc: dict[str, Any]) -> None:
         rel = '–' if p['relative_se'] is None else (
             '>999%' if p['relative_se'] > 9.99 else f"{100 * p['relative_se']:.1f}%")
         flag = '' if p['determined'] else '  (not determined: start kept)'
+        if p.get('at_bound'):
+            flag += '  (at bound' + (f": {p['bound']} {p['bound_value']:.4g} {p['unit']}"
+                                     if p.get('bound_value') is not None else '') + ')'
         print(f"{p['name']:<10}{p['value']:>14.6g}{se:>12}{rel:>9}  {p['unit']}{flag}")
     for k, v in doc['derived'].items():
         se = '–' if v['se'] is None else f"{v['se']:.3g}"
@@ -202,6 +230,29 @@ def _print(result: Any, doc: dict[str, Any]) -> None:
         b, a = doc['holdout']['before'], doc['holdout']['after']
         print(f"held out: chi2/residual {b['chi2_per_residual']:.3g} (start) -> "
               f"{a['chi2_per_residual']:.3g} (identified)")
+    for line in doc.get('warnings', []):
+        print(f'warning: {line}', file=sys.stderr)
+
+
+CHI2_WARN = 3.0
+"""chi2/residual above which a fit does not explain the data within the noise."""
+
+
+def fit_warnings(result: Any, args: argparse.Namespace) -> list[str]:
+    """One line per thing a user must know about the fit: bounds hit, a poor fit."""
+    out = []
+    for name, side in result.bound_sides().items():
+        unit = result.model.params[name].unit if name in result.model.params else ''
+        where = '' if side['bound'] is None else f" ({side['side']} bound {side['bound']:.4g} " \
+            f'{unit})'
+        out.append(f'{name} ended at its bound{where}: the bound, not the data, sets it '
+                   '(widen the band, free fewer parameters or check the model)')
+    chi2 = result.chi2_per_residual
+    if math.isfinite(chi2) and chi2 > CHI2_WARN:
+        out.append(f'chi2/residual {chi2:.3g} > {CHI2_WARN:g}: {result.family} does not explain '
+                   'the data within the noise; find which physics is missing with wbv-ros '
+                   f"diagnose {' '.join(args.bags)} --model {args.model}")
+    return out
 
 
 def _write_report(directory: Path, result: Any, records: Sequence[Any],
@@ -268,13 +319,17 @@ def _write_report(directory: Path, result: Any, records: Sequence[Any],
     for p in doc['parameters']:
         se = '–' if p['se'] is None else f"{p['se']:.4g}"
         rel = '–' if p['relative_se'] is None else f"{100 * p['relative_se']:.2f} %"
+        det = 'yes' if p['determined'] else 'no'
+        if p.get('at_bound'):
+            det += f" (at {p.get('bound') or ''} bound)".replace('at  bound', 'at bound')
         lines.append(f"| {p['name']} | {p['value']:.6g} | {se} | {rel} | {p['unit']} | "
-                     f"{'yes' if p['determined'] else 'no'} |")
+                     f"{det} |")
     if 'holdout' in doc:
         b, a = doc['holdout']['before'], doc['holdout']['after']
         lines += ['', f"Held out ({', '.join(doc['holdout']['recordings'])}): chi2/residual "
                   f"{b['chi2_per_residual']:.3g} with the start model, "
                   f"{a['chi2_per_residual']:.3g} identified."]
+    lines += [''] + [f'Warning: {w}' for w in doc.get('warnings', [])]
     lines.append('')
     lines += [f'![{seg}](identify_{seg}.png)' for seg in segments]
     md = '\n'.join(lines) + '\n'
@@ -289,15 +344,20 @@ def _write_report(directory: Path, result: Any, records: Sequence[Any],
 
 def register(sub: Any) -> None:
     """Add the ``identify`` subcommand."""
+    from wbv_ros.offline.recording import add_columns_option
     p = sub.add_parser('identify', help='fit model parameters to recordings (model file out)')
-    p.add_argument('bags', nargs='+', metavar='BAG')
+    p.add_argument('bags', nargs='+', metavar='BAG|FILE')
     p.add_argument('--model', required=True,
                    help='catalog name (wbv-ros model --help) or a model file (.yaml)')
     p.add_argument('--mass', type=float, help='subject body mass [kg]')
     p.add_argument('--height', type=float, help='subject stature [m]')
     p.add_argument('--posture', help='neutral|flexion|lateral_flexion|rotation (seated)')
+    add_columns_option(p)
     p.add_argument('--free', help='parameters to fit, comma-separated (default: the '
                    "structure's stiffness/damping; litter models: the litter only)")
+    p.add_argument('--bound', action='append', default=[], metavar='NAME=LO,HI',
+                   help="search range of a free parameter in its unit (default: the "
+                        'physiological range of its unit); repeatable')
     p.add_argument('--objective', choices=('log', 'thesis'), default='log',
                    help='coherence-weighted complex log residual (default) or the thesis '
                         'f_obj (Eq. 4.25)')

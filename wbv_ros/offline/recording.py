@@ -191,3 +191,75 @@ def mounting_note(options: MountingOptions) -> str:
         a, b = options.level_window_s
         parts.append(f'levelled from rest {a:g}-{b:g} s')
     return '; '.join(parts)
+
+
+@dataclass(frozen=True)
+class RecordingSource:
+    """
+    How to read the recordings of one command (picklable: the input of worker processes).
+
+    Attributes
+    ----------
+    overrides : dict
+        Role → topic (``--topic``; bags).
+    columns : list of str or None
+        Column map of plain files (``--columns``).
+    fs : float or None
+        Sample rate of plain files without a time column (``--fs``) [Hz].
+    mounting : MountingOptions
+        Mountings and levelling.
+    """
+
+    overrides: dict[str, str] = field(default_factory=dict)
+    columns: list[str] | None = None
+    fs: float | None = None
+    mounting: MountingOptions = field(default_factory=MountingOptions)
+
+    def read(self, path: Path) -> Recording:
+        """:func:`read_recording` with these settings."""
+        return read_recording(path, self.overrides, self.columns, self.fs, self.mounting)
+
+
+def as_source(source: RecordingSource | Mapping[str, str]) -> RecordingSource:
+    """A :class:`RecordingSource`, from one or from a bare role → topic mapping."""
+    return source if isinstance(source, RecordingSource) else RecordingSource(dict(source))
+
+
+def recording_source(args: argparse.Namespace, vals: Mapping[str, Any]) -> RecordingSource:
+    """
+    The :class:`RecordingSource` of ``identify`` / ``diagnose`` from their options.
+
+    Raises
+    ------
+    ConfigError
+        A bad ``--topic``, ``--columns``, ``--fs`` or mounting option (one line).
+    """
+    from wbv_ros.offline.analyze import parse_columns
+    from wbv_ros.offline.bag import parse_topic_overrides
+    columns = parse_columns(args.columns) if getattr(args, 'columns', None) else None
+    return RecordingSource(parse_topic_overrides(args.topic), columns,
+                           plain_file_fs(args.fs), mounting_options(args, vals))
+
+
+def add_columns_option(p: argparse.ArgumentParser) -> None:
+    """``--columns`` for plain accelerometer files (as in ``analyze``)."""
+    p.add_argument('--columns', metavar='NAMES',
+                   help='plain files (CSV / text): one name per column, e.g. t,platform.x,'
+                        "head.x (location.axis, 't' = time [s], '-' = skip); without a 't' "
+                        'column --fs is the sample rate')
+
+
+def body_recording(source: RecordingSource | Mapping[str, str], path: str) -> Recording:
+    """
+    Read a recording that must hold the platform and at least one body stream (the fits).
+
+    Raises
+    ------
+    BagError
+        Without a platform or a body stream.
+    """
+    rec = as_source(source).read(Path(path))
+    if not rec.with_body:
+        raise BagError(f'{path}: needs a platform and a body stream (has '
+                       f'{", ".join(rec.streams)}); map them with --topic or --columns')
+    return rec
