@@ -16,7 +16,7 @@ setup(
     packages=find_packages(exclude=['test', 'test.*', 'bench']),
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
-        (share, ['package.xml']),
+        (share, ['package.xml', 'LICENSE']),
         (os.path.join(share, 'config'), glob('config/*.yaml')),
         (os.path.join(share, 'config', 'models'), glob('config/models/*.yaml')),
         (os.path.join(share, 'launch'), glob('launch/*.launch.py')),
