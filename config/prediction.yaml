@@ -15,3 +15,8 @@
     gap_factor: 2.5       # interval / period ratio that resets the state
     batch: 1              # platform messages per prediction step
     diagnostics_period_s: 1.0
+    # Sensor orientation in the ISO 2631-1 axes (README "Sensor mounting"), e.g.
+    # "head=0,90,0; platform=180,0,0" (roll,pitch,yaw deg) or "head=quat:x,y,z,w"; '' = aligned.
+    mounting: ''
+    gravity:
+      window_s: 10.0      # gravity (tilt, gain) estimated over the first 10 s of each IMU

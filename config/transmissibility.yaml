@@ -23,3 +23,8 @@
       gap_factor: 2.5
       saturation_mps2: 156.9
       rate_tolerance: 0.2
+    # Sensor orientation in the ISO 2631-1 axes (README "Sensor mounting"), e.g.
+    # "head=0,90,0; platform=180,0,0" (roll,pitch,yaw deg) or "head=quat:x,y,z,w"; '' = aligned.
+    mounting: ''
+    gravity:
+      window_s: 10.0      # gravity (tilt, gain) estimated over the first 10 s of each IMU

@@ -241,3 +241,17 @@ def test_bad_mounting_options_exit_2_with_one_line(
     err = capsys.readouterr().err
     assert ex.value.code == 2
     assert len(err.strip().splitlines()) == 1 and msg in err, err
+
+
+def test_params_file_mounting_is_the_nodes_parameter(rig_bags: dict[str, Path], tmp_path: Path,
+                                                     capsys: pytest.CaptureFixture[str]) -> None:
+    ref, _ = _analyze([str(rig_bags['aligned'])], tmp_path, 'ref', capsys)
+    params = tmp_path / 'params.yaml'
+    params.write_text('/**:\n  ros__parameters:\n    welch:\n      nperseg: 512\n'
+                      f"    mounting: 'head={','.join(map(str, HEAD_RPY))}; "
+                      f"platform={','.join(map(str, PLATFORM_RPY))}'\n")
+    got, err = _analyze([str(rig_bags['tilted']), '--params-file', str(params), '--fs', 'auto'],
+                        tmp_path, 'params', capsys)
+    assert 'warning' not in err
+    assert got['comfort']['head']['aw']['z'] == pytest.approx(ref['comfort']['head']['aw']['z'],
+                                                              rel=1e-9)

@@ -74,7 +74,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     from wbv_ros.core.seat import MeterSettings
     from wbv_ros.offline import analyze as A
     from wbv_ros.offline.bag import parse_topic_overrides
-    from wbv_ros.offline.recording import mounting_options, read_recording
+    from wbv_ros.offline.recording import mounting_note, mounting_options, read_recording
     from wbv_ros.offline.report import write_json, write_report
     overrides = parse_topic_overrides(args.topic)
     vals = _pipeline_values(args)
@@ -120,6 +120,8 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     if not args.quiet:
         _print_channels(doc)
         _print_comfort(doc)
+        if mounting_note(mount_opts):
+            print(mounting_note(mount_opts))
     return 0
 
 
