@@ -255,3 +255,17 @@ def test_params_file_mounting_is_the_nodes_parameter(rig_bags: dict[str, Path], 
     assert 'warning' not in err
     assert got['comfort']['head']['aw']['z'] == pytest.approx(ref['comfort']['head']['aw']['z'],
                                                               rel=1e-9)
+
+
+def test_diagnose_gravity_evidence_names_the_tilted_sensors(rig_bags: dict[str, Path]) -> None:
+    from wbv_ros.offline.cmd_diagnose import gravity_evidence
+    from wbv_ros.offline.recording import MountingOptions, read_recording
+    rec = read_recording(rig_bags['tilted'], {})
+    ev = gravity_evidence({rec.path: rec.sensors})
+    assert {e['sensor'] for e in ev} == {'platform', 'head'}
+    head = next(e for e in ev if e['sensor'] == 'head')
+    assert head['roll_deg'] == pytest.approx(HEAD_RPY[0], abs=0.5)
+    mounted = read_recording(rig_bags['tilted'], {}, options=MountingOptions(
+        {'head': Mounting.from_rpy_deg(*HEAD_RPY),
+         'platform': Mounting.from_rpy_deg(*PLATFORM_RPY)}))
+    assert gravity_evidence({mounted.path: mounted.sensors}) == []

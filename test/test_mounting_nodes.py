@@ -154,3 +154,33 @@ def test_upside_down_platform_is_reported_on_diagnostics_over_dds(ros):
         ex.shutdown()
         node.destroy_node()
         io.destroy_node()
+
+
+def test_comfort_node_meters_a_mounted_tilted_imu_like_the_aligned_one(ros):
+    from wbv_ros.core.seat import LocationMeter
+    node = ComfortNode(context=ros, parameter_overrides=[
+        Parameter('segments', value=['head']), Parameter('predicted', value=False),
+        Parameter('transmissibility.enabled', value=False),
+        Parameter('mounting', value='head=' + ','.join(map(str, RPY)))])
+    try:
+        rng = np.random.default_rng(11)
+        t = T0 + np.arange(3000) * 5_000_000
+        acc = 0.8 * rng.standard_normal((t.size, 3))
+        acc[:, 2] += GRAVITY
+        cb = node._callback('head')
+        for k, a in enumerate(_tilted(acc)):
+            cb(imu_msg(int(t[k]), a, 'head_imu'))
+        node.drain()
+        got = node.locations['head'].meter.metrics()
+        ref = LocationMeter('head', node.config.meter)
+        ref.push(t, acc)
+        want = ref.metrics()
+        assert got is not None and want is not None
+        assert np.allclose(got.a_w, want.a_w, rtol=1e-9)
+        assert np.allclose(got.vdv, want.vdv, rtol=1e-9)
+        vals = node.mounting.values('head')
+        assert float(vals['gravity_residual_tilt_deg']) == pytest.approx(0.0, abs=0.2)
+        assert node.mounting.warnings('head') == []
+        assert node.mounting.values('platform')['mounting_rpy_deg'] == 'none'
+    finally:
+        node.destroy_node()
