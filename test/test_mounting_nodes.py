@@ -179,7 +179,8 @@ def test_comfort_node_meters_a_mounted_tilted_imu_like_the_aligned_one(ros):
         assert np.allclose(got.a_w, want.a_w, rtol=1e-9)
         assert np.allclose(got.vdv, want.vdv, rtol=1e-9)
         vals = node.mounting.values('head')
-        assert float(vals['gravity_residual_tilt_deg']) == pytest.approx(0.0, abs=0.2)
+        # 10 s of 0.8 m/s^2 white noise: the mean's direction is good to ~0.3 deg.
+        assert float(vals['gravity_residual_tilt_deg']) == pytest.approx(0.0, abs=0.6)
         assert node.mounting.warnings('head') == []
         assert node.mounting.values('platform')['mounting_rpy_deg'] == 'none'
     finally:
