@@ -90,7 +90,9 @@ def mounting_options(args: argparse.Namespace, vals: Mapping[str, Any] | None = 
         A malformed mounting or window (one line).
     """
     vals = vals or {}
-    mountings = parse_mountings(str(vals.get('mounting', '') or ''))
+    param = vals.get('mounting', '') or ''
+    # A YAML list of items reads as well as the node's ';'-separated string.
+    mountings = parse_mountings(param if isinstance(param, (str, list, tuple)) else str(param))
     mountings.update(parse_mountings(getattr(args, 'mounting', None) or []))
     window = None
     if getattr(args, 'level_from_rest', None):
