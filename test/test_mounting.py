@@ -269,3 +269,18 @@ def test_diagnose_gravity_evidence_names_the_tilted_sensors(rig_bags: dict[str, 
         {'head': Mounting.from_rpy_deg(*HEAD_RPY),
          'platform': Mounting.from_rpy_deg(*PLATFORM_RPY)}))
     assert gravity_evidence({mounted.path: mounted.sensors}) == []
+
+
+@pytest.mark.parametrize('name, gain, tilt', [('L3_Pionierska_RacianskeMyto.csv', 1.036, 1.5),
+                                              ('L35_1915_Most_Kutiky_neutral.csv', 1.033, 3.5)])
+def test_transit_floor_csvs_show_the_plus_three_percent_gain(realdata: Path, name: str,
+                                                             gain: float, tilt: float) -> None:
+    # SOURCES.md: z mean 10.1-10.15 m/s^2, "scale/offset off by about +3 %".
+    from wbv_ros.offline.recording import read_recording
+    rec = read_recording(realdata / 'bratislava_transit_500hz' / name, {}, fs=500.0,
+                         columns=['platform.x', 'platform.y', 'platform.z'])
+    g = rec.sensors['platform']['gravity']
+    assert g['gain'] == pytest.approx(gain, abs=0.002)
+    assert g['tilt_deg'] == pytest.approx(tilt, abs=0.1)
+    assert rec.warnings == [w for w in rec.warnings if 'gain' in w] and len(rec.warnings) == 1
+    assert '+3.' in rec.warnings[0] and rec.sensors['platform']['mounting'] is None
