@@ -232,7 +232,8 @@ def test_tilted_bag_without_mounting_warns_and_differs(
 @pytest.mark.parametrize('argv, msg', [
     (['--mounting', 'head=1,2'], 'roll,pitch,yaw'),
     (['--mounting', 'knee=0,0,10'], 'no such sensor'),
-    (['--level-from-rest', '5,1'], 'start < end')])
+    (['--level-from-rest', '5,1'], 'start < end'),
+    (['--level-from-rest', '100,200'], 'no sample of platform in that window')])
 def test_bad_mounting_options_exit_2_with_one_line(
         rig_bags: dict[str, Path], argv: list[str], msg: str,
         capsys: pytest.CaptureFixture[str]) -> None:

@@ -164,6 +164,10 @@ def read_recording(path: Path, overrides: Mapping[str, str], columns: list[str] 
     for name, s in streams.items():
         mount = options.mountings.get(name)
         est = gravity_estimate(s.t_ns, s.acc, options.level_window_s, mount, name)
+        if options.level_window_s is not None and est is None:
+            a, b = options.level_window_s
+            raise ConfigError(f'--level-from-rest {a:g},{b:g}: no sample of {name} in that '
+                              f'window of {path}')
         if options.level_window_s is not None and est is not None:
             # Level what the mounting left: the residual gravity goes onto +z.
             first = mount or Mounting()
