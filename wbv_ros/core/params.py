@@ -32,6 +32,17 @@ class Param:
     read_only: bool = False
 
 
+MOUNTING_PARAMS: tuple[Param, ...] = (
+    Param('mounting', '', "Orientation of IMUs in the ISO 2631-1 axes (wbv_ros.core.mounting): "
+          "'location=roll,pitch,yaw' [deg, static_transform_publisher order] or "
+          "'location=quat:x,y,z,w', several separated by ';' (e.g. 'head=0,90,0; "
+          "platform=180,0,0'); '' = every IMU aligned, nothing rotated"),
+    Param('gravity.window_s', 10.0, 'Rest window from the first sample of each IMU over which '
+          'gravity (tilt, gain) is estimated for /diagnostics [s]; 0 = every sample', 0.0,
+          1e6),
+)
+"""Sensor mounting, shared by every node that reads IMUs (appended to their tables)."""
+
 TRANSMISSIBILITY_PARAMS: tuple[Param, ...] = (
     Param('segments', ['head', 'sternum', 'pelvis'],
           'Body segments; each has an IMU on body_topic with {segment} filled in'),
@@ -71,6 +82,7 @@ TRANSMISSIBILITY_PARAMS: tuple[Param, ...] = (
           'arrays over 100 elements by default)', 2, 500),
     Param('plot.band_hz', [0.5, 30.0], 'Band of the plotting topics [Hz] (upper edge '
           'clipped to fs/2)'),
+    *MOUNTING_PARAMS,
 )
 
 
@@ -206,6 +218,7 @@ COMFORT_PARAMS: tuple[Param, ...] = (
     Param('transmissibility.nperseg', 1024, 'Welch segment length [samples]', 16, 1 << 20),
     Param('diagnostics_period_s', 1.0, 'Period of /diagnostics and comfort/alarms [s]', 0.05,
           3600.0),
+    *MOUNTING_PARAMS,
 )
 
 

@@ -53,6 +53,7 @@ from wbv_ros.core.seat import (alarm, ComfortConfig, exposure_values, InputSpect
                                LocationMeter, location_values, seat_values,
                                weighted_transmissibilities)
 from wbv_ros.nodes.messages import status, time_msg
+from wbv_ros.nodes.mounting import NodeMounting
 from wbv_ros.nodes.params import declare, values
 from wbv_ros.nodes.runtime import (ALARMS_SUFFIX, DIAGNOSTICS_TOPIC, hardware_id, node_kwargs,
                                    status_name)
@@ -116,6 +117,10 @@ class ComfortNode(Node):
         self.publications = 0
         self.resets = 0
         self._build()
+        # Mounting: measured (not predicted) blocks are rotated into the ISO axes in drain.
+        self.mounting = NodeMounting(self, P.COMFORT_PARAMS,
+                                     lambda v: [PLATFORM, *v['segments']],
+                                     lambda v: float(v.get('align.saturation_mps2', 156.9)))
         self.add_on_set_parameters_callback(self._on_set)
         self.add_post_set_parameters_callback(self._post_set)
         self._reset_srv = self.create_service(Trigger, '~/reset', self._on_reset)
@@ -214,6 +219,8 @@ class ComfortNode(Node):
             loc.buf = []
             t = np.fromiter((s[0] for s in buf), dtype=np.int64, count=len(buf))
             acc = np.array([s[1:] for s in buf], dtype=np.float64)
+            if not name.startswith('predicted/'):  # predictions are in ISO axes already
+                acc = self.mounting.apply(name, t, acc)
             arrays[name] = (t, acc)
             try:
                 loc.meter.push(t, acc)
@@ -328,7 +335,13 @@ class ComfortNode(Node):
                 level, text = WARN, 'no data yet'
             elif grew:
                 level, text = WARN, 'bad input: ' + ', '.join(grew)
+            if level == OK and not name.startswith('predicted/'):
+                gravity = self.mounting.warnings(name)
+                if gravity:
+                    level, text = WARN, gravity[0]
             info: dict[str, Any] = dict(c)
+            if not name.startswith('predicted/'):
+                info.update(self.mounting.values(name))
             info['rate_hz'] = loc.meter.fs if loc.meter.fs is not None else float('nan')
             sub = self._subs.get(name)
             info['topic'] = sub.topic_name if sub is not None else self._topic(name)

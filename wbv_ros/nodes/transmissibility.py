@@ -31,6 +31,7 @@ from std_msgs.msg import Float64MultiArray
 from wbv_ros.core.errors import ConfigError, DataError
 from wbv_ros.core.pipeline import PipelineConfig, TransmissibilityPipeline
 from wbv_ros.core import params as P
+from wbv_ros.nodes.mounting import NodeMounting
 from wbv_ros.nodes.params import declare, values
 from wbv_ros.nodes.messages import imu_sample, status, summary_msg, transmissibility_msgs
 from wbv_ros.nodes.plotting_msgs import PlotPublishers
@@ -67,6 +68,11 @@ class TransmissibilityNode(Node):
         self._last_counters: dict[str, dict[str, float]] = {}
         self._problems: list[str] = []
         self._build(self.config)
+        # Mounting: every sample block is rotated into the ISO axes in _drain (ConfigError:
+        # refuse to start).
+        self.mounting = NodeMounting(
+            self, P.TRANSMISSIBILITY_PARAMS, lambda v: ['platform', *v['segments']],
+            lambda v: float(v['align.saturation_mps2']))
         self.add_on_set_parameters_callback(self._on_set)
         self.add_post_set_parameters_callback(self._post_set)
         self._drain_timer = self.create_timer(0.25, self._drain)
@@ -147,7 +153,7 @@ class TransmissibilityNode(Node):
             stamps, xs, ys, zs = zip(*buf)
             buf.clear()
             t = np.array(stamps, dtype=np.int64)
-            acc = np.array((xs, ys, zs), dtype=np.float64).T
+            acc = self.mounting.apply(name, t, np.array((xs, ys, zs), dtype=np.float64).T)
             try:
                 new += self.pipeline.push(name, t, acc)
             except DataError as err:  # never raise out of a callback: report it
@@ -198,10 +204,13 @@ class TransmissibilityNode(Node):
                 level, text = WARN, 'no data yet'
             elif grew:
                 level, text = WARN, 'bad input: ' + ', '.join(grew)
+            gravity = self.mounting.warnings(name)
+            if gravity and level == OK:
+                level, text = WARN, gravity[0]
             # The topic tells apart graphs whose sensors share frame names (two rigs).
             topic = self._subs[name].topic_name if name in self._subs else name
             msg.status.append(status(status_name(self, name), level, text,
-                                     dict(c, topic=topic),
+                                     {**c, **self.mounting.values(name), 'topic': topic},
                                      hardware_id(self._frames.get(name), topic)))
             self._last_counters[name] = dict(c)
         level = ERROR if self._problems else OK
