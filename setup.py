@@ -21,7 +21,9 @@ setup(
         (os.path.join(share, 'config', 'models'), glob('config/models/*.yaml')),
         (os.path.join(share, 'launch'), glob('launch/*.launch.py')),
     ],
-    package_data={package_name: ['config/*.yaml', 'config/models/*.yaml']},
+    package_data={package_name: ['config/*.yaml', 'config/models/*.yaml',
+                                 # dashboard_node's page and its vendored uPlot (offline)
+                                 'nodes/web/*.*', 'nodes/web/vendor/uplot/*']},
     # rclpy and the message packages come from ROS (apt, or the 'ros' extra from PyPI): they
     # are not hard requirements, so a colcon build never pulls in a second rclpy.
     install_requires=[
@@ -60,6 +62,7 @@ setup(
             'prediction_node = wbv_ros.nodes.prediction:main',
             'comfort_node = wbv_ros.nodes.comfort:main',
             'diagnosis_node = wbv_ros.nodes.diagnosis:main',
+            'dashboard_node = wbv_ros.nodes.dashboard:main',
         ],
     },
 )

@@ -715,6 +715,14 @@ PREDICTION_PARAMS: tuple[Param, ...] = (
           'is cheaper and adds batch/rate latency, the predictions are identical)', 1, 10000),
     Param('diagnostics_period_s', 1.0, 'Period of /diagnostics reports [s]; also predicts '
           'what a partial batch holds', 0.05, 3600.0),
+    # The dashboard's measured-vs-predicted trace (nodes/prediction.py, README).
+    Param('trace_rate_hz', 50.0, 'Rate of the decimated trace (block means) [Hz]; 0 = off',
+          0.0, 1000.0),
+    Param('trace_period_s', 0.2, 'Publishing period of the trace [s]', 0.02, 10.0),
+    Param('trace_topic', 'predicted/trace', 'Trace topic (only fed while subscribed)',
+          read_only=True),
+    Param('body_topic', 'body/{segment}/imu', 'Measured body IMU topic pattern (the trace)',
+          read_only=True),
 )
 
 

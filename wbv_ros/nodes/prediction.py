@@ -11,6 +11,14 @@ acceleration out of the CDR bytes (about 4x cheaper than building an ``Imu`` obj
 is chosen by parameters (catalog name or model file, subject, overrides) and can be swapped
 at run time; a change that names an unknown or unstable model is refused with the reason
 and the running model stays.
+
+While something subscribes to ``trace_topic`` (the dashboard), the node also publishes the
+measured-vs-predicted trace: block means at ``trace_rate_hz`` (default 50 Hz) of the platform,
+the measured body IMUs (``body_topic``, subscribed only then) and the predictions, every
+``trace_period_s`` as one ``Float64MultiArray`` with dims ``[sample, column]``; the column
+dimension's label lists the columns, ``t,platform.x,platform.y,platform.z,head.x,...,
+predicted/head.z`` (``t`` = bin centre [s], accelerations [m/s²], NaN where a stream had no
+sample in the bin). README "Topics and message layouts".
 """
 
 from __future__ import annotations
@@ -26,10 +34,12 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from rclpy.qos_overriding_options import QoSOverridingOptions
 from sensor_msgs.msg import Imu
+from std_msgs.msg import Float64MultiArray
 
+from wbv_ros.core.dashboard import TraceDecimator
 from wbv_ros.core.errors import ConfigError
 from wbv_ros.core.predict import PREDICTION_PARAMS, Predictor, predictor_from_params
-from wbv_ros.nodes.messages import imu_sample, status
+from wbv_ros.nodes.messages import imu_sample, multiarray, status
 from wbv_ros.nodes.params import declare, values
 from wbv_ros.nodes.transmissibility import IMU_QOS, spin_node
 
@@ -66,6 +76,11 @@ class PredictionNode(Node):
         self.add_post_set_parameters_callback(self._post_set)
         self._diag_timer = self.create_timer(float(self._vals['diagnostics_period_s']),
                                              self._publish_diagnostics)
+        self._trace: _Trace | None = None
+        self._trace_pub = self.create_publisher(Float64MultiArray, self._vals['trace_topic'],
+                                                QoSProfile(depth=10))
+        if float(self._vals['trace_rate_hz']) > 0:
+            self.create_timer(float(self._vals['trace_period_s']), self._publish_trace)
         self.get_logger().info(f'model {self.predictor.model_name}: predicting '
                                f'{", ".join(self.predictor.segments)}')
 
@@ -116,6 +131,8 @@ class PredictionNode(Node):
     # -- hot path ------------------------------------------------------------------------------
     def _on_raw(self, raw: bytes) -> None:
         self._buf.append(imu_sample(raw))
+        if self._trace is not None:
+            self._trace.buf['platform'].append(self._buf[-1])
         if len(self._buf) >= self._vals['batch']:
             self._drain()
 
@@ -129,6 +146,8 @@ class PredictionNode(Node):
         for seg, blk in out.items():
             if not blk.t_ns.size:
                 continue
+            if self._trace is not None and seg in self._trace.pred:
+                self._trace.pred[seg].append((blk.t_ns, blk.acc))
             pub, m = self._pubs[seg], self._msgs[seg]
             st, la = m.header.stamp, m.linear_acceleration
             # One message per segment, refilled: publish() serializes it at once.
@@ -137,6 +156,29 @@ class PredictionNode(Node):
                 la.x, la.y, la.z = x, y, z
                 pub.publish(m)
             self.published += blk.t_ns.size
+
+    # -- trace (dashboard) ----------------------------------------------------------------------
+    def _publish_trace(self) -> None:
+        """Start/stop the trace with its subscribers; publish the bins that are complete."""
+        wanted = self._trace_pub.get_subscription_count() > 0
+        segs = tuple(self.predictor.segments)
+        if self._trace is not None and (not wanted or self._trace.segments != segs):
+            for sub in self._trace.subs:
+                self.destroy_subscription(sub)
+            self._trace = None
+        if not wanted:
+            return
+        if self._trace is None:
+            self._trace = _Trace(segs, float(self._vals['trace_rate_hz']))
+            for seg in segs:
+                self._trace.subs.append(self.create_subscription(
+                    Imu, self._vals['body_topic'].replace('{segment}', seg),
+                    self._trace.buf[seg].append, IMU_QOS, raw=True,
+                    qos_overriding_options=QoSOverridingOptions.with_default_policies()))
+            return
+        rows = self._trace.rows()
+        if rows.size:
+            self._trace_pub.publish(multiarray(rows, ['sample', self._trace.label]))
 
     # -- health --------------------------------------------------------------------------------
     def _publish_diagnostics(self) -> None:
@@ -165,6 +207,37 @@ class PredictionNode(Node):
         msg.header.stamp = self.get_clock().now().to_msg()
         msg.status.append(status(f'{me}: model', level, text, st, me))
         self._diag_pub.publish(msg)
+
+
+class _Trace:
+    """Buffers of the trace (platform, measured and predicted segments) and its decimator."""
+
+    def __init__(self, segments: tuple[str, ...], rate_hz: float) -> None:
+        self.segments = segments
+        streams = ('platform', *segments, *(f'predicted/{s}' for s in segments))
+        self.decimator = TraceDecimator(streams, rate_hz)
+        self.label = ','.join(['t', *self.decimator.columns])
+        # Raw body messages and platform samples as they come; predicted blocks as arrays.
+        self.buf: dict[str, list[Any]] = {s: [] for s in ('platform', *segments)}
+        self.pred: dict[str, list[tuple[Any, Any]]] = {s: [] for s in segments}
+        self.subs: list[Any] = []
+
+    def rows(self) -> np.ndarray:
+        d = self.decimator
+        for name, buf in self.buf.items():
+            if buf:
+                # Cleared in place: the body subscriptions append to these very lists.
+                smp = [b if isinstance(b, tuple) else imu_sample(b) for b in buf]
+                buf.clear()
+                # Stamps stay integers (float64 would round an epoch stamp).
+                d.push(name, np.fromiter((b[0] for b in smp), np.int64, len(smp)),
+                       np.array([b[1:] for b in smp], dtype=np.float64))
+        for seg, blocks in self.pred.items():
+            if blocks:
+                self.pred[seg] = []
+                d.push(f'predicted/{seg}', np.concatenate([b[0] for b in blocks]),
+                       np.concatenate([b[1] for b in blocks]))
+        return d.pop()
 
 
 def _predicted_msg(segment: str) -> Imu:
