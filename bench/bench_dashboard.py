@@ -1,0 +1,239 @@
+# Copyright 2026 wbv_ros contributors
+# SPDX-License-Identifier: Apache-2.0
+"""
+What the dashboard costs: the live graph at 4 IMUs × 1 kHz with and without ``dashboard_node``
+and one connected headless browser, in one run (issue 11, target).
+
+Processes on one host (Fast DDS, ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``):
+
+* **publisher**: bench_node's paced loop, 4 ``sensor_msgs/Imu`` topics at ``--rate`` Hz;
+* **graph**: transmissibility (``fs_hz`` = rate), prediction (default model), comfort and
+  diagnosis nodes, each ``python -m`` / ``main()`` with ``-r __ns:=/wbv``;
+* window **A** (``--window`` s after ``--warmup``): the graph alone;
+* then ``dashboard_node`` starts and a headless Chromium (Debian's, through Playwright) opens
+  the page; after it has drawn data, window **B** of the same length.
+
+CPU is utime+stime of each process (all threads) from ``/proc/<pid>/stat`` over each window;
+the browser's is the sum over all its processes. "The dashboard adds" = the dashboard process
+in B plus what the prediction node spends more in B than in A (its measured-vs-predicted trace
+runs only while the dashboard listens). Target: ≤ 10 % of one core. The ratio compares the whole
+server side (graph + dashboard) in B with the graph in A. The browser is the client (often on
+another machine); its CPU is shown, not counted.
+
+    python bench/bench_dashboard.py [--window 20] [--json OUT]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+from pathlib import Path
+import shutil
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from typing import Any
+import urllib.request
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import proc_cpu_s, Run, table, verdict  # noqa: E402
+from bench_node import Reader, stop  # noqa: E402
+
+TARGET_CORE_FRAC = 0.10
+CHROMIUM = os.environ.get('WBV_CHROMIUM', '/usr/bin/chromium')
+CHROMIUM_FLAGS = ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+                  '--disable-background-networking', '--disable-component-update',
+                  '--disable-sync']
+
+
+def descendants(pid: int) -> list[int]:
+    """``pid`` and every process below it (from /proc)."""
+    children: dict[int, list[int]] = {}
+    for entry in os.listdir('/proc'):
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f'/proc/{entry}/stat') as f:
+                text = f.read()
+        except OSError:
+            continue
+        ppid = int(text[text.rindex(')') + 2:].split()[1])
+        children.setdefault(ppid, []).append(int(entry))
+    out, todo = [], [pid]
+    while todo:
+        p = todo.pop()
+        out.append(p)
+        todo.extend(children.get(p, []))
+    return out
+
+
+def cpu_of(pids: list[int]) -> float:
+    """Summed utime+stime [s] of the processes that still exist."""
+    total = 0.0
+    for p in pids:
+        try:
+            total += proc_cpu_s(p)
+        except (OSError, ValueError, IndexError):
+            pass
+    return total
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(('127.0.0.1', 0))
+        return int(s.getsockname()[1])
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    ap.add_argument('--window', type=float, default=20.0, help='each measuring window [s]')
+    ap.add_argument('--warmup', type=float, default=8.0, help='[s] before window A')
+    ap.add_argument('--rate', type=float, default=1000.0, help='per-IMU rate [Hz]')
+    ap.add_argument('--domain-id', type=int, default=int(os.environ.get('BENCH_DOMAIN_ID', 72)))
+    ap.add_argument('--keep-logs', action='store_true')
+    ap.add_argument('--json', type=Path, help='write the raw results here')
+    args = ap.parse_args(argv)
+    log_dir = Path(tempfile.mkdtemp(prefix='wbv-bench-dashboard-'))
+    env = dict(os.environ, ROS_DOMAIN_ID=str(args.domain_id), ROS_LOG_DIR=str(log_dir),
+               ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1')
+    py = sys.executable
+    ns = ['-r', '__ns:=/wbv']
+    graph_cmds = {
+        'transmissibility': [py, '-m', 'wbv_ros.nodes.transmissibility', '--ros-args', *ns,
+                             '-p', f'fs_hz:={args.rate:.1f}'],
+        'prediction': [py, '-m', 'wbv_ros.nodes.prediction', '--ros-args', *ns],
+        'comfort': [py, '-m', 'wbv_ros.nodes.comfort', '--ros-args', *ns],
+        'diagnosis': [py, '-c', 'from wbv_ros.nodes.diagnosis import main; main()',
+                      '--ros-args', *ns, '-p', 'nperseg:=1024'],
+    }
+    port = free_port()
+    # The publisher runs long enough for a slow dashboard/browser start; it is stopped at the end.
+    total = args.warmup + 2 * args.window + 240.0
+    procs: dict[str, subprocess.Popen] = {}
+    readers: dict[str, Reader] = {}
+
+    def spawn(name: str, cmd: list[str], stdout: bool = False) -> None:
+        procs[name] = subprocess.Popen(cmd, env=env, stdin=subprocess.DEVNULL,
+                                       stdout=subprocess.PIPE if stdout else subprocess.DEVNULL,
+                                       stderr=open(log_dir / f'{name}.err', 'w'), text=True)
+        if stdout:
+            readers[name] = Reader(procs[name])
+
+    res: dict[str, Any] = {}
+    with Run('bench_dashboard', args) as run:
+        pw = browser = None
+        try:
+            for name, cmd in graph_cmds.items():
+                spawn(name, cmd)
+            spawn('publisher', [py, str(Path(__file__).parent / 'bench_node.py'), '_pub',
+                                '--rate', str(args.rate), '--duration', str(total),
+                                '--subscribers', '2', '--wait', '90'], stdout=True)
+            deadline = time.monotonic() + 100
+            while readers['publisher'].find('START') is None:
+                if procs['publisher'].poll() is not None or time.monotonic() > deadline:
+                    raise RuntimeError(f'publisher did not start: '
+                                       f'{readers["publisher"].lines}; logs in {log_dir}')
+                time.sleep(0.1)
+            time.sleep(args.warmup)
+            graph = list(procs)
+
+            def window() -> dict[str, float]:
+                pids = {k: [procs[k].pid] for k in procs}
+                if browser is not None:
+                    pids['browser'] = descendants(browser_pid)
+                c0 = {k: cpu_of(v) for k, v in pids.items()}
+                t0 = time.monotonic()
+                time.sleep(args.window)
+                wall = time.monotonic() - t0
+                return {k: (cpu_of(v) - c0[k]) / wall for k, v in pids.items()}
+            print(f'# publishing; window A after {args.warmup:g} s', flush=True)
+            res['A'] = window()
+            print(f'# window A (graph alone): {res["A"]}', flush=True)
+
+            spawn('dashboard', [py, '-m', 'wbv_ros.nodes.dashboard', '--ros-args',
+                                '-p', f'port:={port}'])
+            url = f'http://127.0.0.1:{port}/'
+            deadline = time.monotonic() + 60
+            while True:
+                try:
+                    urllib.request.urlopen(url, timeout=2).read()
+                    break
+                except OSError:
+                    if time.monotonic() > deadline or procs['dashboard'].poll() is not None:
+                        raise RuntimeError(f'dashboard did not serve {url}; logs in {log_dir}')
+                    time.sleep(0.2)
+            from playwright.sync_api import sync_playwright
+            pw = sync_playwright().start()
+            browser = pw.chromium.launch(executable_path=CHROMIUM, headless=True,
+                                         args=CHROMIUM_FLAGS)
+            # Playwright's driver (a node process) is this process's child; Chromium is its.
+            browser_pid = [p for p in descendants(os.getpid())
+                           if p != os.getpid() and p not in {q.pid for q in procs.values()}][0]
+            page = browser.new_page(viewport={'width': 1280, 'height': 1000})
+            page.goto(url)
+            t_open = time.monotonic()
+            try:
+                page.wait_for_function('() => window.wbv && window.wbv.state && '
+                                       'window.wbv.state.spectra.ready && '
+                                       'window.wbv.state.comfort.ready && window.wbv.polls > 3',
+                                       timeout=60_000)
+            except Exception:  # noqa: BLE001 -- measure anyway, say what the page had
+                pass
+            shown = page.evaluate('() => window.wbv && window.wbv.state ? {'
+                                  'spectra: window.wbv.state.spectra.ready, '
+                                  'comfort: window.wbv.state.comfort.ready, '
+                                  'trace: window.wbv.state.trace.ready, '
+                                  'polls: window.wbv.polls} : null')
+            res['page_before_B'] = shown
+            dead = [k for k, p in procs.items() if p.poll() is not None]
+            res['dead_before_B'] = dead
+            print(f'# page after {time.monotonic() - t_open:.1f} s: {shown}; processes ended: '
+                  f'{dead or "none"}', flush=True)
+            res['B'] = window()
+            res['polls_in_B'] = page.evaluate('window.wbv.polls')
+            print(f'# window B (graph + dashboard + browser): {res["B"]}', flush=True)
+        finally:
+            if browser is not None:
+                browser.close()
+            if pw is not None:
+                pw.stop()
+            for p in procs.values():
+                stop(p)
+            if args.keep_logs:
+                print(f'# logs in {log_dir}')
+            else:
+                shutil.rmtree(log_dir, ignore_errors=True)
+    a, b = res['A'], res['B']
+    rows = []
+    for name in [*graph, 'dashboard', 'browser']:
+        ca, cb = a.get(name), b.get(name)
+        rows.append([name, '-' if ca is None else f'{100 * ca:.1f}',
+                     '-' if cb is None else f'{100 * cb:.1f}',
+                     '-' if ca is None or cb is None else f'{100 * (cb - ca):+.1f}'])
+    graph_a = sum(a[k] for k in graph)
+    graph_b = sum(b[k] for k in graph)
+    added = b['dashboard'] + max(b['prediction'] - a['prediction'], 0.0)
+    ratio = (graph_b + b['dashboard']) / graph_a
+    rows.append(['graph total', f'{100 * graph_a:.1f}', f'{100 * graph_b:.1f}',
+                 f'{100 * (graph_b - graph_a):+.1f}'])
+    print()
+    print(f'4 Imu topics x {args.rate:g} Hz; windows of {args.window:g} s; CPU = utime+stime / '
+          'wall, % of one core; A = graph alone, B = graph + dashboard_node + one headless '
+          'Chromium on the page')
+    print(table(['process', 'A: CPU %', 'B: CPU %', 'B - A'], rows))
+    print(f'dashboard adds {100 * added:.1f} % of a core (dashboard process '
+          f'{100 * b["dashboard"]:.1f} % + prediction trace '
+          f'{100 * max(b["prediction"] - a["prediction"], 0.0):.1f} %): target <= '
+          f'{100 * TARGET_CORE_FRAC:g} % -> {verdict(added <= TARGET_CORE_FRAC)}; '
+          f'server side B / graph A = {ratio:.3f}; browser (client, not counted) '
+          f'{100 * b.get("browser", float("nan")):.1f} %; page polls in B {res["polls_in_B"]}')
+    run.doc['results'] = {**res, 'added_core_frac': added, 'ratio': ratio}
+    run.doc['target_core_frac'] = TARGET_CORE_FRAC
+    run.write(args.json)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
