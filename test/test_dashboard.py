@@ -337,3 +337,81 @@ def test_dashboard_refuses_a_port_in_use():
                            timeout=60)
     assert r.returncode == 2
     assert f'cannot listen on 127.0.0.1:{port}' in r.stderr.strip().splitlines()[-1]
+
+
+def _get_state(url: str) -> dict:
+    import urllib.request
+    with urllib.request.urlopen(url + 'api/state', timeout=5) as r:
+        return json.loads(r.read())
+
+
+@pytest.mark.dds
+def test_dashboard_follows_wbv_ros_play_of_a_bag_on_sim_time(ros, tmp_path):
+    """``wbv-ros play`` (publishing /clock) → nodes and dashboard with use_sim_time."""
+    rclpy = pytest.importorskip('rclpy')
+    from rclpy.experimental import EventsExecutor
+    from rclpy.parameter import Parameter as P
+    from rclpy.qos import DurabilityPolicy, QoSProfile
+    from std_msgs.msg import String
+
+    from wbv_ros.nodes.comfort import ComfortNode
+    from wbv_ros.nodes.transmissibility import TransmissibilityNode
+
+    env = dict(dds_env(DOMAIN), ROS_LOG_DIR=str(tmp_path))
+    err = tmp_path / 'dashboard.err'
+    dash = subprocess.Popen([sys.executable, '-m', 'wbv_ros.nodes.dashboard', '--ros-args',
+                             '-p', 'port:=0', '-p', 'use_sim_time:=true'],
+                            env=env, stdout=subprocess.DEVNULL, stderr=open(err, 'w'))
+    sim = P('use_sim_time', value=True)
+    head = P('segments', value=['head'])
+    kw = {'context': ros, 'namespace': '/wbv'}
+    nodes = [TransmissibilityNode(**kw, parameter_overrides=[sim, head,
+                                                             P('welch.nperseg', value=256)]),
+             ComfortNode(**kw, parameter_overrides=[sim, head, P('predicted', value=False),
+                                                    P('publish_period_s', value=0.5)])]
+    probe = rclpy.create_node('test_dashboard_play_probe', context=ros)
+    urls: list[str] = []
+    probe.create_subscription(String, '/wbv/dashboard/url', lambda m: urls.append(m.data),
+                              QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    ex = EventsExecutor(context=ros)
+    for n in (*nodes, probe):
+        ex.add_node(n)
+    player = None
+    try:
+        deadline = time.monotonic() + 60
+        while not urls and time.monotonic() < deadline and dash.poll() is None:
+            ex.spin_once(timeout_sec=0.05)
+        assert urls, err.read_text()[-2000:]
+        player = subprocess.Popen(
+            [sys.executable, '-m', 'wbv_ros.offline.cli', 'play', str(REPO / 'bags' /
+                                                                      'rig_head_mcap'),
+             '--wait-subscribers', '20', '--clock-hz', '50'], env=env,
+            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        state: dict = {}
+        deadline = time.monotonic() + 40
+        next_poll = 0.0
+        while time.monotonic() < deadline:
+            ex.spin_once(timeout_sec=0.05)
+            if time.monotonic() < next_poll:
+                continue
+            next_poll = time.monotonic() + 0.5
+            state = _get_state(urls[0])
+            if state['spectra'].get('ready') and state['comfort'].get('ready'):
+                break
+        assert state['spectra'].get('ready') and state['comfort'].get('ready'), state
+        # Stamps are the bag's (2023-11-14), not the wall clock's: sim time throughout.
+        for stamp in (state['spectra']['stamp'], state['comfort']['stamp']):
+            assert 1_700_000_000 <= float(stamp) <= 1_700_000_011
+        assert nodes[1].get_clock().now().nanoseconds < 1_700_000_011 * 10 ** 9
+        assert state['spectra']['channels'][-1] == 'head.z/platform.z'
+        assert dash.poll() is None
+    finally:
+        if player is not None and player.poll() is None:
+            player.kill()
+        dash.terminate()
+        try:
+            dash.wait(10)
+        except subprocess.TimeoutExpired:
+            dash.kill()
+        for n in (*nodes, probe):
+            n.destroy_node()
