@@ -14,11 +14,15 @@ Processes on one host (Fast DDS, ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``):
   the page; after it has drawn data, window **B** of the same length.
 
 CPU is utime+stime of each process (all threads) from ``/proc/<pid>/stat`` over each window;
-the browser's is the sum over all its processes. "The dashboard adds" = the dashboard process
-in B plus what the prediction node spends more in B than in A (its measured-vs-predicted trace
+the browser's is the sum over all its processes. On a busy machine the publisher gets a different
+share of the CPU in each window, so every node's CPU is also taken per message it received
+(the transmissibility node's ``received`` counters on ``/diagnostics``: the same topics for every
+node; platform messages for the prediction node; rate from the first to the last report inside
+the window). "The dashboard adds" = the dashboard process in B plus the prediction node's extra cost
+per platform message in B over A times its message rate in B (its measured-vs-predicted trace
 runs only while the dashboard listens). Target: ≤ 10 % of one core. The ratio compares the whole
-server side (graph + dashboard) in B with the graph in A. The browser is the client (often on
-another machine); its CPU is shown, not counted.
+server side (graph + dashboard) in B with the graph in A, per message. The browser is the client
+(often on another machine); its CPU is shown, not counted.
 
     python bench/bench_dashboard.py [--window 20] [--json OUT]
 """
@@ -80,6 +84,67 @@ def cpu_of(pids: list[int]) -> float:
     return total
 
 
+# Which /diagnostics statuses count a node's received messages (name prefix → 'received').
+STREAMS = ('platform', 'head', 'sternum', 'pelvis')
+# The transmissibility node's counters stand for all: every node subscribes to the same
+# topics, and on a saturated machine the others' 1 s diagnostics timers fall far behind.
+NODE_STATUS = {'transmissibility': ('/wbv/wbv_transmissibility: ', STREAMS),
+               'prediction': ('/wbv/wbv_transmissibility: ', ('platform',)),
+               'comfort': ('/wbv/wbv_transmissibility: ', STREAMS)}
+
+
+class Counts:
+    """The graph's ``received`` counters from /diagnostics, with arrival times."""
+
+    def __init__(self) -> None:
+        self.seen: dict[str, list[tuple[float, float]]] = {}
+        self._stop = False
+        self._thread: Any = None
+
+    def start(self) -> None:
+        import threading
+
+        import rclpy
+        from diagnostic_msgs.msg import DiagnosticArray
+        from rclpy.executors import SingleThreadedExecutor
+        rclpy.init()
+        self.node = rclpy.create_node('bench_dashboard_probe')
+
+        def on_diag(msg: Any) -> None:
+            now = time.monotonic()
+            for st in msg.status:
+                for kv in st.values:
+                    if kv.key == 'received':
+                        self.seen.setdefault(st.name, []).append((now, float(kv.value)))
+        self.node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, 100)
+        ex = SingleThreadedExecutor()
+        ex.add_node(self.node)
+
+        def spin() -> None:
+            while not self._stop:
+                ex.spin_once(timeout_sec=0.1)
+        self._thread = threading.Thread(target=spin, daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        import rclpy
+        self._stop = True
+        if self._thread is not None:
+            self._thread.join(2)
+            self.node.destroy_node()
+            rclpy.try_shutdown()
+
+    def rate(self, node: str, t0: float, t1: float) -> float:
+        """Messages per second the node received between t0 and t1 (sum of its streams)."""
+        prefix, names = NODE_STATUS[node]
+        total = 0.0
+        for name in names:
+            pts = [p for p in self.seen.get(prefix + name, []) if t0 <= p[0] <= t1]
+            if len(pts) >= 2 and pts[-1][0] > pts[0][0]:
+                total += (pts[-1][1] - pts[0][1]) / (pts[-1][0] - pts[0][0])
+        return total
+
+
 def free_port() -> int:
     with socket.socket() as s:
         s.bind(('127.0.0.1', 0))
@@ -122,9 +187,13 @@ def main(argv: list[str] | None = None) -> int:
             readers[name] = Reader(procs[name])
 
     res: dict[str, Any] = {}
+    os.environ.update(ROS_DOMAIN_ID=str(args.domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+                      ROS_LOG_DIR=str(log_dir))
+    counts = Counts()
     with Run('bench_dashboard', args) as run:
         pw = browser = None
         try:
+            counts.start()
             for name, cmd in graph_cmds.items():
                 spawn(name, cmd)
             spawn('publisher', [py, str(Path(__file__).parent / 'bench_node.py'), '_pub',
@@ -146,8 +215,11 @@ def main(argv: list[str] | None = None) -> int:
                 c0 = {k: cpu_of(v) for k, v in pids.items()}
                 t0 = time.monotonic()
                 time.sleep(args.window)
-                wall = time.monotonic() - t0
-                return {k: (cpu_of(v) - c0[k]) / wall for k, v in pids.items()}
+                t1 = time.monotonic()
+                out = {k: (cpu_of(v) - c0[k]) / (t1 - t0) for k, v in pids.items()}
+                for k in NODE_STATUS:
+                    out[f'{k}_msgs_per_s'] = counts.rate(k, t0, t1)
+                return out
             print(f'# publishing; window A after {args.warmup:g} s', flush=True)
             res['A'] = window()
             print(f'# window A (graph alone): {res["A"]}', flush=True)
@@ -187,6 +259,10 @@ def main(argv: list[str] | None = None) -> int:
                                   'trace: window.wbv.state.trace.ready, '
                                   'polls: window.wbv.polls} : null')
             res['page_before_B'] = shown
+            health = page.evaluate('() => (window.wbv.state.health || []).map('
+                                   's => `${s.name}: ${s.message}`)')
+            print('# /diagnostics as the page shows it:\n#   ' + '\n#   '.join(health),
+                  flush=True)
             dead = [k for k, p in procs.items() if p.poll() is not None]
             res['dead_before_B'] = dead
             print(f'# page after {time.monotonic() - t_open:.1f} s: {shown}; processes ended: '
@@ -199,6 +275,7 @@ def main(argv: list[str] | None = None) -> int:
                 browser.close()
             if pw is not None:
                 pw.stop()
+            counts.stop()
             for p in procs.values():
                 stop(p)
             if args.keep_logs:
@@ -206,29 +283,41 @@ def main(argv: list[str] | None = None) -> int:
             else:
                 shutil.rmtree(log_dir, ignore_errors=True)
     a, b = res['A'], res['B']
+
+    def per_msg(w: dict[str, float], k: str) -> float:
+        r = w.get(f'{k}_msgs_per_s', 0.0)
+        return w[k] / r * 1e6 if r > 0 else float('nan')
     rows = []
     for name in [*graph, 'dashboard', 'browser']:
         ca, cb = a.get(name), b.get(name)
+        pm = [f'{per_msg(w, name):.1f}' if name in NODE_STATUS else '-' for w in (a, b)]
+        rates = [f"{w.get(f'{name}_msgs_per_s', 0):.0f}" if name in NODE_STATUS else '-'
+                 for w in (a, b)]
         rows.append([name, '-' if ca is None else f'{100 * ca:.1f}',
-                     '-' if cb is None else f'{100 * cb:.1f}',
-                     '-' if ca is None or cb is None else f'{100 * (cb - ca):+.1f}'])
+                     '-' if cb is None else f'{100 * cb:.1f}', f'{rates[0]} / {rates[1]}',
+                     f'{pm[0]} / {pm[1]}'])
     graph_a = sum(a[k] for k in graph)
     graph_b = sum(b[k] for k in graph)
-    added = b['dashboard'] + max(b['prediction'] - a['prediction'], 0.0)
-    ratio = (graph_b + b['dashboard']) / graph_a
-    rows.append(['graph total', f'{100 * graph_a:.1f}', f'{100 * graph_b:.1f}',
-                 f'{100 * (graph_b - graph_a):+.1f}'])
+    trace = max(per_msg(b, 'prediction') - per_msg(a, 'prediction'), 0.0) * 1e-6 \
+        * b['prediction_msgs_per_s']
+    added = b['dashboard'] + trace
+    # Per message: the graph's CPU in B scaled to A's platform rate, plus the dashboard.
+    scale = a['prediction_msgs_per_s'] / b['prediction_msgs_per_s'] \
+        if b['prediction_msgs_per_s'] > 0 else float('nan')
+    ratio = (graph_b * scale + b['dashboard']) / graph_a
+    rows.append(['graph total', f'{100 * graph_a:.1f}', f'{100 * graph_b:.1f}', '', ''])
     print()
     print(f'4 Imu topics x {args.rate:g} Hz; windows of {args.window:g} s; CPU = utime+stime / '
           'wall, % of one core; A = graph alone, B = graph + dashboard_node + one headless '
-          'Chromium on the page')
-    print(table(['process', 'A: CPU %', 'B: CPU %', 'B - A'], rows))
+          'Chromium on the page; msg/s and µs/msg from each node\'s received counters on '
+          '/diagnostics (A / B)')
+    print(table(['process', 'A: CPU %', 'B: CPU %', 'msg/s A / B', 'µs/msg A / B'], rows))
     print(f'dashboard adds {100 * added:.1f} % of a core (dashboard process '
-          f'{100 * b["dashboard"]:.1f} % + prediction trace '
-          f'{100 * max(b["prediction"] - a["prediction"], 0.0):.1f} %): target <= '
+          f'{100 * b["dashboard"]:.1f} % + prediction trace {100 * trace:.1f} %): target <= '
           f'{100 * TARGET_CORE_FRAC:g} % -> {verdict(added <= TARGET_CORE_FRAC)}; '
-          f'server side B / graph A = {ratio:.3f}; browser (client, not counted) '
-          f'{100 * b.get("browser", float("nan")):.1f} %; page polls in B {res["polls_in_B"]}')
+          f'server side B / graph A (per platform message) = {ratio:.3f}; browser (client, not '
+          f'counted) {100 * b.get("browser", float("nan")):.1f} %; page before B '
+          f'{res.get("page_before_B")}')
     run.doc['results'] = {**res, 'added_core_frac': added, 'ratio': ratio}
     run.doc['target_core_frac'] = TARGET_CORE_FRAC
     run.write(args.json)
