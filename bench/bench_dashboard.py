@@ -18,8 +18,8 @@ the browser's is the sum over all its processes. On a busy machine the publisher
 share of the CPU in each window, so every node's CPU is also taken per message it received
 (the transmissibility node's ``received`` counters on ``/diagnostics``: the same topics for every
 node; platform messages for the prediction node; rate from the first to the last report inside
-the window). "The dashboard adds" = the dashboard process in B plus the prediction node's extra cost
-per platform message in B over A times its message rate in B (its measured-vs-predicted trace
+the window). "The dashboard adds" = the dashboard process in B plus the prediction node's extra
+cost per platform message in B over A times its message rate in B (its measured-vs-predicted trace
 runs only while the dashboard listens). Target: ≤ 10 % of one core. The ratio compares the whole
 server side (graph + dashboard) in B with the graph in A, per message. The browser is the client
 (often on another machine); its CPU is shown, not counted.
