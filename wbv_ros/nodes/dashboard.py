@@ -470,7 +470,11 @@ def make_app(node: DashboardNode) -> Any:
             fut.cancel()
             return web.json_response({'success': False, 'message': 'no answer in 5 s'},
                                      status=504)
-        res = fut.result()
+        try:
+            res = fut.result()
+        except Exception as err:  # noqa: BLE001 -- the service failed: say so, keep serving
+            return web.json_response({'success': False, 'message': f'reset failed: {err}'},
+                                     status=502)
         if res.success:
             with node.state.lock:
                 for h in node.state.histories.values():
