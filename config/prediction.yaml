@@ -15,3 +15,7 @@
     gap_factor: 2.5       # interval / period ratio that resets the state
     batch: 1              # platform messages per prediction step
     diagnostics_period_s: 1.0
+    # The dashboard's measured-vs-predicted trace (published only while subscribed).
+    trace_rate_hz: 50.0   # block means [Hz]; 0 = off
+    trace_period_s: 0.2   # publishing period [s]
+    trace_segments: ''    # measured segments traced ('' = every predicted one)

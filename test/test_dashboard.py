@@ -299,7 +299,10 @@ def test_dashboard_page_shows_the_live_topics(ros, page, tmp_path):
         assert tr['segment'] == 'head' and tr['axis'] == 'z'
         meas = np.array(tr['measured'], dtype=float)
         pred = np.array(tr['predicted'], dtype=float)
-        assert np.isfinite(meas).sum() > 50 and np.isfinite(pred).sum() > 50
+        assert np.isfinite(meas).sum() > 20 and np.isfinite(pred).sum() > 20
+        # ... and the prediction node traces only the measured segment the page shows.
+        assert nodes[3].get_parameter('trace_segments').value == 'head'
+        assert [c for c in tr.get('segments', [])] == ['head', 'sternum', 'pelvis']
         assert abs(np.nanmean(meas) - 9.81) < 1.0 and abs(np.nanmean(pred) - 9.81) < 1.0
         # Reset offered exactly when the comfort node's ~/reset exists.
         available = reset.wait_for_service(timeout_sec=1.0)

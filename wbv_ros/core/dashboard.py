@@ -49,6 +49,8 @@ DASHBOARD_PARAMS: tuple[Param, ...] = (
     Param('comfort_node', 'wbv_comfort', 'Comfort node: its ~/reset service is offered when '
           'it exists', read_only=True),
     Param('model', '', "Model of the predicted FRF ('' = the prediction node's model)"),
+    Param('trace_follow_page', True, "Set the prediction node's trace_segments to the segment "
+          'the page shows (one measured 1 kHz subscription instead of one per segment)'),
     Param('confidence', 0.95, 'Confidence level of the |H1| band', 0.5, 0.999),
     Param('history_s', 600.0, 'Running r.m.s. history kept per location [s]', 10.0, 86400.0),
     Param('trace_window_s', 10.0, 'Trace history shown [s]', 1.0, 600.0),

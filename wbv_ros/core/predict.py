@@ -723,6 +723,8 @@ PREDICTION_PARAMS: tuple[Param, ...] = (
           read_only=True),
     Param('body_topic', 'body/{segment}/imu', 'Measured body IMU topic pattern (the trace)',
           read_only=True),
+    Param('trace_segments', '', "Measured segments in the trace, comma separated ('' = every "
+          'predicted one; each costs a 1 kHz subscription; the dashboard sets the one shown)'),
 )
 
 

@@ -39,6 +39,7 @@ import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from std_msgs.msg import Float64MultiArray, String
@@ -141,6 +142,7 @@ class DashboardNode(Node):
         self.create_timer(3.0, self._guard(self._ask_model), clock=self._steady)
         self._ask_model()
         self.url = ''
+        self._trace_asked = ('', -1e9)
 
     # -- rclpy side --------------------------------------------------------------------------
     def _guard(self, fn: Any) -> Any:
@@ -268,6 +270,18 @@ class DashboardNode(Node):
                 self.state.model.update(spec=spec, source=str(self.vals['prediction_node']))
 
     # -- web side ----------------------------------------------------------------------------
+    def want_trace(self, segment: str, measured: set[str]) -> None:
+        """Ask the prediction node to trace only ``segment`` (unless it already does)."""
+        if not self.vals['trace_follow_page'] or not segment or measured == {segment}:
+            return
+        seg, t = self._trace_asked
+        if seg == segment and time.monotonic() - t < 3.0:
+            return  # asked already: give it time (a node that restarted is asked again)
+        if not self._param_client.services_are_ready():
+            return
+        self._trace_asked = (segment, time.monotonic())
+        self._param_client.set_parameters([Parameter('trace_segments', value=segment)])
+
     def reset_available(self) -> bool:
         """True while the comfort node's ``~/reset`` service exists."""
         return bool(self.reset_client.service_is_ready())
@@ -415,13 +429,14 @@ class View:
         cols, rows = snap['trace_columns'], snap['trace_rows']
         if not cols or not rows.size:
             return {'ready': False}
-        segments = [c[:-2] for c in cols[1:] if c.endswith('.z')
-                    and c[:-2] != 'platform' and not c.startswith('predicted/')]
-        # Segments with a measured IMU first (the model may predict more than is measured).
-        measured = {s for s in segments if np.isfinite(rows[:, cols.index(f'{s}.z')]).any()}
-        segments.sort(key=lambda s: s not in measured)
+        # Every predicted segment can be shown; the measured ones are those traced now.
+        segments = [c[len('predicted/'):-2] for c in cols[1:]
+                    if c.startswith('predicted/') and c.endswith('.z')]
+        measured = {c[:-2] for c in cols[1:] if c.endswith('.z') and c[:-2] != 'platform'
+                    and not c.startswith('predicted/')}
         seg = q.get('segment') if q.get('segment') in segments else \
             (segments[0] if segments else '')
+        self.node.want_trace(seg, measured)
         axis = q.get('axis') if q.get('axis') in ('x', 'y', 'z') else 'z'
         t = rows[:, 0] - rows[-1, 0]
         out: dict[str, Any] = {'ready': True, 'segments': segments, 'segment': seg,

@@ -14,7 +14,8 @@ and the running model stays.
 
 While something subscribes to ``trace_topic`` (the dashboard), the node also publishes the
 measured-vs-predicted trace: block means at ``trace_rate_hz`` (default 50 Hz) of the platform,
-the measured body IMUs (``body_topic``, subscribed only then) and the predictions, every
+the measured body IMUs (``body_topic``, subscribed only then; only ``trace_segments`` when
+set) and the predictions, every
 ``trace_period_s`` as one ``Float64MultiArray`` with dims ``[sample, column]``; the column
 dimension's label lists the columns, ``t,platform.x,platform.y,platform.z,head.x,...,
 predicted/head.z`` (``t`` = bin centre [s], accelerations [m/s²], NaN where a stream had no
@@ -123,6 +124,8 @@ class PredictionNode(Node):
             self.swaps += 1
             self.get_logger().info(f'model swapped to {self.predictor.model_name}: predicting '
                                    f'{", ".join(self.predictor.segments)}')
+        if any(p.name == 'trace_segments' for p in changes):
+            self._drop_trace()  # rebuilt with the new body subscriptions at the next period
         if any(p.name == 'diagnostics_period_s' for p in changes):
             self._diag_timer.cancel()
             self._diag_timer = self.create_timer(float(self._vals['diagnostics_period_s']),
@@ -158,19 +161,26 @@ class PredictionNode(Node):
             self.published += blk.t_ns.size
 
     # -- trace (dashboard) ----------------------------------------------------------------------
+    def _drop_trace(self) -> None:
+        if self._trace is not None:
+            for sub in self._trace.subs:
+                self.destroy_subscription(sub)
+            self._trace = None
+
     def _publish_trace(self) -> None:
         """Start/stop the trace with its subscribers; publish the bins that are complete."""
         wanted = self._trace_pub.get_subscription_count() > 0
         segs = tuple(self.predictor.segments)
-        if self._trace is not None and (not wanted or self._trace.segments != segs):
-            for sub in self._trace.subs:
-                self.destroy_subscription(sub)
-            self._trace = None
+        chosen = {s.strip() for s in str(self._vals['trace_segments']).split(',') if s.strip()}
+        measured = tuple(s for s in segs if not chosen or s in chosen)
+        if self._trace is not None and (not wanted or self._trace.segments != segs
+                                        or self._trace.measured != measured):
+            self._drop_trace()
         if not wanted:
             return
         if self._trace is None:
-            self._trace = _Trace(segs, float(self._vals['trace_rate_hz']))
-            for seg in segs:
+            self._trace = _Trace(segs, measured, float(self._vals['trace_rate_hz']))
+            for seg in measured:
                 self._trace.subs.append(self.create_subscription(
                     Imu, self._vals['body_topic'].replace('{segment}', seg),
                     self._trace.buf[seg].append, IMU_QOS, raw=True,
@@ -212,13 +222,14 @@ class PredictionNode(Node):
 class _Trace:
     """Buffers of the trace (platform, measured and predicted segments) and its decimator."""
 
-    def __init__(self, segments: tuple[str, ...], rate_hz: float) -> None:
-        self.segments = segments
-        streams = ('platform', *segments, *(f'predicted/{s}' for s in segments))
+    def __init__(self, segments: tuple[str, ...], measured: tuple[str, ...],
+                 rate_hz: float) -> None:
+        self.segments, self.measured = segments, measured
+        streams = ('platform', *measured, *(f'predicted/{s}' for s in segments))
         self.decimator = TraceDecimator(streams, rate_hz)
         self.label = ','.join(['t', *self.decimator.columns])
         # Raw body messages and platform samples as they come; predicted blocks as arrays.
-        self.buf: dict[str, list[Any]] = {s: [] for s in ('platform', *segments)}
+        self.buf: dict[str, list[Any]] = {s: [] for s in ('platform', *measured)}
         self.pred: dict[str, list[tuple[Any, Any]]] = {s: [] for s in segments}
         self.subs: list[Any] = []
 
