@@ -20,7 +20,9 @@ share of the CPU in each window, so every node's CPU is also taken per message i
 node; platform messages for the prediction node; rate from the first to the last report inside
 the window). "The dashboard adds" = the dashboard process in B plus the prediction node's extra
 cost per platform message in B over A times its message rate in B (its measured-vs-predicted trace
-runs only while the dashboard listens). Target: ≤ 10 % of one core. The ratio compares the whole
+runs only while the dashboard listens). Target: ≤ 10 % of one core.
+The trace's cost is also measured alone first (publisher + prediction node, ``--trace-window``):
+the full graph saturates a 2-core box and hides a few per cent. The ratio compares the whole
 server side (graph + dashboard) in B with the graph in A, per message. The browser is the client
 (often on another machine); its CPU is shown, not counted.
 
@@ -30,6 +32,7 @@ server side (graph + dashboard) in B with the graph in A, per message. The brows
 from __future__ import annotations
 
 import argparse
+import math
 import os
 from pathlib import Path
 import shutil
@@ -134,9 +137,20 @@ class Counts:
             self.node.destroy_node()
             rclpy.try_shutdown()
 
-    def rate(self, node: str, t0: float, t1: float) -> float:
+    def subscribe_trace(self) -> None:
+        """Listen to the prediction node's trace (what the dashboard does)."""
+        from std_msgs.msg import Float64MultiArray
+        self.traces = 0
+
+        def on_trace(msg: Any) -> None:
+            self.traces += 1
+        self.trace_sub = self.node.create_subscription(Float64MultiArray, '/wbv/predicted/trace',
+                                                       on_trace, 10)
+
+    def rate(self, node: str, t0: float, t1: float,
+             status: tuple[str, tuple[str, ...]] | None = None) -> float:
         """Messages per second the node received between t0 and t1 (sum of its streams)."""
-        prefix, names = NODE_STATUS[node]
+        prefix, names = status or NODE_STATUS[node]
         total = 0.0
         for name in names:
             pts = [p for p in self.seen.get(prefix + name, []) if t0 <= p[0] <= t1]
@@ -151,12 +165,72 @@ def free_port() -> int:
         return int(s.getsockname()[1])
 
 
+def trace_part(args: argparse.Namespace, spawn: Any, procs: dict[str, subprocess.Popen],
+               readers: dict[str, Reader], counts: Counts, py: str) -> dict[str, Any]:
+    """
+    The prediction node's trace cost alone: publisher + prediction node, CPU per platform
+    message without (A0) and with a subscriber on ``predicted/trace``: every segment measured
+    (B0, ``trace_segments`` = '') and only the one a page shows (C0, ``trace_segments`` =
+    head, what the dashboard sets).
+
+    Isolated because the full graph saturates a 2-core machine, which hides a few per cent.
+    """
+    spawn('prediction', [py, '-m', 'wbv_ros.nodes.prediction', '--ros-args', '-r',
+                         '__ns:=/wbv'])
+    spawn('publisher', [py, str(Path(__file__).parent / 'bench_node.py'), '_pub', '--rate',
+                        str(args.rate), '--duration', str(args.warmup + 2 * args.window + 60),
+                        '--subscribers', '0', '--wait', '90'], stdout=True)
+    status = ('/wbv/wbv_prediction: ', ('model',))
+    deadline = time.monotonic() + 100
+    while not counts.seen.get(status[0] + 'model') or \
+            counts.seen[status[0] + 'model'][-1][1] <= 0:
+        if time.monotonic() > deadline:
+            raise RuntimeError('prediction node received nothing')
+        time.sleep(0.2)
+    time.sleep(args.warmup)
+    out: dict[str, Any] = {}
+    for name in ('A0', 'B0', 'C0'):
+        if name == 'B0':
+            counts.subscribe_trace()
+            time.sleep(3.0)  # the node notices the subscriber at its next trace period
+        if name == 'C0':
+            from rclpy.parameter import Parameter
+            from rclpy.parameter_client import AsyncParameterClient
+            client = AsyncParameterClient(counts.node, '/wbv/wbv_prediction')
+            client.wait_for_services(10.0)
+            fut = client.set_parameters([Parameter('trace_segments', value='head')])
+            deadline = time.monotonic() + 10
+            while not fut.done() and time.monotonic() < deadline:
+                time.sleep(0.05)
+            time.sleep(3.0)
+        pid = procs['prediction'].pid
+        c0, t0 = proc_cpu_s(pid), time.monotonic()
+        time.sleep(args.window)
+        c1, t1 = proc_cpu_s(pid), time.monotonic()
+        rate = counts.rate('prediction', t0, t1, status)
+        out[name] = {'cpu': (c1 - c0) / (t1 - t0), 'msgs_per_s': rate,
+                     'us_per_msg': (c1 - c0) / (t1 - t0) / rate * 1e6 if rate else math.nan}
+        print(f'# trace part {name}: {out[name]}', flush=True)
+    out['traces_received'] = counts.traces
+    for k in ('B0', 'C0'):
+        out[f'cost_{k}'] = max(out[k]['us_per_msg'] - out['A0']['us_per_msg'], 0.0) * 1e-6 \
+            * out[k]['msgs_per_s']
+    out['cost'] = out['cost_C0']  # what the dashboard asks for
+    counts.node.destroy_subscription(counts.trace_sub)
+    for name in ('publisher', 'prediction'):
+        stop(procs.pop(name))
+    readers.pop('publisher', None)
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('--window', type=float, default=20.0, help='each measuring window [s]')
     ap.add_argument('--warmup', type=float, default=8.0, help='[s] before window A')
     ap.add_argument('--rate', type=float, default=1000.0, help='per-IMU rate [Hz]')
     ap.add_argument('--domain-id', type=int, default=int(os.environ.get('BENCH_DOMAIN_ID', 72)))
+    ap.add_argument('--trace-window', type=float, default=10.0,
+                    help='windows of the isolated trace-cost part [s] (0 = skip it)')
     ap.add_argument('--keep-logs', action='store_true')
     ap.add_argument('--json', type=Path, help='write the raw results here')
     args = ap.parse_args(argv)
@@ -194,6 +268,11 @@ def main(argv: list[str] | None = None) -> int:
         pw = browser = None
         try:
             counts.start()
+            if args.trace_window > 0:
+                window_s = args.window
+                args.window = args.trace_window
+                res['trace'] = trace_part(args, spawn, procs, readers, counts, py)
+                args.window = window_s
             for name, cmd in graph_cmds.items():
                 spawn(name, cmd)
             spawn('publisher', [py, str(Path(__file__).parent / 'bench_node.py'), '_pub',
@@ -298,8 +377,9 @@ def main(argv: list[str] | None = None) -> int:
                      f'{pm[0]} / {pm[1]}'])
     graph_a = sum(a[k] for k in graph)
     graph_b = sum(b[k] for k in graph)
-    trace = max(per_msg(b, 'prediction') - per_msg(a, 'prediction'), 0.0) * 1e-6 \
+    trace_in_graph = max(per_msg(b, 'prediction') - per_msg(a, 'prediction'), 0.0) * 1e-6 \
         * b['prediction_msgs_per_s']
+    trace = res['trace']['cost'] if 'trace' in res else trace_in_graph
     added = b['dashboard'] + trace
     # Per message: the graph's CPU in B scaled to A's platform rate, plus the dashboard.
     scale = a['prediction_msgs_per_s'] / b['prediction_msgs_per_s'] \
@@ -313,11 +393,19 @@ def main(argv: list[str] | None = None) -> int:
           '/diagnostics (A / B)')
     print(table(['process', 'A: CPU %', 'B: CPU %', 'msg/s A / B', 'µs/msg A / B'], rows))
     print(f'dashboard adds {100 * added:.1f} % of a core (dashboard process '
-          f'{100 * b["dashboard"]:.1f} % + prediction trace {100 * trace:.1f} %): target <= '
+          f'{100 * b["dashboard"]:.1f} % + prediction trace {100 * trace:.1f} % measured alone; '
+          f'in the saturated graph {100 * trace_in_graph:.1f} %): target <= '
           f'{100 * TARGET_CORE_FRAC:g} % -> {verdict(added <= TARGET_CORE_FRAC)}; '
           f'server side B / graph A (per platform message) = {ratio:.3f}; browser (client, not '
           f'counted) {100 * b.get("browser", float("nan")):.1f} %; page before B '
           f'{res.get("page_before_B")}')
+    if 'trace' in res:
+        t = res['trace']
+        print(f"prediction node alone (publisher + node), µs per platform message: no trace "
+              f"{t['A0']['us_per_msg']:.0f}, trace of every segment {t['B0']['us_per_msg']:.0f} "
+              f"(+{100 * t['cost_B0']:.1f} % of a core), trace of the page's segment "
+              f"{t['C0']['us_per_msg']:.0f} (+{100 * t['cost_C0']:.1f} %); "
+              f"{t['traces_received']} trace messages received")
     run.doc['results'] = {**res, 'added_core_frac': added, 'ratio': ratio}
     run.doc['target_core_frac'] = TARGET_CORE_FRAC
     run.write(args.json)
