@@ -15,11 +15,10 @@ and the running model stays.
 While something subscribes to ``trace_topic`` (the dashboard), the node also publishes the
 measured-vs-predicted trace: block means at ``trace_rate_hz`` (default 50 Hz) of the platform,
 the measured body IMUs (``body_topic``, subscribed only then; only ``trace_segments`` when
-set) and the predictions, every
-``trace_period_s`` as one ``Float64MultiArray`` with dims ``[sample, column]``; the column
-dimension's label lists the columns, ``t,platform.x,platform.y,platform.z,head.x,...,
-predicted/head.z`` (``t`` = bin centre [s], accelerations [m/s²], NaN where a stream had no
-sample in the bin). README "Topics and message layouts".
+set) and the predictions, every ``trace_period_s`` as one ``Float64MultiArray`` with dims
+``[sample, column]``; the column dimension's label lists the columns,
+``t,platform.x,platform.y,platform.z,head.x,...,predicted/head.z`` (``t`` = bin centre [s],
+accelerations [m/s²], NaN where a stream had no sample in the bin). README "prediction_node".
 """
 
 from __future__ import annotations
