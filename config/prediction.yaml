@@ -20,3 +20,7 @@
     mounting: ''
     gravity:
       window_s: 10.0      # gravity (tilt, gain) estimated over the first 10 s of each IMU
+    # The dashboard's measured-vs-predicted trace (published only while subscribed).
+    trace_rate_hz: 50.0   # block means [Hz]; 0 = off
+    trace_period_s: 0.2   # publishing period [s]
+    trace_segments: ''    # measured segments traced ('' = every predicted one)
