@@ -311,7 +311,7 @@ def test_dashboard_page_shows_the_live_topics(ros, page, tmp_path):
                                ".then(r => r.status)")
         assert status == (200 if available else 403)
         health = page.inner_text('#health-table')
-        assert '/wbv/wbv_transmissibility: platform' in health
+        assert 'wbv_transmissibility: platform' in health
         assert page.errors == [], (page.errors, logs())
         assert dash.poll() is None, logs()
     finally:

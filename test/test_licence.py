@@ -28,6 +28,9 @@ def test_license_is_the_full_apache_2_text_that_package_xml_and_setup_name() -> 
 def test_every_vendored_file_has_its_licence_beside_it() -> None:
     for pattern in VENDORED:
         for path in (REPO / 'wbv_ros').rglob(pattern):
+            if 'SPDX-License-Identifier: Apache-2.0' in path.read_bytes()[:400].decode(
+                    'utf-8', 'replace'):
+                continue  # our own file, under the package's licence
             near = [p for p in path.parent.iterdir()
                     if re.match(r'(LICEN[CS]E|COPYING|NOTICE)', p.name, re.I)
                     or re.search(r'licen[cs]e', p.name, re.I)]
