@@ -21,7 +21,8 @@ setup(
         (os.path.join(share, 'config', 'models'), glob('config/models/*.yaml')),
         (os.path.join(share, 'launch'), glob('launch/*.launch.py')),
     ],
-    package_data={package_name: ['config/*.yaml', 'config/models/*.yaml']},
+    package_data={package_name: ['config/*.yaml', 'config/models/*.yaml',
+                                'offline/templates/*.html']},
     # rclpy and the message packages come from ROS (apt, or the 'ros' extra from PyPI): they
     # are not hard requirements, so a colcon build never pulls in a second rclpy.
     install_requires=[

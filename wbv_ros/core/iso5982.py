@@ -234,3 +234,53 @@ def deviation(f_hz: np.ndarray, h: np.ndarray, coherence: np.ndarray | None = No
         centres_hz=used, in_domain=in_domain, warnings=warnings,
         level_rms_mps2=None if level_rms is None else float(level_rms),
         mass_kg=None if mass_kg is None else float(mass_kg))
+
+
+def recording_level(records: Sequence[tuple[np.ndarray, np.ndarray]]) -> float | None:
+    """
+    Excitation magnitude of one or several recordings (energy mean over their durations).
+
+    Parameters
+    ----------
+    records : sequence of (t_ns, acc_z)
+        Stamps [ns] and vertical platform acceleration [m/s^2] of each recording.
+
+    Returns
+    -------
+    float or None
+        Unweighted 0.5-20 Hz r.m.s. [m/s^2]; None when no recording is long enough.
+    """
+    energy, total = 0.0, 0.0
+    for t_ns, acc_z in records:
+        t = np.asarray(t_ns)
+        if t.size < 16:
+            continue
+        dt = np.diff(np.sort(t))
+        dt = dt[dt > 0]
+        if not dt.size:
+            continue
+        fs = 1e9 / float(np.median(dt))
+        dur = t.size / fs
+        energy += excitation_rms(acc_z, fs) ** 2 * dur
+        total += dur
+    return math.sqrt(energy / total) if total > 0 else None
+
+
+def annotate_channels(channels: Sequence[dict[str, Any]], posture: str,
+                      level_rms: float | None, mass_kg: float | None = None,
+                      band_hz: Sequence[float] = BAND_HZ) -> int:
+    """
+    Add ``iso5982`` (:meth:`Deviation.as_dict`) to the seated head.z / platform.z channel(s)
+    of a ``wbv_ros.analysis/1`` channel list (``frequency_hz``, ``h1_magnitude``,
+    ``coherence``); returns how many channels were annotated.
+    """
+    n = 0
+    for ch in channels:
+        if not applies(ch['output'], ch['input'], posture):
+            continue
+        mag = np.array([np.nan if v is None else v for v in ch['h1_magnitude']], float)
+        coh = np.array([0.0 if v is None else v for v in ch['coherence']], float)
+        ch['iso5982'] = deviation(np.asarray(ch['frequency_hz'], float), mag, coh, band_hz,
+                                  level_rms, mass_kg, posture).as_dict()
+        n += 1
+    return n

@@ -86,8 +86,12 @@ def _command_modules() -> list[Any]:
 
 def main(argv: Sequence[str] | None = None) -> None:
     """Entry point of ``wbv-ros``."""
+    from wbv_ros.offline import progress, report
     parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(argv)
+    report.set_command_line(argv)
+    progress.set_quiet(bool(getattr(args, 'quiet', False)))
     if str(getattr(args, 'json', '')) == '-':
         # JSON goes to stdout (write_json uses sys.__stdout__); human text to stderr.
         sys.stdout = sys.stderr

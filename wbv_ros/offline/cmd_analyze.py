@@ -72,6 +72,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     from wbv_ros.core.seat import MeterSettings
     from wbv_ros.offline import analyze as A
     from wbv_ros.offline.bag import parse_topic_overrides
+    from wbv_ros.offline.progress import bar, print_written
     from wbv_ros.offline.report import write_json, write_report
     overrides = parse_topic_overrides(args.topic)
     vals = _pipeline_values(args)
@@ -81,7 +82,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     results = []
     config = None
     sources = []
-    for item in args.bags:
+    for item in bar(args.bags, 'recordings', unit='rec'):
         path = Path(item)
         if columns is not None or A.is_plain_file(path):
             if not path.is_file():
@@ -111,6 +112,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
              'noverlap': int(round(float(vals['welch.overlap']) * int(vals['welch.nperseg']))),
              'window': str(vals['welch.window'])}
     doc = A.analysis_json(results, tr, config, welch=welch)
+    _iso5982(doc, results, args.posture, args.mass)
     if args.json:
         write_json(args.json, doc)
     if args.report:
@@ -118,7 +120,19 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     if not args.quiet:
         _print_channels(doc)
         _print_comfort(doc)
+    print_written([args.json, args.report], args.quiet)
     return 0
+
+
+def _iso5982(doc: dict[str, Any], results: Any, posture: str, mass_kg: float | None) -> None:
+    """ISO 5982 deviation on the seated head.z / platform.z channel (``channels[].iso5982``)."""
+    from wbv_ros.core.iso5982 import annotate_channels, recording_level
+    if not doc['channels']:
+        return
+    level = recording_level([(r.streams['platform'].t_ns, r.streams['platform'].acc[:, 2])
+                             for r in results if 'platform' in r.streams])
+    annotate_channels(doc['channels'], posture, level, mass_kg,
+                      (doc.get('config') or {}).get('band_hz', (0.5, 20.0)))
 
 
 def _print_comfort(doc: dict[str, Any]) -> None:
@@ -173,6 +187,8 @@ def register(sub: Any) -> None:
                         '--fs is the sample rate')
     p.add_argument('--posture', default='seated', choices=('seated', 'standing', 'recumbent'),
                    help='ISO 2631-1 weightings and factors of every location (default seated)')
+    p.add_argument('--mass', type=float, metavar='KG',
+                   help='subject body mass [kg] (checked against the ISO 5982 domain)')
     p.add_argument('--json', type=Path, help='write wbv_ros.analysis/1 JSON here')
     p.add_argument('--report', type=Path, help='write PNG plots and index.html here')
     p.add_argument('--quiet', action='store_true', help='print nothing on success')

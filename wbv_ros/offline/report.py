@@ -1,22 +1,26 @@
 # Copyright 2026 wbv_ros contributors
 # SPDX-License-Identifier: Apache-2.0
 """
-Reports: PNG plots and a Markdown/HTML page a person would rather look at than read.
+Reports: PNG plots and an HTML page (Jinja2 templates in ``templates/``, shipped as package
+data) a person would rather look at than read, plus ``report.md`` with the same tables.
 
-Every file is written to a temporary name and renamed into place, so an interrupted run never
-leaves a half-written file.
+Every page ends with its provenance: date, wbv_ros version, command line, input files with
+their SHA-256, exposure time and settings. Every file is written to a temporary name and
+renamed into place, so an interrupted run never leaves a half-written file.
 """
 
 from __future__ import annotations
 
-import html
+from datetime import datetime, timezone
+import hashlib
 import json
+import math
 import os
-import re
 from pathlib import Path
+import shlex
 import sys
 import tempfile
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 
@@ -64,23 +68,235 @@ def _figure() -> Any:
     return plt
 
 
+FREQ_TICKS_HZ = (0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0)
+"""Labelled ticks of logarithmic frequency axes (1-2-5 steps) [Hz]."""
+
+
+def freq_axis(ax: Any, lo: float, hi: float) -> None:
+    """
+    A logarithmic frequency axis from ``lo`` to ``hi`` [Hz] with ticks labelled 1, 2, 5, 10,
+    20 Hz (not 10^0, 10^1) and unlabelled minor ticks.
+    """
+    from matplotlib.ticker import FixedLocator, FuncFormatter, LogLocator, NullFormatter
+    ax.set_xscale('log')
+    ax.set_xlim(lo, hi)
+    ticks = [t for t in FREQ_TICKS_HZ if lo * 0.999 <= t <= hi * 1.001]
+    ax.xaxis.set_major_locator(FixedLocator(ticks))
+    ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _pos: f'{v:g}'))
+    ax.xaxis.set_minor_locator(LogLocator(base=10.0, subs=tuple(range(2, 10))))
+    ax.xaxis.set_minor_formatter(NullFormatter())
+
+
+def band_edges(ax: Any, band_hz: Sequence[float], label: bool = True) -> None:
+    """Mark an analysis band by dotted lines (shading is kept for one meaning per plot)."""
+    for k, edge in enumerate(band_hz[:2]):
+        ax.axvline(edge, color='0.35', lw=0.9, ls=':', zorder=-5,
+                   label=f'analysis band {band_hz[0]:g}–{band_hz[1]:g} Hz'
+                   if label and k == 0 else None)
+
+
+# -- provenance ---------------------------------------------------------------------------------
+_COMMAND_LINE: list[str] | None = None
+
+
+def set_command_line(argv: Sequence[str]) -> None:
+    """Remember the command line for the provenance (called by ``wbv-ros`` main)."""
+    global _COMMAND_LINE
+    _COMMAND_LINE = ['wbv-ros', *argv]
+
+
+def command_line() -> str:
+    """The command line that produced this report (shell-quoted)."""
+    argv = _COMMAND_LINE if _COMMAND_LINE is not None else [Path(sys.argv[0]).name,
+                                                            *sys.argv[1:]]
+    return shlex.join(str(a) for a in argv)
+
+
+def sha256_file(path: Path, chunk: int = 1 << 20) -> str:
+    """SHA-256 of a file (hex)."""
+    h = hashlib.sha256()
+    with open(path, 'rb') as fh:
+        for block in iter(lambda: fh.read(chunk), b''):
+            h.update(block)
+    return h.hexdigest()
+
+
+def input_files(paths: Iterable[str | Path]) -> list[dict[str, Any]]:
+    """
+    Path, size [bytes] and SHA-256 of every input: a file itself, a bag directory file by
+    file (``metadata.yaml``, ``*.mcap``, ``*.db3``), in name order.
+    """
+    out: list[dict[str, Any]] = []
+    for item in paths:
+        base = str(item).split('#', 1)[0]  # diagnose halves carry '#a' / '#b'
+        p = Path(base)
+        files = sorted(q for q in p.iterdir() if q.is_file()) if p.is_dir() else [p]
+        for q in files:
+            if any(row['path'] == str(q) for row in out):
+                continue
+            try:
+                out.append({'path': str(q), 'bytes': q.stat().st_size,
+                            'sha256': sha256_file(q), 'note': None})
+            except OSError as err:
+                out.append({'path': str(q), 'bytes': None, 'sha256': None,
+                            'note': f'not readable ({err.strerror or err})'})
+    return out
+
+
+def format_duration(seconds: float | None) -> str:
+    """``8 h``, ``2.5 min``, ``141 s``: an exposure time a person reads at a glance."""
+    if seconds is None or not math.isfinite(seconds):
+        return '–'
+    if seconds >= 3600.0:
+        return f'{seconds / 3600.0:.3g} h ({seconds:.0f} s)'
+    if seconds >= 120.0:
+        return f'{seconds / 60.0:.3g} min ({seconds:.0f} s)'
+    return f'{seconds:.3g} s'
+
+
+def _setting_text(v: Any) -> str:
+    if isinstance(v, float):
+        return f'{v:g}'
+    if isinstance(v, (list, tuple)):
+        return ', '.join(_setting_text(x) for x in v)
+    if isinstance(v, Mapping):
+        return '; '.join(f'{k} {_setting_text(x)}' for k, x in v.items())
+    return str(v)
+
+
+def provenance(inputs: Iterable[str | Path], settings: Mapping[str, Any] | None = None,
+               exposure: str | None = None) -> dict[str, Any]:
+    """
+    What the provenance section of every report shows.
+
+    Parameters
+    ----------
+    inputs : iterable of path
+        Recordings (files or bag directories) the report was computed from.
+    settings : mapping, optional
+        Setting name -> value (flattened one level for the table).
+    exposure : str, optional
+        Exposure time in words.
+    """
+    import numpy as np
+    import scipy
+
+    import wbv_ros
+    rows = []
+    for k, v in (settings or {}).items():
+        if isinstance(v, Mapping) and v and all(not isinstance(x, Mapping) for x in v.values()):
+            rows += [(f'{k}.{kk}', _setting_text(vv)) for kk, vv in v.items()]
+        elif v is not None:
+            rows.append((k, _setting_text(v)))
+    return {'date': datetime.now(timezone.utc).strftime('%Y-%m-%d %H:%M:%S UTC'),
+            'version': wbv_ros.__version__, 'command': command_line(),
+            'files': input_files(inputs), 'settings': rows, 'exposure': exposure,
+            'platform': f'Python {sys.version.split()[0]}, numpy {np.__version__}, '
+                        f'scipy {scipy.__version__}'}
+
+
+def provenance_lines(prov: Mapping[str, Any]) -> list[str]:
+    """The provenance as Markdown (for ``report.md``)."""
+    lines = ['## Provenance', '', f"- date: {prov['date']}",
+             f"- wbv_ros version: {prov['version']}", f"- command line: `{prov['command']}`"]
+    if prov.get('exposure'):
+        lines.append(f"- exposure time: {prov['exposure']}")
+    lines += ['', '| file | bytes | SHA-256 |', '|---|---|---|']
+    lines += [f"| {f['path']} | {f['bytes']} | {f['sha256'] or f['note']} |"
+              for f in prov['files']]
+    lines += ['', '| setting | value |', '|---|---|']
+    lines += [f'| {k} | {v} |' for k, v in prov['settings']]
+    return lines + ['']
+
+
+# -- HTML -----------------------------------------------------------------------------------------
+def _num(v: Any, fmt: str = '.3g') -> str:
+    if v is None or isinstance(v, bool):
+        return '–' if v is None else ('yes' if v else 'no')
+    try:
+        return format(v, fmt)
+    except (TypeError, ValueError):
+        return str(v)
+
+
+def additional_methods(d: Mapping[str, Any]) -> dict[str, Any]:
+    """
+    The ISO 2631-1 (6.3) "additional methods advised" flag of a comfort entry and its reasons.
+
+    Reads either the per-criterion booleans (``{"crest_factor": {x, y, z}, "mtvv_ratio":
+    ..., "vdv_ratio": ...}``) or a flag with a reason (``{"advised": bool, "reason": str}``,
+    or a bool beside ``additional_methods_reason``), whichever the entry carries.
+    """
+    am = d.get('additional_methods_advised')
+    if am is None:
+        return {'known': False, 'advised': False, 'reasons': []}
+    if isinstance(am, bool):
+        reason = d.get('additional_methods_reason')
+        return {'known': True, 'advised': am, 'reasons': [reason] if reason else []}
+    if 'advised' in am:
+        reason = am.get('reason') or am.get('reasons')
+        reasons = reason if isinstance(reason, list) else ([reason] if reason else [])
+        return {'known': True, 'advised': bool(am['advised']), 'reasons': reasons}
+    names = {'crest_factor': 'crest factor > 9', 'mtvv_ratio': 'MTVV / a_w > 1.5',
+             'vdv_ratio': 'VDV / (a_w T^¼) > 1.75'}
+    reasons = []
+    for crit, axes in am.items():
+        hit = [a for a, v in (axes or {}).items() if v] if isinstance(axes, Mapping) else (
+            [] if not axes else [''])
+        if hit:
+            reasons.append(f"{names.get(crit, crit)} ({', '.join(hit)})".replace(' ()', ''))
+    return {'known': True, 'advised': bool(reasons), 'reasons': reasons}
+
+
+def overloaded(d: Mapping[str, Any]) -> list[str]:
+    """Axes of a comfort entry flagged with an overload (ISO 8041-1)."""
+    ov = d.get('overload') or {}
+    return [a for a in AXES if ov.get(a)] if isinstance(ov, Mapping) else []
+
+
+def _environment() -> Any:
+    import jinja2
+    env = jinja2.Environment(loader=jinja2.PackageLoader('wbv_ros.offline', 'templates'),
+                             autoescape=jinja2.select_autoescape(['html']),
+                             trim_blocks=True, lstrip_blocks=True,
+                             undefined=jinja2.ChainableUndefined)
+    env.globals.update(num=_num, duration=format_duration,
+                       additional_methods=additional_methods, overloaded=overloaded)
+    return env
+
+
+def render_page(template: str, **context: Any) -> str:
+    """Render one report template (``templates/<template>``) to HTML text."""
+    return str(_environment().get_template(template).render(**context))
+
+
+def write_page(path: Path, template: str, **context: Any) -> Path:
+    """Render ``template`` and write it atomically to ``path``."""
+    page = render_page(template, **context)
+    return atomic_write(path, lambda p: p.write_text(page, encoding='utf-8'))
+
+
 def plot_segment(tr: Transmissibility, segment: str, path: Path,
                  band_hz: Sequence[float] = (0.5, 20.0),
                  reference: Mapping[tuple[str, str], np.ndarray] | None = None,
-                 title: str = '') -> Path:
+                 title: str = '', iso5982: Sequence[tuple[str, str]] = ()) -> Path:
     """
     |H1|, phase and coherence of one body segment against the platform.
 
-    Same-axis pairs (head.z/platform.z) are drawn solid, with a shaded 95 % confidence band
-    on |H1|; cross-axis pairs thin and faint. ``reference`` (e.g. analytic or model) curves
-    are drawn dashed.
+    Same-axis pairs (head.z/platform.z) are drawn solid; the only shading is their 95 %
+    confidence band on |H1|. Cross-axis pairs are thin and faint; ``reference`` (e.g.
+    analytic or model) curves are dashed; the ISO 5982:2001 mean seat-to-head curve is drawn
+    (black, dash-dot, 0.5-20 Hz) for the channels in ``iso5982``; the analysis band's edges
+    are dotted lines. Every curve style is in a legend.
     """
+    from wbv_ros.core.iso5982 import BAND_HZ as ISO_BAND, seat_to_head
     plt = _figure()
     fig, axes = plt.subplots(3, 1, figsize=(8.0, 8.5), sharex=True,
                              gridspec_kw={'height_ratios': [2.2, 1.3, 1.0]})
     lo_b, hi_b = tr.magnitude_band()
     sel = (tr.f >= band_hz[0] * 0.8) & (tr.f <= band_hz[1] * 1.25) & (tr.f > 0)
     f = tr.f[sel]
+    cross_labelled = False
     for j, out in enumerate(tr.output_labels):
         seg, oax = out.split('.')
         if seg != segment:
@@ -90,38 +306,47 @@ def plot_segment(tr: Transmissibility, segment: str, path: Path,
             same = iax == oax
             colour = AXIS_COLOURS.get(oax, 'k')
             kw = dict(color=colour, lw=1.6 if same else 0.7, alpha=1.0 if same else 0.35)
-            label = f'{out} / {inp}' if same else None
+            if same:
+                label = f'{out} / {inp}'
+            elif not cross_labelled:
+                label, cross_labelled = 'cross-axis pairs (faint, colour of the output)', True
+            else:
+                label = None
             h = tr.h1[sel, j, i]
             axes[0].plot(f, np.abs(h), label=label, **kw)
             if same:  # cross-axis phase is noise where there is no coupling: leave it out
-                axes[1].plot(f, np.degrees(np.angle(h)), **kw)
-            axes[2].plot(f, tr.coherence[sel, j, i], **kw)
+                axes[1].plot(f, np.degrees(np.angle(h)), label=label, **kw)
+            axes[2].plot(f, tr.coherence[sel, j, i], label=label, **kw)
             if same:
                 axes[0].fill_between(f, lo_b[sel, j, i], np.minimum(hi_b[sel, j, i], 1e3),
-                                     color=colour, alpha=0.12, lw=0)
+                                     color=colour, alpha=0.15, lw=0,
+                                     label=f'{out} 95 % confidence band')
                 if reference and (out, inp) in reference:
                     ref = reference[(out, inp)]
                     axes[0].plot(f, np.abs(ref[sel]), '--', color=colour, lw=1.0,
                                  label=f'{out} reference')
                     axes[1].plot(f, np.degrees(np.angle(ref[sel])), '--', color=colour,
-                                 lw=1.0)
+                                 lw=1.0, label=f'{out} reference')
+                if (out, inp) in iso5982:
+                    fi = np.geomspace(ISO_BAND[0], ISO_BAND[1], 300)
+                    h_iso = seat_to_head(fi)
+                    kw_iso = dict(color='k', lw=1.3, ls='-.',
+                                  label='ISO 5982:2001 mean, seated (head.z)')
+                    axes[0].plot(fi, np.abs(h_iso), **kw_iso)
+                    axes[1].plot(fi, np.degrees(np.angle(h_iso)), **kw_iso)
     axes[0].set_ylabel('|H1| (body / platform)')
-    axes[0].set_xscale('log')
-    axes[0].grid(True, which='both', alpha=0.3)
-    axes[0].legend(fontsize=8, loc='upper right')
     axes[1].set_ylabel('phase [deg]')
     axes[1].set_ylim(-185, 185)
-    axes[1].grid(True, which='both', alpha=0.3)
     axes[2].set_ylabel('coherence')
     axes[2].set_ylim(0, 1.02)
     axes[2].set_xlabel('frequency [Hz]')
-    axes[2].grid(True, which='both', alpha=0.3)
-    for ax in axes:
-        # Shade what lies outside the analysis band.
-        lo_f, hi_f = ax.get_xlim()
-        ax.axvspan(lo_f, band_hz[0], color='0.92', zorder=-10)
-        ax.axvspan(band_hz[1], hi_f, color='0.92', zorder=-10)
-        ax.set_xlim(lo_f, hi_f)
+    for k, ax in enumerate(axes):
+        freq_axis(ax, float(f[0]), float(f[-1]))
+        ax.grid(True, which='major', alpha=0.35)
+        ax.grid(True, which='minor', alpha=0.12)
+        band_edges(ax, band_hz)
+        ax.legend(fontsize=7 if k == 0 else 6, loc='upper right' if k != 1 else 'lower left',
+                  ncol=1 if k == 0 else 2)
     fig.suptitle(title or f'{segment}: transmissibility from the platform '
                  f'({tr.n_averages:.0f} averages)')
     fig.tight_layout()
@@ -202,7 +427,7 @@ def plot_third_octave(acc: np.ndarray, fs: float, settings: MeterSettings, path:
                 label=f'{a} unweighted')
         ax.step(wtd.centre_hz, wtd.rms, where='mid', color=c, lw=1.8,
                 label=f'{a} {weightings[i]}-weighted (total {float(wtd.total()):.3g})')
-    ax.set_xscale('log')
+    freq_axis(ax, 0.4, 100.0)
     ax.set_yscale('log')
     ax.set_xlabel('one-third-octave band centre [Hz]')
     ax.set_ylabel('band r.m.s. [m/s²]')
@@ -213,10 +438,6 @@ def plot_third_octave(acc: np.ndarray, fs: float, settings: MeterSettings, path:
     atomic_write(path, lambda p: fig.savefig(p, dpi=110, format='png'))
     plt.close(fig)
     return path
-
-
-def _num(v: Any, fmt: str = '.3g') -> str:
-    return '–' if v is None else format(v, fmt)
 
 
 def comfort_lines(comfort: Mapping[str, Any]) -> list[str]:
@@ -250,38 +471,42 @@ def comfort_lines(comfort: Mapping[str, Any]) -> list[str]:
     return lines
 
 
-def _html(lines: Sequence[str]) -> str:
-    """A small Markdown subset (headings, tables, images, paragraphs) to HTML."""
-    out, table = [], []
+AXIS_ROWS = (('a_w (weighted r.m.s.)', 'aw', 'm/s²'), ('VDV', 'vdv', 'm/s^1.75'),
+             ('MTVV', 'mtvv', 'm/s²'), ('peak (weighted)', 'peak', 'm/s²'),
+             ('crest factor', 'crest_factor', ''), ('MTVV / a_w', 'mtvv_ratio', ''),
+             ('VDV / (a_w T^¼)', 'vdv_ratio', ''), ('SEAT from a_w', 'seat.aw', ''),
+             ('SEAT from VDV', 'seat.vdv', ''),
+             ('weighted transmissibility', 'weighted_transmissibility', ''))
+"""Per-axis rows of the comfort tables: label, JSON key (``a.b``: nested), unit."""
 
-    def flush() -> None:
-        if not table:
-            return
-        rows = [r for r in table if not set(r.replace('|', '').strip()) <= set('-: ')]
-        cells = [[html.escape(c.strip().replace('\\|', '|'))
-                  for c in re.split(r'(?<!\\)\|', r.strip()[1:-1])] for r in rows]
-        out.append('<table border="1" cellspacing="0" cellpadding="3">'
-                   + ''.join('<tr>' + ''.join(f'<{"th" if k == 0 else "td"}>{c}'
-                                              f'</{"th" if k == 0 else "td"}>' for c in row)
-                             + '</tr>' for k, row in enumerate(cells)) + '</table>')
-        table.clear()
-    for x in lines:
-        if x.startswith('|'):
-            table.append(x)
-            continue
-        flush()
-        if not x:
-            continue
-        if x.startswith('!['):
-            out.append(f'<img src="{html.escape(x[x.index("(") + 1:-1])}" '
-                       'style="max-width:100%">')
-        elif x.startswith('#'):
-            level = len(x) - len(x.lstrip('#'))
-            out.append(f'<h{level}>{html.escape(x.lstrip("#").strip())}</h{level}>')
-        else:
-            out.append(f'<p>{html.escape(x)}</p>')
-    flush()
-    return '\n'.join(out)
+
+def analysis_settings(doc: Mapping[str, Any]) -> dict[str, Any]:
+    """The settings an analysis report states (Welch, band, posture) from its JSON."""
+    w = dict(doc.get('welch') or {})
+    w.pop('n_averages', None)
+    out: dict[str, Any] = {'welch': w}
+    cfg = doc.get('config') or {}
+    for key in ('band_hz', 'input_axes', 'output_axes', 'segments'):
+        if key in cfg:
+            out[key] = cfg[key]
+    postures = {d.get('posture') for d in (doc.get('comfort') or {}).values()} - {None}
+    if postures:
+        out['posture (ISO 2631-1)'] = ', '.join(sorted(postures))
+    return out
+
+
+def exposure_text(comfort: Mapping[str, Any]) -> str | None:
+    """Exposure time(s) of the comfort block, in words (None without health values)."""
+    times = {}
+    for loc, d in comfort.items():
+        t = (d.get('health') or {}).get('exposure_duration_s')
+        if t is not None:
+            times.setdefault(format_duration(t), []).append(loc)
+    if not times:
+        return None
+    if len(times) == 1:
+        return next(iter(times))
+    return '; '.join(f"{t} ({', '.join(locs)})" for t, locs in times.items())
 
 
 def write_report(directory: Path, doc: Mapping[str, Any], tr: Transmissibility | None,
@@ -310,34 +535,59 @@ def write_report(directory: Path, doc: Mapping[str, Any], tr: Transmissibility |
     list of Path
         Files written.
     """
+    from wbv_ros.offline.progress import bar
     directory = Path(directory)
     band = (doc.get('config') or {}).get('band_hz', (0.5, 20.0))
     segments = [] if tr is None else \
         list(dict.fromkeys(o.split('.')[0] for o in tr.output_labels))
+    iso_pairs = [(ch['output'], ch['input']) for ch in doc.get('channels', [])
+                 if ch.get('iso5982')]
     files = []
-    for seg in segments:
+    segment_figures = []
+    for seg in bar(segments, 'plotting segments'):
         assert tr is not None
         files.append(plot_segment(tr, seg, directory / f'transmissibility_{seg}.png', band,
-                                  reference))
+                                  reference, iso5982=iso_pairs))
+        iso = [o for o, _ in iso_pairs if o.startswith(seg + '.')]
+        segment_figures.append({
+            'src': f'transmissibility_{seg}.png', 'alt': f'{seg} transmissibility',
+            'caption': f'{seg} over the platform: |H1| with its 95 % confidence band (the '
+                       'only shading), phase and coherence; faint lines are cross-axis pairs, '
+                       'dotted lines the analysis band edges'
+                       + ('; dash-dot: the ISO 5982:2001 mean seated seat-to-head curve'
+                          if iso else '') + '.'})
     lines = ['# wbv_ros analysis', '', 'Recordings: ' + ', '.join(
         f'`{r}`' for r in doc['recordings']), '']
+    channels = []
+    welch_line = ''
     if tr is not None:
-        lines += [
-            f"Welch: fs {doc['welch']['fs_hz']} Hz, nperseg {doc['welch']['nperseg']}, "
-            f"noverlap {doc['welch']['noverlap']}, {doc['welch']['window']} window, "
-            f"{doc['welch']['n_averages']:.0f} averages.", '',
-            '| output | input | peak [Hz] | peak \\|H1\\| | mean coherence in band |',
-            '|---|---|---|---|---|']
+        w = doc['welch']
+        welch_line = (f"Welch: fs {w['fs_hz']:g} Hz, nperseg {w['nperseg']}, noverlap "
+                      f"{w['noverlap']}, {w['window']} window, {w['n_averages']:.0f} averages.")
+        lines += [welch_line, '',
+                  '| output | input | peak [Hz] | peak \\|H1\\| | mean coherence in band | '
+                  'ISO 5982 r.m.s. log deviation |', '|---|---|---|---|---|---|']
         for ch in doc['channels']:
             if ch['output'].split('.')[1] != ch['input'].split('.')[1]:
                 continue
-            pk = ch['peaks'][0] if ch['peaks'] else None
+            pk = ch['peaks'][0] if ch['peaks'] else {}
+            iso = ch.get('iso5982')
+            channels.append({'output': ch['output'], 'input': ch['input'],
+                             'peak_hz': pk.get('frequency_hz'),
+                             'peak_magnitude': pk.get('magnitude'),
+                             'mean_coherence': ch['mean_coherence'], 'iso': iso})
             lines.append(f"| {ch['output']} | {ch['input']} | "
-                         f"{pk['frequency_hz']:.2f} | {pk['magnitude']:.2f} | "
-                         if pk else f"| {ch['output']} | {ch['input']} | – | – | ")
-            lines[-1] += f"{ch['mean_coherence']:.3f} |" if ch['mean_coherence'] is not None \
-                else '– |'
+                         f"{_num(pk.get('frequency_hz'), '.2f')} | "
+                         f"{_num(pk.get('magnitude'), '.2f')} | "
+                         f"{_num(ch['mean_coherence'], '.3f')} | "
+                         f"{_num(iso['rms_log_deviation'] if iso else None, '.3f')} |")
         lines.append('')
+        for ch in channels:
+            if ch['iso']:
+                lines += [f"ISO 5982:2001 mean seat-to-head ({ch['output']}): r.m.s. log "
+                          f"deviation {_num(ch['iso']['rms_log_deviation'], '.3f')}, in domain: "
+                          f"{'yes' if ch['iso']['in_domain'] else 'no'}"
+                          + ''.join(f'; {x}' for x in ch['iso']['warnings']), '']
         for seg in segments:
             lines.append(f'![{seg}](transmissibility_{seg}.png)')
         lines.append('')
@@ -345,7 +595,8 @@ def write_report(directory: Path, doc: Mapping[str, Any], tr: Transmissibility |
         lines += ['No body stream: comfort only (no transmissibility channels).', '']
     if doc.get('comfort'):
         lines += comfort_lines(doc['comfort'])
-    for tag, loc, acc, fs, settings, axes in comfort_sources:
+    comfort_figures, comfort_notes = [], []
+    for tag, loc, acc, fs, settings, axes in bar(comfort_sources, 'comfort plots'):
         title = f'{loc}' + (f' ({tag})' if tag != loc else '')
         try:
             files.append(plot_comfort(acc, fs, settings, directory / f'comfort_{tag}.png',
@@ -354,15 +605,30 @@ def write_report(directory: Path, doc: Mapping[str, Any], tr: Transmissibility |
                                            directory / f'third_octave_{tag}.png',
                                            f'{title}: one-third-octave spectra', axes))
         except WbvError as err:
-            lines.append(f'{title}: no comfort plots ({str(err).splitlines()[0]})')
+            note = f'{title}: no comfort plots ({str(err).splitlines()[0]})'
+            lines.append(note)
+            comfort_notes.append(note)
             continue
         lines += [f'![{tag} comfort](comfort_{tag}.png)',
                   f'![{tag} spectra](third_octave_{tag}.png)']
-    extra = doc.get('report_sections', [])
+        comfort_figures += [
+            {'src': f'comfort_{tag}.png', 'alt': f'{tag} comfort',
+             'caption': f'{title}: running r.m.s. ({settings.running}, τ {settings.tau_s:g} s) '
+                        'with the MTVV marked, and the growth of the VDV.'},
+            {'src': f'third_octave_{tag}.png', 'alt': f'{tag} spectra',
+             'caption': f'{title}: one-third-octave band r.m.s., unweighted (thin) and '
+                        'frequency-weighted (bold).'}]
+    extra = list(doc.get('report_sections', []))
     lines.extend(extra)
+    prov = provenance(doc['recordings'], analysis_settings(doc),
+                      exposure_text(doc.get('comfort') or {}))
+    lines += ['', *provenance_lines(prov)]
     md = '\n'.join(lines) + '\n'
     files.append(atomic_write(directory / 'report.md', lambda p: p.write_text(md)))
-    page = (f'<!doctype html><meta charset="utf-8"><title>wbv_ros analysis</title>'
-            f'{_html(lines)}\n')
-    files.append(atomic_write(directory / 'index.html', lambda p: p.write_text(page)))
+    files.append(write_page(
+        directory / 'index.html', 'analyze.html', title='wbv_ros analysis', prov=prov,
+        recordings=doc['recordings'], welch_line=welch_line, channels=channels,
+        segment_figures=segment_figures, comfort=doc.get('comfort') or {},
+        comfort_figures=comfort_figures, comfort_notes=comfort_notes,
+        axis_rows=AXIS_ROWS, extra=[x for x in extra if x.strip()]))
     return files
