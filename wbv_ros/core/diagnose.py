@@ -934,7 +934,8 @@ def diagnose(model: str | BiodynamicModel, records: FrfData | Sequence[FrfData],
              effects: Sequence[str] | None = None, refit: bool = True,
              min_coherence: float = 0.3, alpha: float = ALPHA,
              mass_kg: float | None = None, height_m: float | None = None,
-             posture: str | None = None, seed: int = 0) -> Diagnosis:
+             posture: str | None = None, seed: int = 0,
+             progress: Callable[[int, int], None] | None = None) -> Diagnosis:
     """
     Diagnose what a (re-fitted) model structure misses in recordings.
 
@@ -966,6 +967,8 @@ def diagnose(model: str | BiodynamicModel, records: FrfData | Sequence[FrfData],
         Family-wise error rate of the band scan and of the candidate tests.
     seed : int
         Seed of the identification's multi-start.
+    progress : callable, optional
+        Called as ``progress(done, total)`` around each candidate fit (a progress bar).
 
     Returns
     -------
@@ -1061,7 +1064,9 @@ def diagnose(model: str | BiodynamicModel, records: FrfData | Sequence[FrfData],
     n_eff = base.n / kappa
     cands: list[dict[str, Any]] = []
     fits: dict[str, _Fit] = {}
-    for st in structs:
+    for n_done, st in enumerate(structs):
+        if progress is not None:
+            progress(n_done, len(structs))
         try:
             fc = _fit(st, recs, passive, start, template)
             if base.chi2_red > 2.0 and nominal_start:
@@ -1093,6 +1098,8 @@ def diagnose(model: str | BiodynamicModel, records: FrfData | Sequence[FrfData],
             'evidence': {'variant': st.label, 'what': st.what, 'n_params': q,
                          'lrt_statistic': lr, 'p_value': p, 'delta_aic': d_aic,
                          'delta_bic': d_bic, 'chi2_per_residual': fc.chi2_red}})
+    if progress is not None:
+        progress(len(structs), len(structs))
     # Holm over the candidates tried
     order = sorted(range(len(cands)), key=lambda k: cands[k]['evidence'].get('p_value', 1.0))
     m = len(order)

@@ -48,7 +48,7 @@ import dataclasses
 from dataclasses import dataclass, field
 import math
 import time
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -850,7 +850,8 @@ def identify(model: str | BiodynamicModel, data: FrfData | Sequence[FrfData],
              tol: float = 1e-6, mass_kg: float | None = None, height_m: float | None = None,
              posture: str | None = None, model_name: str | None = None,
              require_stable: bool = True, refit_undetermined: bool = True,
-             welch_kernel: bool = True) -> IdentificationResult:
+             welch_kernel: bool = True,
+             progress: Callable[[int, int], None] | None = None) -> IdentificationResult:
     """
     Fit the free parameters of a catalog structure to measured transmissibility.
 
@@ -906,6 +907,9 @@ def identify(model: str | BiodynamicModel, data: FrfData | Sequence[FrfData],
         When some (not all) parameters are not determined, put them back to their start
         values, fix them and refit the others (the model file then carries the template's
         value, not an arbitrary point of a flat valley).
+    progress : callable, optional
+        Called as ``progress(done, total)`` after each start of the multi-start fit (a
+        progress bar; ``total`` may grow when ``starts='auto'`` adds starts).
 
     Returns
     -------
@@ -1009,6 +1013,8 @@ def identify(model: str | BiodynamicModel, data: FrfData | Sequence[FrfData],
             if k == 0 and n_starts == 1:
                 raise FitError(f'fit failed from the start values: {err}') from err
             k += 1
+            if progress is not None:
+                progress(k, n_starts)
             continue
         tried += 1
         nfev += int(sol.nfev)
@@ -1019,6 +1025,8 @@ def identify(model: str | BiodynamicModel, data: FrfData | Sequence[FrfData],
             if chi > 2.0:
                 n_starts = 5
         k += 1
+        if progress is not None:
+            progress(k, n_starts)
     if best is None:
         raise FitError('every start failed')
     sol = best

@@ -76,6 +76,7 @@ def cmd_diagnose(args: argparse.Namespace) -> int:
     from wbv_ros.core.diagnose import diagnose, EFFECTS
     from wbv_ros.core.errors import ConfigError
     from wbv_ros.offline.cmd_identify import fit_setup
+    from wbv_ros.offline.progress import bar, print_written, Steps
     from wbv_ros.offline.report import write_json
     template, overrides, vals, band = fit_setup(args)
     effects = None
@@ -89,23 +90,30 @@ def cmd_diagnose(args: argparse.Namespace) -> int:
         levels_arg = [_float(x, '--levels') for x in args.levels.split(',')]
         if len(levels_arg) != len(args.bags) or any(not x > 0 for x in levels_arg):
             raise ConfigError(f'--levels needs one magnitude > 0 per bag ({len(args.bags)})')
-    out = [recording_frf_halves(b, overrides, vals) for b in args.bags]
+    out = [recording_frf_halves(b, overrides, vals)
+           for b in bar(args.bags, 'spectra', unit='rec')]
     records = [o[0] for o in out]
     halves = [(o[1], o[2]) for o in out]
     use_halves = None if any(h[0] is None for h in halves) else halves
     levels = levels_arg or [o[3] for o in out]
-    diag = diagnose(template, records, halves=use_halves, levels=levels, band_hz=band,
-                    effects=effects, min_coherence=args.min_coherence,
-                    refit=not args.no_refit, seed=args.seed)
+    with Steps('candidates', 'fit') as steps:
+        diag = diagnose(template, records, halves=use_halves, levels=levels, band_hz=band,
+                        effects=effects, min_coherence=args.min_coherence,
+                        refit=not args.no_refit, seed=args.seed, progress=steps.callback)
     doc = diag.to_dict()
     doc['recordings'] = [str(b) for b in args.bags]
     doc['levels_mps2'] = levels
     if args.report:
-        write_report(Path(args.report), diag, doc)
+        write_report(Path(args.report), diag, doc, {
+            'band_hz': list(band), 'effects': effects or 'all', 'refit': not args.no_refit,
+            'min_coherence': args.min_coherence, 'seed': args.seed,
+            'welch': {'fs_hz': vals['fs_hz'], 'nperseg': vals['welch.nperseg'],
+                      'overlap': vals['welch.overlap'], 'window': vals['welch.window']}})
     if args.json:
         write_json(Path(args.json), doc)
     if not args.quiet:
         _print(doc)
+    print_written([args.json, args.report], args.quiet)
     return 0
 
 
@@ -131,24 +139,27 @@ def _print(doc: dict[str, Any]) -> None:
     print(f"  {f['metric']}: {f['before']:.3g} -> {f['after']:.3g}{ho}")
 
 
-def write_report(directory: Path, diag: Any, doc: dict[str, Any]) -> list[Path]:
+def write_report(directory: Path, diag: Any, doc: dict[str, Any],
+                 settings: dict[str, Any] | None = None) -> list[Path]:
     """
     PNG per body segment (transmissibility with mismatch bands shaded, re-fitted nominal and
-    augmented model overlaid, standardised residual), the named effect's parameters with
-    their uncertainty, ``report.md`` and ``index.html``.
+    augmented model overlaid), the candidates' evidence, ``report.md`` and ``index.html``
+    (template ``diagnose.html``) with the provenance (``settings``: name -> value shown).
 
     Returns
     -------
     list of Path
         Files written.
     """
-    import html
-
     import numpy as np
+    from matplotlib.patches import Patch
 
-    from wbv_ros.offline.report import _figure, atomic_write
+    from wbv_ros.offline.progress import bar
+    from wbv_ros.offline.report import (_figure, atomic_write, freq_axis, provenance,
+                                        provenance_lines, write_page)
     plt = _figure()
     files = []
+    figures = []
     recs = diag.records
     pairs = []
     for r in recs:
@@ -159,10 +170,11 @@ def write_report(directory: Path, diag: Any, doc: dict[str, Any]) -> list[Path]:
                     pairs.append((o, i))
     segments = list(dict.fromkeys(o.split('.')[0] for o, _ in pairs))
     named = doc['verdict']['effect'] not in ('none', 'unexplained')
-    for seg in segments:
+    for seg in bar(segments, 'plotting segments'):
         chans = [(o, i) for o, i in pairs if o.split('.')[0] == seg]
         fig, axes = plt.subplots(2, 1, figsize=(8.5, 7.0), sharex=True,
                                  gridspec_kw={'height_ratios': [2.0, 1.2]})
+        f_lo, f_hi = np.inf, 0.0
         for n, (out, inp) in enumerate(chans):
             colour = f'C{n}'
             for k, rec in enumerate(recs):
@@ -171,46 +183,63 @@ def write_report(directory: Path, diag: Any, doc: dict[str, Any]) -> list[Path]:
                 q, p = rec.output_labels.index(out), rec.input_labels.index(inp)
                 sel = (rec.f > 0) & (rec.f <= 25.0)
                 f = rec.f[sel]
+                f_lo, f_hi = min(f_lo, float(f[0])), max(f_hi, float(f[-1]))
                 level = None if diag.levels is None else diag.levels[k]
                 lab = f'{out}/{inp} measured' + (f' ({level:.2g} m/s²)' if level else '')
+                lab = lab if k == 0 or level else None
                 axes[0].plot(f, np.abs(rec.h[sel, q, p]), '.', color=colour, ms=3.0,
-                             alpha=0.7, label=lab if k == 0 or level else None)
+                             alpha=0.7, label=lab)
                 axes[1].plot(f, np.degrees(np.angle(rec.h[sel, q, p])), '.', color=colour,
-                             ms=3.0, alpha=0.7)
+                             ms=3.0, alpha=0.7, label=lab)
                 hb = diag.base_model.frequency_response(f)
                 o_i, i_i = diag.base_model.output_labels.index(out), \
                     diag.base_model.input_labels.index(inp)
-                axes[0].plot(f, np.abs(hb[o_i, i_i]), color=colour, lw=1.4, ls='--',
-                             label='re-fitted nominal' if k == 0 else None)
+                lab = f'{out}/{inp} re-fitted nominal' if k == 0 else None
+                axes[0].plot(f, np.abs(hb[o_i, i_i]), color=colour, lw=1.4, ls='--', label=lab)
                 axes[1].plot(f, np.degrees(np.angle(hb[o_i, i_i])), color=colour, lw=1.4,
-                             ls='--')
+                             ls='--', label=lab)
                 if named:
                     fm = diag.final_models_by_level.get(level, diag.final_model)
                     ha = fm.frequency_response(f)
                     o_a, i_a = fm.output_labels.index(out), fm.input_labels.index(inp)
-                    axes[0].plot(f, np.abs(ha[o_a, i_a]), color=colour, lw=1.8,
-                                 label=f"+ {doc['verdict']['effect']}" if k == 0 else None)
-                    axes[1].plot(f, np.degrees(np.angle(ha[o_a, i_a])), color=colour, lw=1.8)
+                    lab = f"{out}/{inp} + {doc['verdict']['effect']}" if k == 0 else None
+                    axes[0].plot(f, np.abs(ha[o_a, i_a]), color=colour, lw=1.8, label=lab)
+                    axes[1].plot(f, np.degrees(np.angle(ha[o_a, i_a])), color=colour, lw=1.8,
+                                 label=lab)
+        shaded = [False, False]
         for m in doc['mismatches']:
             if m['output'].split('.')[0] != seg or m['aspect'] == 'level':
                 continue
-            ax = axes[0] if m['aspect'] == 'magnitude' else axes[1]
-            ax.axvspan(m['band_hz'][0], m['band_hz'][1], color='orange', alpha=0.25, lw=0)
-        axes[0].set_xscale('log')
+            k = 0 if m['aspect'] == 'magnitude' else 1
+            axes[k].axvspan(m['band_hz'][0], m['band_hz'][1], color='orange', alpha=0.25, lw=0)
+            shaded[k] = True
         axes[0].set_ylabel('|H| (body / platform)')
-        axes[0].legend(fontsize=7, loc='upper right')
         axes[1].set_ylabel('phase [deg]')
         axes[1].set_ylim(-185, 185)
-        axes[1].set_xlabel('frequency [Hz]   (dots: measured; dashed: re-fitted nominal; '
-                           'solid: with the named effect; orange: mismatch band)')
-        for ax in axes:
-            ax.grid(True, which='both', alpha=0.3)
+        axes[1].set_xlabel('frequency [Hz]')
+        for k, ax in enumerate(axes):
+            if f_hi > 0:
+                freq_axis(ax, f_lo, f_hi)
+            ax.grid(True, which='major', alpha=0.35)
+            ax.grid(True, which='minor', alpha=0.12)
+            handles, labels = ax.get_legend_handles_labels()
+            if shaded[k]:
+                handles.append(Patch(color='orange', alpha=0.25))
+                labels.append(f"mismatch band ({'magnitude' if k == 0 else 'phase'})")
+            ax.legend(handles, labels, fontsize=7 if k == 0 else 6,
+                      loc='upper right' if k == 0 else 'lower left')
         fig.suptitle(f"{seg}: {doc['model']}, verdict {doc['verdict']['effect']}")
         fig.tight_layout()
         path = directory / f'diagnose_{seg}.png'
         atomic_write(path, lambda pth, fig=fig: fig.savefig(pth, dpi=110, format='png'))
         plt.close(fig)
         files.append(path)
+        figures.append({'src': path.name, 'alt': f'{seg} diagnosis',
+                        'caption': f'{seg}: measured H1 (dots), the re-fitted nominal model '
+                                   '(dashed)' + (', the model with the named effect (solid)'
+                                                 if named else '')
+                                   + '; orange shading (the only shading): the bands where '
+                                   'the nominal model fails.'})
     # candidate evidence
     tried = [c for c in doc['candidates'] if c['evidence'].get('delta_bic') is not None]
     if tried:
@@ -220,13 +249,19 @@ def write_report(directory: Path, diag: Any, doc: dict[str, Any]) -> list[Path]:
         ax.barh(labels, vals, color=['C2' if c['accepted'] else '0.6' for c in tried])
         ax.axvline(6.0, color='k', lw=0.8, ls=':')
         ax.set_xscale('symlog', linthresh=10.0)
-        ax.set_xlabel('Delta BIC against the re-fitted nominal (dotted: acceptance 6)')
+        ax.set_xlabel('ΔBIC against the re-fitted nominal (> 6 and Holm p < α: accepted)')
+        ax.legend([Patch(color='C2'), Patch(color='0.6'),
+                   plt.Line2D([], [], color='k', lw=0.8, ls=':')],
+                  ['accepted', 'rejected', 'ΔBIC 6'], fontsize=7, loc='lower right')
         ax.invert_yaxis()
         fig.tight_layout()
         path = directory / 'diagnose_candidates.png'
         atomic_write(path, lambda pth: fig.savefig(pth, dpi=110, format='png'))
         plt.close(fig)
         files.append(path)
+        figures.append({'src': path.name, 'alt': 'candidate evidence',
+                        'caption': 'ΔBIC of every candidate effect tried against the '
+                                   're-fitted nominal model (below −50 drawn at −50).'})
     f = doc['fit']
     lines = [f"# wbv_ros diagnosis: {doc['model']}", '',
              f"**Verdict: {doc['verdict']['effect']}.** {doc['verdict']['summary']}", '',
@@ -254,20 +289,14 @@ def write_report(directory: Path, diag: Any, doc: dict[str, Any]) -> list[Path]:
                      f" | {bic} | {ph} | {par} |")
     lines.append('')
     lines += [f'![{p.stem}]({p.name})' for p in files]
+    prov = provenance(doc['recordings'], {'model': doc['model'], **(settings or {}),
+                                          'levels_mps2': doc.get('levels_mps2')})
+    lines += ['', *provenance_lines(prov)]
     md = '\n'.join(lines) + '\n'
     files.append(atomic_write(directory / 'report.md', lambda p: p.write_text(md)))
-    body = []
-    for x in lines:
-        if not x:
-            continue
-        if x.startswith('!['):
-            body.append(f'<img src="{html.escape(x[x.index("(") + 1:-1])}" '
-                        'style="max-width:100%">')
-        else:
-            body.append(f'<pre>{html.escape(x)}</pre>')
-    page = ('<!doctype html><meta charset="utf-8"><title>wbv_ros diagnose</title>'
-            + '\n'.join(body) + '\n')
-    files.append(atomic_write(directory / 'index.html', lambda p: p.write_text(page)))
+    files.append(write_page(directory / 'index.html', 'diagnose.html',
+                            title=f"wbv_ros diagnosis: {doc['model']}", prov=prov, doc=doc,
+                            figures=figures))
     return files
 
 

@@ -51,6 +51,7 @@ def recording_frf(bag: str, overrides: dict[str, str], vals: dict[str, Any]) -> 
 def _spectra(bags: Sequence[str], overrides: dict[str, str], vals: dict[str, Any],
              scheduler: str | None, workers: int | None) -> list[Any]:
     from wbv_ros.core.errors import ConfigError
+    from wbv_ros.offline.progress import bar
     if not bags:
         return []
     if scheduler:
@@ -66,16 +67,16 @@ def _spectra(bags: Sequence[str], overrides: dict[str, str], vals: dict[str, Any
         try:
             futures = client.map(recording_frf, list(bags), [overrides] * len(bags),
                                  [vals] * len(bags), pure=False)
-            return list(client.gather(futures))
+            return [fut.result() for fut in bar(futures, 'spectra', unit='rec')]
         finally:
             client.close()
     n = min(len(bags), workers or os.cpu_count() or 1)
     if n <= 1 or len(bags) == 1:
-        return [recording_frf(b, overrides, vals) for b in bags]
+        return [recording_frf(b, overrides, vals) for b in bar(bags, 'spectra', unit='rec')]
     from concurrent.futures import ProcessPoolExecutor
     with ProcessPoolExecutor(max_workers=n) as pool:
-        return list(pool.map(recording_frf, bags, [overrides] * len(bags),
-                             [vals] * len(bags)))
+        return list(bar(pool.map(recording_frf, bags, [overrides] * len(bags),
+                                 [vals] * len(bags)), 'spectra', len(bags), 'rec'))
 
 
 def _template(args: argparse.Namespace) -> Any:
@@ -123,6 +124,7 @@ def cmd_identify(args: argparse.Namespace) -> int:
     from wbv_ros.core.errors import ConfigError
     from wbv_ros.core.identify import identify, prediction_error
     from wbv_ros.core.models import save_model_file
+    from wbv_ros.offline.progress import print_written, Steps
     from wbv_ros.offline.report import atomic_write, write_json
     template, overrides, vals, band = fit_setup(args)
     free = [p.strip() for p in args.free.split(',') if p.strip()] if args.free else None
@@ -131,9 +133,10 @@ def cmd_identify(args: argparse.Namespace) -> int:
     starts: int | str = 'auto' if args.starts == 'auto' else _int(args.starts, '--starts')
     records = _spectra(args.bags, overrides, vals, args.scheduler, args.workers)
     holdout = _spectra(args.holdout, overrides, vals, args.scheduler, args.workers)
-    result = identify(template, records, free, band, combine=args.combine,
-                      objective=args.objective, min_coherence=args.min_coherence,
-                      starts=starts, seed=args.seed)
+    with Steps('fit (starts)', 'start') as steps:
+        result = identify(template, records, free, band, combine=args.combine,
+                          objective=args.objective, min_coherence=args.min_coherence,
+                          starts=starts, seed=args.seed, progress=steps.callback)
     doc = result.to_dict()
     doc['welch'] = {'fs_hz': vals['fs_hz'], 'nperseg': vals['welch.nperseg'],
                     'overlap': vals['welch.overlap'], 'window': vals['welch.window'],
@@ -161,6 +164,7 @@ def cmd_identify(args: argparse.Namespace) -> int:
         atomic_write(Path(args.out), lambda p: p.write_text(text_model, encoding='utf-8'))
     if not args.quiet:
         _print(result, doc)
+    print_written([args.out, args.json, args.report], args.quiet)
     return 0
 
 
@@ -206,18 +210,23 @@ def _print(result: Any, doc: dict[str, Any]) -> None:
 
 def _write_report(directory: Path, result: Any, records: Sequence[Any],
                   holdout: Sequence[Any], doc: dict[str, Any]) -> list[Path]:
-    import html
-
+    """
+    PNG per body segment (measured, identified with its 95 % band, held out), ``report.md``
+    and ``index.html`` (template ``identify.html``) with the provenance.
+    """
     import numpy as np
 
-    from wbv_ros.offline.report import _figure, atomic_write
+    from wbv_ros.offline.progress import bar
+    from wbv_ros.offline.report import (_figure, _num, atomic_write, band_edges, freq_axis,
+                                        provenance, provenance_lines, write_page)
     plt = _figure()
     files = []
     lo, hi = result.band_hz
     f = np.geomspace(max(lo * 0.8, 0.05), hi * 1.25, 400)
     band = result.confidence_band(f)
     segments = list(dict.fromkeys(o.split('.')[0] for o, _ in result.channels))
-    for seg in segments:
+    figures = []
+    for seg in bar(segments, 'plotting segments'):
         chans = [(o, i) for o, i in result.channels if o.split('.')[0] == seg]
         fig, axes = plt.subplots(3, 1, figsize=(8.0, 8.5), sharex=True,
                                  gridspec_kw={'height_ratios': [2.2, 1.3, 1.0]})
@@ -231,33 +240,44 @@ def _write_report(directory: Path, result: Any, records: Sequence[Any],
                 q, p = rec.output_labels.index(out), rec.input_labels.index(inp)
                 sel = (rec.f >= lo * 0.8) & (rec.f <= hi * 1.25) & (rec.f > 0)
                 held = k >= len(records)
-                kw = dict(color=colour, lw=0.8, alpha=0.45, ls=':' if held else '-')
-                lab = f'{out}/{inp} measured' if k == 0 else None
+                kw = dict(color=colour, lw=0.8, alpha=0.55, ls=':' if held else '-')
+                first = k == 0 or (held and k == len(records))
+                lab = (f'{out}/{inp} ' + ('held out' if held else 'measured')) if first else None
                 axes[0].plot(rec.f[sel], np.abs(rec.h[sel, q, p]), label=lab, **kw)
-                axes[1].plot(rec.f[sel], np.degrees(np.angle(rec.h[sel, q, p])), **kw)
-                axes[2].plot(rec.f[sel], rec.coherence[sel, q, p], **kw)
+                axes[1].plot(rec.f[sel], np.degrees(np.angle(rec.h[sel, q, p])), label=lab,
+                             **kw)
+                axes[2].plot(rec.f[sel], rec.coherence[sel, q, p], label=lab, **kw)
             axes[0].plot(f, np.abs(band['h'][o, i]), color=colour, lw=1.8,
                          label=f'{out}/{inp} identified')
             axes[0].fill_between(f, band['magnitude_lo'][o, i], band['magnitude_hi'][o, i],
-                                 color=colour, alpha=0.2, lw=0)
-            axes[1].plot(f, np.degrees(np.angle(band['h'][o, i])), color=colour, lw=1.8)
-        axes[0].set_xscale('log')
+                                 color=colour, alpha=0.2, lw=0,
+                                 label=f'{out}/{inp} identified, 95 % band')
+            axes[1].plot(f, np.degrees(np.angle(band['h'][o, i])), color=colour, lw=1.8,
+                         label=f'{out}/{inp} identified')
         axes[0].set_ylabel('|H| (body / platform)')
-        axes[0].legend(fontsize=8, loc='upper right')
         axes[1].set_ylabel('phase [deg]')
         axes[1].set_ylim(-185, 185)
-        axes[2].set_ylabel('coherence')
+        axes[2].set_ylabel('coherence (measured)')
         axes[2].set_ylim(0, 1.02)
         axes[2].set_xlabel('frequency [Hz]')
-        for ax in axes:
-            ax.grid(True, which='both', alpha=0.3)
-            ax.axvspan(lo, hi, color='0.93', zorder=-10)
-        fig.suptitle(f'{seg}: {result.family} identified (95 % band shaded; dotted: held out)')
+        for k, ax in enumerate(axes):
+            freq_axis(ax, float(f[0]), float(f[-1]))
+            ax.grid(True, which='major', alpha=0.35)
+            ax.grid(True, which='minor', alpha=0.12)
+            band_edges(ax, (lo, hi), label=k == 0)
+            ax.legend(fontsize=7 if k == 0 else 6, loc='upper right' if k != 1 else 'lower left')
+        fig.suptitle(f'{seg}: {result.family} identified (shaded: 95 % band of the '
+                     'identified model)')
         fig.tight_layout()
         path = directory / f'identify_{seg}.png'
         atomic_write(path, lambda pth: fig.savefig(pth, dpi=110, format='png'))
         plt.close(fig)
         files.append(path)
+        figures.append({'src': path.name, 'alt': f'{seg} identified',
+                        'caption': f'{seg}: measured H1 (thin; dotted: held out), the '
+                                   'identified model (bold) with its 95 % band (the only '
+                                   'shading), and the measured coherence; dotted verticals: '
+                                   'fit band edges.'})
     lines = [f'# wbv_ros identification: {result.family}', '',
              'Recordings: ' + ', '.join(f'`{s}`' for s in result.sources), '',
              f'Band {lo:g}-{hi:g} Hz, objective {result.objective}, {result.combine}, '
@@ -266,10 +286,9 @@ def _write_report(directory: Path, result: Any, records: Sequence[Any],
              '| parameter | value | se | relative se | unit | determined |',
              '|---|---|---|---|---|---|']
     for p in doc['parameters']:
-        se = '–' if p['se'] is None else f"{p['se']:.4g}"
         rel = '–' if p['relative_se'] is None else f"{100 * p['relative_se']:.2f} %"
-        lines.append(f"| {p['name']} | {p['value']:.6g} | {se} | {rel} | {p['unit']} | "
-                     f"{'yes' if p['determined'] else 'no'} |")
+        lines.append(f"| {p['name']} | {p['value']:.6g} | {_num(p['se'], '.4g')} | {rel} | "
+                     f"{p['unit']} | {'yes' if p['determined'] else 'no'} |")
     if 'holdout' in doc:
         b, a = doc['holdout']['before'], doc['holdout']['after']
         lines += ['', f"Held out ({', '.join(doc['holdout']['recordings'])}): chi2/residual "
@@ -277,13 +296,17 @@ def _write_report(directory: Path, result: Any, records: Sequence[Any],
                   f"{a['chi2_per_residual']:.3g} identified."]
     lines.append('')
     lines += [f'![{seg}](identify_{seg}.png)' for seg in segments]
+    settings = {'model': doc['model'], 'free': [p['name'] for p in doc['parameters']],
+                'band_hz': doc['band_hz'], 'objective': doc['objective'],
+                'combine': doc['combine'], 'welch': {k: v for k, v in doc['welch'].items()
+                                                     if k != 'n_averages'}}
+    prov = provenance(list(result.sources) + [h.source for h in holdout], settings)
+    lines += ['', *provenance_lines(prov)]
     md = '\n'.join(lines) + '\n'
     files.append(atomic_write(directory / 'report.md', lambda p: p.write_text(md)))
-    body = '\n'.join(f'<pre>{html.escape(x)}</pre>' if not x.startswith('![') else
-                     f'<img src="{x[x.index("(") + 1:-1]}" style="max-width:100%">'
-                     for x in lines if x)
-    page = (f'<!doctype html><meta charset="utf-8"><title>wbv_ros identify</title>{body}\n')
-    files.append(atomic_write(directory / 'index.html', lambda p: p.write_text(page)))
+    files.append(write_page(directory / 'index.html', 'identify.html',
+                            title=f'wbv_ros identification: {result.family}', prov=prov,
+                            doc=doc, figures=figures))
     return files
 
 
