@@ -133,6 +133,7 @@ def read_imu_streams(path: Path, topics: Mapping[str, str] | TopicChooser
     BagError
         If the bag cannot be read, a topic is missing or is not ``sensor_msgs/msg/Imu``.
     """
+    from wbv_ros.offline import progress
     path = Path(path)
     reader = _anyreader([path])
     try:
@@ -159,9 +160,14 @@ def read_imu_streams(path: Path, topics: Mapping[str, str] | TopicChooser
         gc.disable()
         try:
             if len(readers) == 1:  # skip AnyReader's merge of several bags (same order)
-                msgs = list(readers[0].messages(connections=conns))
+                it = readers[0].messages(connections=conns)
             else:
-                msgs = list(reader.messages(connections=conns))
+                it = reader.messages(connections=conns)
+            if progress.enabled():  # per-message bar only on a terminal (it costs a loop)
+                it = progress.bar(it, f'reading {path.name}', unit='msg',
+                                  total=sum(int(getattr(c, 'msgcount', 0)) for c in conns)
+                                  or None)
+            msgs = list(it)
             datas = list(map(itemgetter(2), msgs))
             conn_ids = np.fromiter(map(id, map(itemgetter(0), msgs)), dtype=np.int64,
                                    count=len(msgs))

@@ -11,7 +11,9 @@ A bar is drawn only when stderr is a terminal, the command was not given ``--qui
 from __future__ import annotations
 
 import multiprocessing
+import os
 from pathlib import Path
+import shutil
 import sys
 from typing import Any, Callable, Iterable, Iterator, Sequence, TypeVar
 
@@ -34,10 +36,19 @@ def enabled() -> bool:
     return tty and not _QUIET and multiprocessing.parent_process() is None
 
 
+def _columns() -> int:
+    """Width of the terminal on stderr (a terminal that reports 0 columns: $COLUMNS or 80)."""
+    try:
+        cols = os.get_terminal_size(sys.stderr.fileno()).columns
+    except (OSError, ValueError, AttributeError):
+        cols = 0
+    return cols or shutil.get_terminal_size((80, 24)).columns or 80
+
+
 def _tqdm(total: float | None, desc: str, unit: str) -> Any:
     from tqdm import tqdm
     return tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, leave=False,
-                dynamic_ncols=True, mininterval=0.2, disable=not enabled())
+                ncols=_columns(), mininterval=0.2, disable=not enabled())
 
 
 def bar(iterable: Iterable[T], desc: str, total: int | None = None,
