@@ -22,7 +22,7 @@ setup(
         (os.path.join(share, 'launch'), glob('launch/*.launch.py')),
     ],
     package_data={package_name: ['config/*.yaml', 'config/models/*.yaml',
-                                'offline/templates/*.html']},
+                                 'offline/templates/*.html']},
     # rclpy and the message packages come from ROS (apt, or the 'ros' extra from PyPI): they
     # are not hard requirements, so a colcon build never pulls in a second rclpy.
     install_requires=[
