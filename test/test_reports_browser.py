@@ -74,9 +74,10 @@ def _open(page: Any, directory: Path, kind: str) -> str:
     if shots:
         path = Path(shots) / f'report_{kind}.png'
         page.screenshot(path=str(path))
-        try:  # a small picture for the README: 64 colours are plenty for tables and plots
+        try:  # a small picture for the README: 128 colours suffice for tables and plots
             from PIL import Image
-            Image.open(path).convert('RGB').quantize(64).save(path, optimize=True)
+            Image.open(path).convert('RGB').quantize(
+                128, method=Image.Quantize.FASTOCTREE).save(path, optimize=True)
         except ImportError:
             pass
     return text

@@ -341,11 +341,11 @@ def plot_segment(tr: Transmissibility, segment: str, path: Path,
     axes[2].set_ylim(0, 1.02)
     axes[2].set_xlabel('frequency [Hz]')
     for k, ax in enumerate(axes):
-        freq_axis(ax, float(f[0]), float(f[-1]))
+        freq_axis(ax, min(float(f[0]), band_hz[0] * 0.8), max(float(f[-1]), band_hz[1] * 1.25))
         ax.grid(True, which='major', alpha=0.35)
         ax.grid(True, which='minor', alpha=0.12)
         band_edges(ax, band_hz)
-        ax.legend(fontsize=7 if k == 0 else 6, loc='upper right' if k != 1 else 'lower left',
+        ax.legend(fontsize=7 if k == 0 else 6, loc='upper right' if k == 0 else 'best',
                   ncol=1 if k == 0 else 2)
     fig.suptitle(title or f'{segment}: transmissibility from the platform '
                  f'({tr.n_averages:.0f} averages)')
