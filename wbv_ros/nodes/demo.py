@@ -100,8 +100,10 @@ def run_demo(args: argparse.Namespace) -> int:
     _print(summary)
     _print_comfort(summary['comfort'])
     if args.json:
+        from wbv_ros.offline.progress import print_written
         from wbv_ros.offline.report import write_json
         write_json(args.json, summary)
+        print_written([args.json])
     return 0
 
 

@@ -69,6 +69,8 @@ def cmd_model(args: argparse.Namespace) -> int:
         write_json(args.json, doc)
     if not args.quiet:
         _print(doc)
+    from wbv_ros.offline.progress import print_written
+    print_written([args.json], args.quiet)
     return 0
 
 
