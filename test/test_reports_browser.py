@@ -47,10 +47,10 @@ def reports(tmp_path_factory: pytest.TempPathFactory) -> dict[str, tuple[Path, d
                  '--free', 'k1,c1,k2,c2', '--json', root / 'i.json', '--report',
                  root / 'identify', '--quiet']) == 0
     out['identify'] = (root / 'identify', json.loads((root / 'i.json').read_text()), [hn])
-    # diagnose: the 15 ms delay of test_diagnose_cli, one candidate
+    # diagnose: the 15 ms delay of test_diagnose_cli (30 s: enough to name it), one candidate
     dl = root / 'delay15'
     assert _run(['simulate', 'supine_planar_rigid', '--out', dl, '--set', 'delay_s=0.015',
-                 '--duration', '60', '--seed', '3']) == 0
+                 '--duration', '30', '--seed', '3']) == 0
     assert _run(['diagnose', dl, '--model', 'supine_planar_rigid', '--effects', 'time_delay',
                  '--json', root / 'd.json', '--report', root / 'diagnose', '--quiet']) == 0
     out['diagnose'] = (root / 'diagnose', json.loads((root / 'd.json').read_text()), [dl])

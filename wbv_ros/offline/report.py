@@ -441,23 +441,33 @@ def plot_third_octave(acc: np.ndarray, fs: float, settings: MeterSettings, path:
 
 
 def comfort_lines(comfort: Mapping[str, Any]) -> list[str]:
-    """Markdown tables of the comfort block: per-axis a_w, VDV, MTVV, label, SEAT."""
+    """
+    Markdown tables of the comfort block: per-axis a_w, VDV, MTVV, crest factors, label,
+    A(8) with its exposure time, the additional-methods flag, overloads; SEAT.
+    """
     lines = ['## Comfort and exposure (ISO 2631-1)', '',
              '| location | weightings | a_w x | a_w y | a_w z [m/s²] | vector sum | '
-             'VDV x | VDV y | VDV z [m/s^1.75] | MTVV x | MTVV y | MTVV z | crest z | '
-             'comfort label | A(8) |', '|---|---|---|---|---|---|---|---|---|---|---|---|'
-             '---|---|---|']
+             'VDV x | VDV y | VDV z [m/s^1.75] | MTVV x | MTVV y | MTVV z | crest x | '
+             'crest y | crest z | comfort label | A(8) | exposure | additional methods | '
+             'overload |', '|' + '---|' * 20]
     for loc, d in comfort.items():
         if d.get('label') is None:
-            lines.append(f"| {loc} | – | refused: {d.get('refused', '')} |" + ' |' * 12)
+            lines.append(f"| {loc} | – | refused: {d.get('refused', '')} |" + ' |' * 17)
             continue
-        w = ','.join(d['weightings'].values())
+        w = ','.join((d.get('weightings') or {}).values())
         h = d.get('health') or {}
+        cf = d.get('crest_factor') or {}
+        am = additional_methods(d)
+        flag = ('advised: ' + '; '.join(am['reasons']) if am['advised'] else 'no') \
+            if am['known'] else '–'
         lines.append(
             f"| {loc} | {w} | " + ' | '.join(_num(d['aw'][a]) for a in AXES)
             + f" | {_num(d['vector_sum'])} | " + ' | '.join(_num(d['vdv'][a]) for a in AXES)
             + ' | ' + ' | '.join(_num(d['mtvv'][a]) for a in AXES)
-            + f" | {_num(d['crest_factor']['z'])} | {d['label']} | {_num(h.get('a8'))} |")
+            + ' | ' + ' | '.join(_num(cf.get(a)) for a in AXES)
+            + f" | {d['label']} | {_num(h.get('a8'))} | "
+            f"{format_duration(h.get('exposure_duration_s'))} | {flag} | "
+            f"{', '.join(overloaded(d)) or ('no' if d.get('overload') is not None else '–')} |")
     body = [(loc, d) for loc, d in comfort.items() if 'seat' in d]
     if body:
         lines += ['', '| location | SEAT a_w x | y | z | SEAT VDV x | y | z | weighted '
@@ -489,9 +499,13 @@ def analysis_settings(doc: Mapping[str, Any]) -> dict[str, Any]:
     for key in ('band_hz', 'input_axes', 'output_axes', 'segments'):
         if key in cfg:
             out[key] = cfg[key]
-    postures = {d.get('posture') for d in (doc.get('comfort') or {}).values()} - {None}
+    comfort = (doc.get('comfort') or {}).values()
+    postures = {d.get('posture') for d in comfort} - {None}
     if postures:
         out['posture (ISO 2631-1)'] = ', '.join(sorted(postures))
+    running = next((d['running_rms'] for d in comfort if d.get('running_rms')), None)
+    if running:
+        out['running_rms'] = running
     return out
 
 
