@@ -29,7 +29,7 @@ ROSDEP = {
     'rosgraph_msgs': 'rosgraph_msgs', 'builtin_interfaces': 'builtin_interfaces',
     'rcl_interfaces': 'rcl_interfaces', 'ament_index_python': 'ament_index_python',
     'launch': 'launch', 'launch_ros': 'launch_ros', 'jinja2': 'python3-jinja2',
-    'aiohttp': 'python3-aiohttp',
+    'aiohttp': 'python3-aiohttp', 'geometry_msgs': 'geometry_msgs',
 }
 OPTIONAL = {'dask', 'distributed', 'control'}  # extras, imported lazily
 
@@ -116,9 +116,24 @@ def test_launch_file_compiles_and_names_what_exists():
 def _validators() -> dict[str, tuple]:
     from wbv_ros.core import params
     from wbv_ros.core.predict import PREDICTION_PARAMS, predictor_from_params
-    return {'transmissibility': (params.TRANSMISSIBILITY_PARAMS, params.pipeline_config),
-            'comfort': (params.COMFORT_PARAMS, params.comfort_config),
-            'prediction': (PREDICTION_PARAMS, predictor_from_params)}
+    # The dashboard's table lives with it: here its file must bind 127.0.0.1 on a valid port.
+    dash = params._flatten(yaml.safe_load((REPO / 'config' / 'dashboard.yaml').read_text())
+                           ['/**']['ros__parameters'])
+    out = {'transmissibility': (params.TRANSMISSIBILITY_PARAMS, params.pipeline_config),
+           'comfort': (params.COMFORT_PARAMS, params.comfort_config),
+           'prediction': (PREDICTION_PARAMS, predictor_from_params),
+           'dashboard': (tuple(params.Param(k, v, '') for k, v in dash.items()),
+                         lambda v: v if v['host'] == '127.0.0.1' and 0 < int(v['port']) < 65536
+                         else None)}
+    try:  # node modules import rclpy
+        from wbv_ros.nodes.diagnosis import DIAGNOSIS_DEFAULTS
+        from wbv_ros.nodes.rig import RIG_PARAMS, rig_config_from_params
+    except ImportError:
+        return out
+    out['simulated'] = (RIG_PARAMS, rig_config_from_params)
+    out['diagnosis'] = (tuple(params.Param(k, v, '') for k, v in DIAGNOSIS_DEFAULTS.items()),
+                        lambda v: v if set(v) == set(DIAGNOSIS_DEFAULTS) else None)
+    return out
 
 
 @pytest.mark.parametrize('path', sorted((REPO / 'config').glob('*.yaml')), ids=lambda p: p.name)
@@ -127,7 +142,10 @@ def test_parameter_files_validate(path):
     doc = yaml.safe_load(path.read_text())
     assert '/**' in doc and 'ros__parameters' in doc['/**']
     node = path.stem.split('_')[0]
-    table, validate = _validators()[node]
+    validators = _validators()
+    if node in ('simulated', 'diagnosis') and node not in validators:
+        pytest.skip(f'{node}: its node module needs rclpy')
+    table, validate = validators[node]
     assert validate(load_params_file(path, table)) is not None
 
 

@@ -14,10 +14,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-import yaml
 
 from wbv_ros.core.errors import ConfigError
 from wbv_ros.core.pipeline import PipelineConfig
+from wbv_ros.core.plotbins import plot_settings
 
 
 @dataclass(frozen=True)
@@ -32,13 +32,24 @@ class Param:
     read_only: bool = False
 
 
+MOUNTING_PARAMS: tuple[Param, ...] = (
+    Param('mounting', '', "Orientation of IMUs in the ISO 2631-1 axes (wbv_ros.core.mounting): "
+          "'location=roll,pitch,yaw' [deg, static_transform_publisher order] or "
+          "'location=quat:x,y,z,w', several separated by ';' (e.g. 'head=0,90,0; "
+          "platform=180,0,0'); '' = every IMU aligned, nothing rotated"),
+    Param('gravity.window_s', 10.0, 'Rest window from the first sample of each IMU over which '
+          'gravity (tilt, gain) is estimated for /diagnostics [s]; 0 = every sample', 0.0,
+          1e6),
+)
+"""Sensor mounting, shared by every node that reads IMUs (appended to their tables)."""
+
 TRANSMISSIBILITY_PARAMS: tuple[Param, ...] = (
     Param('segments', ['head', 'sternum', 'pelvis'],
           'Body segments; each has an IMU on body_topic with {segment} filled in'),
-    Param('platform_topic', '/wbv/platform/imu', 'Platform (excitation) IMU topic',
+    Param('platform_topic', 'platform/imu', 'Platform (excitation) IMU topic',
           read_only=True),
-    Param('body_topic', '/wbv/body/{segment}/imu', 'Body IMU topic pattern', read_only=True),
-    Param('output_prefix', '/wbv/transmissibility', 'Prefix of the published topics',
+    Param('body_topic', 'body/{segment}/imu', 'Body IMU topic pattern', read_only=True),
+    Param('output_prefix', 'transmissibility', 'Prefix of the published topics',
           read_only=True),
     Param('fs_hz', 200.0, 'Common grid rate the streams are resampled to [Hz]', 10.0, 10000.0),
     Param('input_axes', ['x', 'y', 'z'], 'Platform axes used as inputs (multi-input H1)'),
@@ -64,6 +75,14 @@ TRANSMISSIBILITY_PARAMS: tuple[Param, ...] = (
           'a new segment is averaged and this much time has passed', 0.0, 3600.0),
     Param('diagnostics_period_s', 1.0, 'Period of /diagnostics health reports [s]', 0.05,
           3600.0),
+    # Plotting topics for Foxglove / PlotJuggler (wbv_ros/core/plotbins.py).
+    Param('plot.enabled', True, 'Also publish <prefix>/spectrum/<out>/<in> (band, full '
+          'resolution) and <prefix>/bins/<out>/<in> (log-binned) per channel'),
+    Param('plot.bins', 100, 'Most log-spaced bins on <prefix>/bins/... (PlotJuggler skips '
+          'arrays over 100 elements by default)', 2, 500),
+    Param('plot.band_hz', [0.5, 30.0], 'Band of the plotting topics [Hz] (upper edge '
+          'clipped to fs/2)'),
+    *MOUNTING_PARAMS,
 )
 
 
@@ -80,10 +99,8 @@ def load_params_file(path: Path, table: Sequence[Param],
     Nested keys are joined with dots (``welch: {nperseg: 1024}`` → ``welch.nperseg``). Keys
     not in ``table`` are refused, naming the key.
     """
-    try:
-        doc = yaml.safe_load(Path(path).read_text())
-    except (OSError, yaml.YAMLError) as err:
-        raise ConfigError(f'cannot read parameter file {path}: {err}') from err
+    from wbv_ros.core.files import read_yaml
+    doc = read_yaml(path)
     out = defaults(table)
     if not isinstance(doc, dict):
         raise ConfigError(f'{path}: not a ROS 2 parameter file (no mapping at the top)')
@@ -135,6 +152,7 @@ def pipeline_config(vals: Mapping[str, Any]) -> PipelineConfig:
         Naming the parameter and the reason.
     """
     check_ranges(TRANSMISSIBILITY_PARAMS, vals)
+    plot_settings(vals)  # the plotting topics' parameters are refused like the others
     nperseg = int(vals['welch.nperseg'])
     noverlap = int(round(float(vals['welch.overlap']) * nperseg))
     band = list(vals['band_hz'])
@@ -162,13 +180,13 @@ COMFORT_PARAMS: tuple[Param, ...] = (
           'Body segments; each has an IMU on body_topic with {segment} filled in'),
     Param('predicted', True,
           'Also meter the predicted IMUs on predicted_topic (optional: used when published)'),
-    Param('platform_topic', '/wbv/platform/imu', 'Platform (excitation) IMU topic',
+    Param('platform_topic', 'platform/imu', 'Platform (excitation) IMU topic',
           read_only=True),
-    Param('body_topic', '/wbv/body/{segment}/imu', 'Body IMU topic pattern', read_only=True),
-    Param('predicted_topic', '/wbv/predicted/{segment}/imu', 'Predicted IMU topic pattern',
+    Param('body_topic', 'body/{segment}/imu', 'Body IMU topic pattern', read_only=True),
+    Param('predicted_topic', 'predicted/{segment}/imu', 'Predicted IMU topic pattern',
           read_only=True),
-    Param('output_prefix', '/wbv/comfort', 'DiagnosticArray topic and prefix of the Float64 '
-          'topics <prefix>/<location>/<metric>', read_only=True),
+    Param('output_prefix', 'comfort', 'DiagnosticArray topic, prefix of the Float64 topics '
+          '<prefix>/<location>/<metric> and of the alarms <prefix>/alarms', read_only=True),
     Param('posture', 'seated', 'ISO 2631-1 preset of every location: seated, standing or '
           'recumbent'),
     Param('location', '', "Preset location within the posture ('' = its default: seat, "
@@ -189,7 +207,7 @@ COMFORT_PARAMS: tuple[Param, ...] = (
           "(0.8: Annex C 'uncomfortable'); 0 = off [m/s^2]", 0.0, 1000.0),
     Param('thresholds.comfort_error_mps2', 2.0, 'Vector sum from which a location is ERROR '
           "(2.0: 'extremely uncomfortable'); 0 = off [m/s^2]", 0.0, 1000.0),
-    Param('publish_period_s', 0.2, 'Period of /wbv/comfort and the Float64 topics [s]',
+    Param('publish_period_s', 0.2, 'Period of comfort and the Float64 topics [s]',
           0.01, 3600.0),
     Param('float_topics', list(DEFAULT_FLOAT_TOPICS),
           'Metrics also published as std_msgs/Float64 on <prefix>/<location>/<metric>'),
@@ -198,8 +216,9 @@ COMFORT_PARAMS: tuple[Param, ...] = (
     Param('transmissibility.fs_hz', 200.0, 'Grid rate of the weighted transmissibility [Hz]',
           10.0, 10000.0),
     Param('transmissibility.nperseg', 1024, 'Welch segment length [samples]', 16, 1 << 20),
-    Param('diagnostics_period_s', 1.0, 'Period of /diagnostics health reports [s]', 0.05,
+    Param('diagnostics_period_s', 1.0, 'Period of /diagnostics and comfort/alarms [s]', 0.05,
           3600.0),
+    *MOUNTING_PARAMS,
 )
 
 

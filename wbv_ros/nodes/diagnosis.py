@@ -29,8 +29,17 @@ from wbv_ros.core.diagnose import LiveMonitor
 from wbv_ros.core.errors import ConfigError, WbvError
 from wbv_ros.core.identify import FrfData
 from wbv_ros.nodes.messages import from_multiarray, status
+from wbv_ros.nodes.runtime import DIAGNOSTICS_TOPIC, hardware_id, node_kwargs, status_name
 
 OK, WARN, ERROR = 0, 1, 2
+# Parameters and defaults (config/diagnosis.yaml); topics relative to the node namespace.
+DIAGNOSIS_DEFAULTS: dict[str, Any] = {
+    'model': 'supine_planar_rigid', 'mass_kg': 0.0, 'height_m': 0.0, 'posture': '',
+    'input_prefix': 'transmissibility', 'output_topic': 'diagnosis',
+    'band_hz': [0.5, 20.0], 'alpha': 0.01, 'min_averages': 20.0,
+    'min_coherence': 0.3, 'nperseg': 512, 'window': 'hann',
+    'diagnostics_period_s': 1.0,
+}
 
 
 def _model(spec: str, mass: float, height: float, posture: str) -> Any:
@@ -47,14 +56,8 @@ class DiagnosisNode(Node):
     """Live mismatch alerts of the running model."""
 
     def __init__(self, **kwargs: Any) -> None:
-        super().__init__('wbv_diagnosis', **kwargs)
-        p = {
-            'model': 'supine_planar_rigid', 'mass_kg': 0.0, 'height_m': 0.0, 'posture': '',
-            'input_prefix': '/wbv/transmissibility', 'output_topic': '/wbv/diagnosis',
-            'band_hz': [0.5, 20.0], 'alpha': 0.01, 'min_averages': 20.0,
-            'min_coherence': 0.3, 'nperseg': 512, 'window': 'hann',
-            'diagnostics_period_s': 1.0,
-        }
+        super().__init__('wbv_diagnosis', **node_kwargs(kwargs))
+        p = DIAGNOSIS_DEFAULTS
         for k, v in p.items():
             self.declare_parameter(k, v)
         val = {k: self.get_parameter(k).value for k in p}
@@ -71,9 +74,10 @@ class DiagnosisNode(Node):
             self.create_subscription(Float64MultiArray, f'{prefix}/{key}',
                                      lambda msg, key=key: self._latest.__setitem__(key, msg),
                                      qos)
-        self.create_subscription(DiagnosticArray, f'{prefix}/summary', self._on_summary, qos)
+        self._summary_sub = self.create_subscription(DiagnosticArray, f'{prefix}/summary',
+                                                     self._on_summary, qos)
         self._pub = self.create_publisher(DiagnosticArray, str(val['output_topic']), qos)
-        self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', qos)
+        self._diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, qos)
         self.create_timer(float(val['diagnostics_period_s']), self._publish_health)
         self.last: dict[str, Any] | None = None
         self.checks = 0
@@ -159,8 +163,9 @@ class DiagnosisNode(Node):
             self.problems.clear()
         arr = DiagnosticArray()
         arr.header.stamp = self.get_clock().now().to_msg()
-        arr.status.append(status(f'{self.get_name()}: {self.model.name}', level, msg,
-                                 {'checks': self.checks}, self.get_fully_qualified_name()))
+        arr.status.append(status(status_name(self, self.model.name), level, msg,
+                                 {'checks': self.checks},
+                                 hardware_id(None, self._summary_sub.topic_name)))
         self._diag_pub.publish(arr)
 
 

@@ -30,7 +30,10 @@ from sensor_msgs.msg import Imu
 from wbv_ros.core.errors import ConfigError
 from wbv_ros.core.predict import PREDICTION_PARAMS, Predictor, predictor_from_params
 from wbv_ros.nodes.messages import imu_sample, status
+from wbv_ros.nodes.mounting import NodeMounting
 from wbv_ros.nodes.params import declare, values
+from wbv_ros.nodes.runtime import (DIAGNOSTICS_TOPIC, hardware_id, imu_frame_id, node_kwargs,
+                                   status_name)
 from wbv_ros.nodes.transmissibility import IMU_QOS, spin_node
 
 OK, WARN = 0, 1
@@ -44,18 +47,21 @@ class PredictionNode(Node):
     """Publishes the model-predicted acceleration of each body segment the model has."""
 
     def __init__(self, **kwargs: Any) -> None:
-        super().__init__('wbv_prediction', **kwargs)
+        super().__init__('wbv_prediction', **node_kwargs(kwargs))
         declare(self, PREDICTION_PARAMS)
         self._vals = values(self, PREDICTION_PARAMS)
         self.predictor: Predictor = predictor_from_params(self._vals)  # ConfigError: refuse
         self._pub_qos = QoSProfile(depth=200)
         self._pubs: dict[str, Any] = {}
         self._make_publishers()
+        # Mounting of the platform IMU: its samples are rotated into the ISO axes in _drain.
+        self.mounting = NodeMounting(self, PREDICTION_PARAMS, lambda v: ['platform'])
         self._buf: list[tuple[int, float, float, float]] = []
-        self.create_subscription(
+        self._platform_frame = ''
+        self._sub = self.create_subscription(
             Imu, self._vals['platform_topic'], self._on_raw, IMU_QOS, raw=True,
             qos_overriding_options=QoSOverridingOptions.with_default_policies())
-        self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics',
+        self._diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC,
                                                QoSProfile(depth=10))
         self._candidate: Predictor | None = None
         self._refusals: list[str] = []
@@ -116,6 +122,8 @@ class PredictionNode(Node):
     # -- hot path ------------------------------------------------------------------------------
     def _on_raw(self, raw: bytes) -> None:
         self._buf.append(imu_sample(raw))
+        if not self._platform_frame:
+            self._platform_frame = imu_frame_id(raw)
         if len(self._buf) >= self._vals['batch']:
             self._drain()
 
@@ -125,7 +133,8 @@ class PredictionNode(Node):
             return
         buf, self._buf = self._buf, []
         arr = np.array(buf)
-        out = self.predictor.push(np.array([b[0] for b in buf], dtype=np.int64), arr[:, 1:])
+        t = np.array([b[0] for b in buf], dtype=np.int64)
+        out = self.predictor.push(t, self.mounting.apply('platform', t, arr[:, 1:]))
         for seg, blk in out.items():
             if not blk.t_ns.size:
                 continue
@@ -143,7 +152,6 @@ class PredictionNode(Node):
         self._drain()
         p = self.predictor
         st = p.status()
-        me = self.get_fully_qualified_name()
         c = p.counters
         grew = [k for k in COUNTERS_WARN if st[k] > self._last_counters.get(k, 0)]
         self._last_counters = {k: st[k] for k in COUNTERS_WARN}
@@ -158,12 +166,18 @@ class PredictionNode(Node):
             level, text = WARN, f'{text}; platform input: {", ".join(grew)}'
         if self._refusals:
             level, text = WARN, f'{text}; {self._refusals[-1]}'
+        gravity = self.mounting.warnings('platform')
+        if gravity:
+            level, text = WARN, f'{text}; {gravity[0]}'
+        st.update(self.mounting.values('platform'))
         st.update(swaps=self.swaps, published=self.published,
                   segments=','.join(p.segments), refusals=len(self._refusals))
         self._refusals.clear()
         msg = DiagnosticArray()
         msg.header.stamp = self.get_clock().now().to_msg()
-        msg.status.append(status(f'{me}: model', level, text, st, me))
+        # The model's input is the platform sensor: its frame identifies the hardware.
+        msg.status.append(status(status_name(self, 'model'), level, text, st,
+                                 hardware_id(self._platform_frame, self._sub.topic_name)))
         self._diag_pub.publish(msg)
 
 

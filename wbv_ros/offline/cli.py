@@ -61,6 +61,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--clock-hz', type=float, default=100.0, help='/clock rate (0: none)')
     p.add_argument('--reliable', action='store_true',
                    help='reliable QoS (default best effort, like sensor drivers)')
+    from wbv_ros.offline.cmd_analyze import namespace_arg
+    p.add_argument('--namespace', default='/wbv', type=namespace_arg, metavar='NS',
+                   help='namespace the bag was recorded under (default /wbv): its topics '
+                        "are published relative to the player's namespace, /wbv unless "
+                        'moved by a trailing --ros-args -r __ns:=/rig2')
     p.set_defaults(func=cmd_play)
 
     for module in _command_modules():
@@ -84,18 +89,45 @@ def _command_modules() -> list[Any]:
     return [importlib.import_module(f'wbv_ros.offline.{n}') for n in names]
 
 
+# Output options per command beyond --json (a file) and --report (a directory).
+_OUTPUT_FILES = {'identify': ('out',)}
+_OUTPUT_PARENTS = {'simulate': ('out',)}  # a bag directory: its parent must be writable
+
+
+def _check_outputs(args: argparse.Namespace) -> None:
+    """
+    Check every output path of the command before any work is done.
+
+    A bad last path must not leave the first outputs written (a partial set of results).
+    """
+    from wbv_ros.core.files import check_outputs
+    cmd = args.command
+    files = [getattr(args, 'json', None)] + [getattr(args, a, None)
+                                             for a in _OUTPUT_FILES.get(cmd, ())]
+    dirs = [getattr(args, 'report', None)] + [Path(getattr(args, a)).parent
+                                              for a in _OUTPUT_PARENTS.get(cmd, ())
+                                              if getattr(args, a, None) is not None]
+    check_outputs(files, dirs)
+
+
 def main(argv: Sequence[str] | None = None) -> None:
     """Entry point of ``wbv-ros``."""
     from wbv_ros.offline import progress, report
     parser = build_parser()
     argv = list(sys.argv[1:] if argv is None else argv)
-    args = parser.parse_args(argv)
+    # ROS arguments after --ros-args go to rclpy (wbv-ros play BAG --ros-args -r __ns:=/x).
+    ros_args = argv[argv.index('--ros-args'):] if '--ros-args' in argv else []
+    args = parser.parse_args(argv[:len(argv) - len(ros_args)])
+    if ros_args and args.command != 'play':
+        parser.error(f'{args.command} takes no --ros-args')
+    args.ros_args = ros_args
     report.set_command_line(argv)
     progress.set_quiet(bool(getattr(args, 'quiet', False)))
     if str(getattr(args, 'json', '')) == '-':
         # JSON goes to stdout (write_json uses sys.__stdout__); human text to stderr.
         sys.stdout = sys.stderr
     try:
+        _check_outputs(args)
         code = args.func(args)
     except WbvError as err:
         msg = str(err).splitlines()[0] if str(err) else type(err).__name__

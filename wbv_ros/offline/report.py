@@ -15,40 +15,21 @@ from datetime import datetime, timezone
 import hashlib
 import json
 import math
-import os
 from pathlib import Path
 import shlex
 import sys
-import tempfile
-from typing import Any, Callable, Iterable, Mapping, Sequence
+from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
 from wbv_ros.core.comfort import preset, third_octave_spectrum
 from wbv_ros.core.errors import WbvError
+from wbv_ros.core.files import atomic_write
 from wbv_ros.core.pipeline import AXES
 from wbv_ros.core.seat import comfort_history, MeterSettings
 from wbv_ros.core.spectral import Transmissibility
 
 AXIS_COLOURS = {'x': '#1f77b4', 'y': '#2ca02c', 'z': '#d62728'}
-
-
-def atomic_write(path: Path, write: Callable[[Path], None]) -> Path:
-    """Call ``write(tmp)`` then rename ``tmp`` to ``path`` (same directory)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f'.{path.name}.', dir=path.parent)
-    os.close(fd)
-    umask = os.umask(0o022)
-    os.umask(umask)
-    os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; outputs are ordinary files
-    try:
-        write(Path(tmp))
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return path
 
 
 def write_json(path: Path, doc: Mapping[str, Any]) -> Path:
@@ -248,6 +229,15 @@ def additional_methods(d: Mapping[str, Any]) -> dict[str, Any]:
     return {'known': True, 'advised': bool(reasons), 'reasons': reasons}
 
 
+def mounting_text(m: Any) -> str:
+    """A sensor's configured mounting in words (``none`` when nothing is rotated)."""
+    if not m:
+        return 'none'
+    if isinstance(m, Mapping):
+        return ', '.join(f'{k} {_setting_text(v)}' for k, v in m.items())
+    return _setting_text(m)
+
+
 def overloaded(d: Mapping[str, Any]) -> list[str]:
     """Axes of a comfort entry flagged with an overload (ISO 8041-1)."""
     ov = d.get('overload') or {}
@@ -261,7 +251,8 @@ def _environment() -> Any:
                              trim_blocks=True, lstrip_blocks=True,
                              undefined=jinja2.ChainableUndefined)
     env.globals.update(num=_num, duration=format_duration,
-                       additional_methods=additional_methods, overloaded=overloaded)
+                       additional_methods=additional_methods, overloaded=overloaded,
+                       mounting_text=mounting_text)
     return env
 
 
@@ -644,5 +635,6 @@ def write_report(directory: Path, doc: Mapping[str, Any], tr: Transmissibility |
         recordings=doc['recordings'], welch_line=welch_line, channels=channels,
         segment_figures=segment_figures, comfort=doc.get('comfort') or {},
         comfort_figures=comfort_figures, comfort_notes=comfort_notes,
-        axis_rows=AXIS_ROWS, extra=[x for x in extra if x.strip()]))
+        axis_rows=AXIS_ROWS, sensors=doc.get('sensors') or {},
+        extra=[x for x in extra if x.strip()]))
     return files
