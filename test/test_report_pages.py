@@ -76,6 +76,10 @@ def test_comfort_table_with_overload_exposure_hours_and_flag_reason() -> None:
 
 def test_flag_forms_and_durations() -> None:
     assert additional_methods({})['known'] is False
+    got = additional_methods({'additional_methods': {
+        'advised': True, 'reasons': ['crest factor x 17.6 > 9']},
+        'additional_methods_advised': {'crest_factor': {'x': True}}})
+    assert got == {'known': True, 'advised': True, 'reasons': ['crest factor x 17.6 > 9']}
     assert additional_methods({'additional_methods_advised': False})['advised'] is False
     got = additional_methods({'additional_methods_advised': True,
                               'additional_methods_reason': 'mtvv_ratio_x'})

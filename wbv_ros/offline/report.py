@@ -204,11 +204,15 @@ def additional_methods(d: Mapping[str, Any]) -> dict[str, Any]:
     """
     The ISO 2631-1 (6.3) "additional methods advised" flag of a comfort entry and its reasons.
 
-    Reads either the per-criterion booleans (``{"crest_factor": {x, y, z}, "mtvv_ratio":
-    ..., "vdv_ratio": ...}``) or a flag with a reason (``{"advised": bool, "reason": str}``,
-    or a bool beside ``additional_methods_reason``), whichever the entry carries.
+    Reads ``additional_methods`` (``{"advised": bool, "reasons": [str, ...]}``) when the entry
+    has it, else ``additional_methods_advised``: the per-criterion booleans
+    (``{"crest_factor": {x, y, z}, "mtvv_ratio": ..., "vdv_ratio": ...}``), a flag with a
+    reason (``{"advised": bool, "reason": str}``) or a bool beside
+    ``additional_methods_reason``.
     """
-    am = d.get('additional_methods_advised')
+    am = d.get('additional_methods')
+    if not isinstance(am, Mapping) or 'advised' not in am:
+        am = d.get('additional_methods_advised')
     if am is None:
         return {'known': False, 'advised': False, 'reasons': []}
     if isinstance(am, bool):
