@@ -22,6 +22,7 @@ setup(
         (os.path.join(share, 'launch'), glob('launch/*.launch.py')),
     ],
     package_data={package_name: ['config/*.yaml', 'config/models/*.yaml',
+                                 'offline/templates/*.html',
                                  # dashboard_node's page and its vendored uPlot (offline)
                                  'nodes/web/*.*', 'nodes/web/vendor/uplot/*']},
     # rclpy and the message packages come from ROS (apt, or the 'ros' extra from PyPI): they
