@@ -57,10 +57,14 @@ def diagnose_cli(truth: dict[str, Any], case: C.Case, out_json: Path,
                  extra: Sequence[str] = ()) -> tuple[dict[str, Any] | None, str, float]:
     """Run ``wbv-ros diagnose`` on the case's bags; (document or None, stderr, wall s)."""
     model = truth['model_file'] or case.model
+    # ~5 s Welch segments on the slowest stream's grid (what a lab would choose)
+    fs = min(truth['rates'].values())
+    nper = ['--nperseg', str(2 ** int(round(math.log2(5.0 * fs))))] \
+        if '--nperseg' not in extra else []
     argv = [sys.executable, '-m', 'wbv_ros.offline.cli', 'diagnose', *truth['bags'],
             '--model', model, '--mass', f"{truth['mass_kg']:.3f}",
             '--height', f"{truth['height_m']:.4f}", '--json', str(out_json), '--quiet',
-            *extra]
+            '--fs', 'auto', *nper, *extra]
     env = dict(os.environ, OPENBLAS_NUM_THREADS='1')
     t0 = time.perf_counter()
     proc = subprocess.run(argv, capture_output=True, text=True, env=env, check=False)

@@ -14,6 +14,7 @@ the catalog's model building is used.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+import json
 import math
 from pathlib import Path
 from typing import Any
@@ -230,8 +231,12 @@ def generate(case: Case, seed: int, out_dir: Path, duration_s: float = 60.0,
     if case.model != SUPINE:
         model_file = out_dir / f'{case.cid}_nominal.yaml'
         save_model_file(nominal_model, model_file)
-    return {'cid': case.cid, 'seed': seed, 'mass_kg': mass, 'height_m': height,
-            'truth_sheet': truth, 'nominal_sheet': nominal, 'bags': bags,
+    side = {'cid': case.cid, 'truth': case.truth, 'level': case.level, 'seed': seed,
+            'mass_kg': mass, 'height_m': height, 'truth_sheet': truth,
+            'nominal_sheet': nominal, 'bags': bags, 'fx': case.fx, 'imu': case.imu,
+            'offsets': case.offsets,
             'model_file': None if model_file is None else str(model_file),
             'rates': {'platform': plat.rate_hz, **{s: b.rate_hz for s, b in body.items()}},
-            'realities': real.__dict__}
+            'realities': dict(real.__dict__)}
+    (out_dir / 'truth.json').write_text(json.dumps(side, indent=1, default=str))
+    return side

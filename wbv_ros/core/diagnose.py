@@ -37,9 +37,10 @@ Public API::
     LiveMonitor(model, band_hz, alpha, min_averages).update(frf) -> dict   # live node
     EFFECTS                      # effect ids
 
-Sensor tilt and cross-axis coupling are judged from coherent channels the model does not
-couple (``H_cross = sin(tilt) H_direct`` with a real constant, or its own dynamics); the
-verdict names them when the coupled channels are explained.
+Sensor tilt, lever arm and cross-axis coupling are judged from the channels the model
+predicts as zero (:mod:`wbv_ros.core.diagnose_cross`: a null test of the measured cross
+spectrum, then the physics that explains it); the verdict names them when the coupled channels
+are explained. Sensor latency (a whole IMU stream late) is the ``time_delay@sensor`` variant.
 """
 
 from __future__ import annotations
@@ -55,6 +56,7 @@ from numpy.typing import NDArray
 import scipy.optimize
 import scipy.stats
 
+from wbv_ros.core.diagnose_cross import cross_evidence
 from wbv_ros.core.diagnose_effects import add_support_compliance, add_wobbling_mass, \
     body_mass_on_axis
 from wbv_ros.core.errors import ConfigError, DataError, FitError, ModelError
@@ -162,6 +164,8 @@ class _Rec:
     smooth: FloatArray                             # (nf, n_eval)
     kappa: float                                   # bin-correlation factor
     rho: tuple[float, ...]                         # bin correlation at lag 1, 2, ...
+    nu: float = math.inf                           # dof of the noise estimate (t law)
+    margin: FloatArray | None = None               # (nf, npairs, 2) bias bound (log units)
 
     @property
     def n(self) -> int:
@@ -178,7 +182,8 @@ def _bin_correlation(data: FrfData) -> tuple[float, ...]:
 
 
 def _prepare(data: FrfData, level: float | None, pairs: Sequence[tuple[str, str]],
-             band: tuple[float, float], min_coherence: float) -> _Rec:
+             band: tuple[float, float], min_coherence: float, resampled: bool = False
+             ) -> _Rec:
     rows = np.flatnonzero((data.f >= band[0]) & (data.f <= band[1]) & (data.f > 0))
     if rows.size < 8:
         raise FitError(f'{data.source or "recording"}: only {rows.size} bins in '
@@ -189,8 +194,18 @@ def _prepare(data: FrfData, level: float | None, pairs: Sequence[tuple[str, str]
     coh = np.nan_to_num(data.coherence[rows][:, q_idx, p_idx], nan=0.0)
     var = data.relative_variance()[rows][:, q_idx, p_idx]
     mask = (np.isfinite(hm) & (np.abs(hm) > 0) & (coh >= min_coherence) & np.isfinite(var))
-    sigma = np.sqrt(np.where(mask, var, 1.0) / 2.0)
     f = data.f[rows]
+    # The coherence formula's variance is itself estimated from few averages: the
+    # standardised residual follows a t law with nu = 2 (n_eff - p) dof, variance
+    # nu / (nu - 2) (inflated here; its tails enter the scan). The aligner's cubic
+    # interpolation at the grid rate biases |H| and its phase by at most ``margin`` (an
+    # equivalence margin of the scan, and uniform-bias variance margin^2 / 3 in the weights).
+    nu = max(2.0 * (data.n_averages / data.overlap_factor - len(data.input_labels)), 4.5)
+    margin = np.broadcast_to(interpolation_margin(f, _grid_rate(data))[:, None, :],
+                             (f.size, len(pairs), 2)).copy() if resampled else \
+        np.zeros((f.size, len(pairs), 2))
+    sigma = np.sqrt(np.where(mask, var, 1.0) / 2.0 * nu / (nu - 2.0)
+                    + (margin ** 2).max(axis=-1) / 3.0)
     kern = data.welch_kernel() if f.size > 1 else None
     if kern is not None:
         f_eval, smooth = _kernel_grid(f, kern[0] * float(data.f[1] - data.f[0]), kern[1])
@@ -198,7 +213,32 @@ def _prepare(data: FrfData, level: float | None, pairs: Sequence[tuple[str, str]
         f_eval, smooth = f.copy(), np.eye(f.size)
     rho = _bin_correlation(data)
     return _Rec(data, level, f, list(pairs), np.where(mask, hm, 1.0), sigma, mask, f_eval,
-                smooth, 1.0 + 2.0 * sum(r * r for r in rho), rho)
+                smooth, 1.0 + 2.0 * sum(r * r for r in rho), rho, nu, margin)
+
+
+def _grid_rate(data: FrfData) -> float:
+    """Sample rate of the common grid the spectra were computed on [Hz]."""
+    if data.nperseg and data.f.size > 1:
+        return float(data.f[1] - data.f[0]) * data.nperseg
+    return 2.0 * float(data.f[-1])
+
+
+def interpolation_margin(f_hz: FloatArray, fs: float, sync_s: float = 1e-4) -> FloatArray:
+    """
+    Bound of the bias of ln H from resampling each stream on the grid (cubic Lagrange on
+    four samples at an unknown fractional offset; magnitude: one stream's worst attenuation,
+    phase: twice the worst phase error) plus a residual clock-sync error ``sync_s`` [s]
+    (phase). Returns (nf, 2): magnitude and phase margins (log units / rad).
+    """
+    mu = np.linspace(0.0, 1.0, 41)[:, None]
+    w = 2.0 * np.pi * np.asarray(f_hz, float)[None, :] / fs
+    wts = (-mu * (mu - 1) * (mu - 2) / 6, (mu + 1) * (mu - 1) * (mu - 2) / 2,
+           -(mu + 1) * mu * (mu - 2) / 2, (mu + 1) * mu * (mu - 1) / 6)
+    h = sum(wk * np.exp(1j * w * (k - mu)) for wk, k in zip(wts, (-1, 0, 1, 2)))
+    lh = np.log(h)
+    mag = np.abs(lh.real).max(axis=0)
+    ph = 2.0 * np.abs(lh.imag).max(axis=0) + 2.0 * np.pi * np.asarray(f_hz, float) * sync_s
+    return np.column_stack([mag, ph])
 
 
 def _coupled_pairs(model: BiodynamicModel, data: FrfData, band: tuple[float, float],
@@ -235,6 +275,13 @@ class _Extra:
     hi: float
     log: bool
     description: str
+    #: smallest |value| that counts as the effect (below: within the set-up's tolerance)
+    floor: float = 0.0
+
+
+#: Residual clock offset between IMU streams that a synchronised ROS set-up leaves [s]; a
+#: stream latency below it is not named.
+SYNC_TOLERANCE_S = 5e-4
 
 
 @dataclass
@@ -248,6 +295,21 @@ class _Structure:
     starts: list[dict[str, float]] = field(default_factory=lambda: [{}])
     what: str = ''
     cache_derivs: bool = True
+    #: stream latencies: extra parameter -> body segment whose IMU stream it delays
+    #: (everything that sensor measures, the rigid-body part included: H e^(-s T))
+    latency: dict[str, str] = field(default_factory=dict)
+
+    def factor(self, vals: Mapping[str, float], rec: '_Rec') -> ComplexArray | None:
+        """Per-bin, per-pair factor ``e^(-s T_sensor)`` of the stream latencies (or None)."""
+        if not self.latency:
+            return None
+        s = 2j * np.pi * rec.f
+        out = np.ones((rec.f.size, len(rec.pairs)), complex)
+        for name, seg in self.latency.items():
+            for ci, (o, _) in enumerate(rec.pairs):
+                if o.split('.')[0] == seg:
+                    out[:, ci] *= np.exp(-s * vals[name])
+        return out
 
 
 class _Family:
@@ -362,9 +424,12 @@ def _model_response(model: BiodynamicModel, rec: _Rec) -> ComplexArray:
     return _smooth(rec, h[o_idx, i_idx, :].T)
 
 
-def _record_residual(model: BiodynamicModel, rec: _Rec) -> FloatArray:
+def _record_residual(model: BiodynamicModel, rec: _Rec,
+                     factor: ComplexArray | None = None) -> FloatArray:
     """Standardised (nf, npairs, 2) log residual, NaN where unused."""
     hs = _model_response(model, rec)
+    if factor is not None:
+        hs = hs * factor
     with np.errstate(divide='ignore', invalid='ignore'):
         lr = np.log(rec.hm / hs)
     z = np.stack([lr.real / rec.sigma, lr.imag / rec.sigma], axis=-1)
@@ -412,7 +477,7 @@ class _Objective:
                 key = rec.level
                 if key not in cache:
                     cache[key] = self.structure.build(vals, rec.level)
-                out.append(_record_residual(cache[key], rec))
+                out.append(_record_residual(cache[key], rec, self.structure.factor(vals, rec)))
         except (ModelError, np.linalg.LinAlgError, ValueError, ZeroDivisionError):
             return None
         return out
@@ -451,8 +516,18 @@ class _Objective:
             if ap is not None:
                 h0 = h0 * ap[:, None]
             hs0 = _smooth(rec, h0)
+            fac = self.structure.factor(vals, rec)
+            if fac is not None:
+                hs0 = hs0 * fac
             dz = np.zeros((rec.f.size, len(rec.pairs), u.size), complex)
             for j in range(u.size):
+                seg = self.structure.latency.get(self.names[j])
+                if seg is not None:
+                    # r = ln H_meas - ln(H e^(-s T)): dr/dT = s on the sensor's channels
+                    for ci, (o, _) in enumerate(rec.pairs):
+                        if o.split('.')[0] == seg:
+                            dz[:, ci, j] = 2j * np.pi * rec.f
+                    continue
                 mats = self._dcache.get((rec.level, j)) if self.structure.cache_derivs \
                     else None
                 m1 = None
@@ -501,10 +576,14 @@ class _Objective:
                         t = np.sum(yv * (mat @ xs), axis=1)
                         tot += t if pw is None else t * pw[:, None]
                     dhs = _smooth(rec, -tot * (s * s * delay)[:, None])
+                    if fac is not None:
+                        dhs = dhs * fac
                 else:
                     assert m1 is not None
-                    h1 = _frequency_response(m1, rec.f_eval)[o_idx, i_idx, :].T
-                    dhs = (_smooth(rec, h1) - hs0) / h_steps[j]
+                    h1 = _smooth(rec, _frequency_response(m1, rec.f_eval)[o_idx, i_idx, :].T)
+                    if fac is not None:
+                        h1 = h1 * self.structure.factor(self.values(up), rec)
+                    dhs = (h1 - hs0) / h_steps[j]
                 dz[:, :, j] = -dhs / hs0
             jr = np.concatenate([(dz.real / rec.sigma[:, :, None])[rec.mask],
                                  (dz.imag / rec.sigma[:, :, None])[rec.mask]], axis=0)
@@ -583,7 +662,7 @@ def _score(structure: _Structure, recs: Sequence[_Rec], values: Mapping[str, flo
     for rec in recs:
         if rec.level not in cache:
             cache[rec.level] = structure.build(values, rec.level)
-        z = _record_residual(cache[rec.level], rec)
+        z = _record_residual(cache[rec.level], rec, structure.factor(values, rec))
         chi2 += float(np.nansum(z ** 2))
     return chi2
 
@@ -623,10 +702,18 @@ def _scan(fit: _Fit, recs: Sequence[_Rec], alpha: float = ALPHA) -> list[dict[st
         rec = recs[ri]
         sig = np.zeros(zz.size, bool)
         score = np.zeros(zz.size)
+        ai = 0 if aspect == 'magnitude' else 1
+        mz = (rec.margin[idx, ci, ai] / rec.sigma[idx, ci]) if rec.margin is not None \
+            else np.zeros(zz.size)
         for w in _WINDOWS:
             if w > zz.size:
                 break
-            c = np.convolve(zz, np.ones(w), mode='valid') / math.sqrt(_window_var(w, rec.rho))
+            vw = math.sqrt(_window_var(w, rec.rho))
+            c = np.convolve(zz, np.ones(w), mode='valid') / vw
+            # a bias up to the margin is not a mismatch (equivalence margin)
+            cm = np.convolve(mz, np.ones(w), mode='valid') / vw
+            c = np.sign(c) * np.maximum(np.abs(c) - cm, 0.0)
+            c = _t_to_normal(c, rec.nu, w * w / _window_var(w, rec.rho))
             hit = np.flatnonzero(np.abs(c) > zcrit)
             for h in hit:
                 sig[h:h + w] = True
@@ -659,11 +746,27 @@ def _scan(fit: _Fit, recs: Sequence[_Rec], alpha: float = ALPHA) -> list[dict[st
     return found
 
 
+def _t_to_normal(c: FloatArray, nu: float, w_eff: float) -> FloatArray:
+    """
+    Normal score of a (window sum of) unit-variance t residual(s): a sum of ``w_eff``
+    independent t_nu terms is close to a t law with ``4 + (nu - 4) w_eff`` dof (same excess
+    kurtosis); its tail probability mapped to the normal.
+    """
+    if not math.isfinite(nu):
+        return c
+    nu_w = 4.0 + (nu - 4.0) * max(w_eff, 1.0)
+    t = c * math.sqrt(nu_w / (nu_w - 2.0))
+    p = scipy.stats.t.sf(np.abs(t), nu_w)
+    return np.sign(c) * scipy.stats.norm.isf(np.maximum(p, 1e-300))
+
+
 def _model_response_cached(fit: _Fit, rec: _Rec, ri: int) -> ComplexArray:
     key = ('_h', ri)
     cache = fit.__dict__.setdefault('_hcache', {})
     if key not in cache:
-        cache[key] = _model_response(fit.structure.build(fit.values, rec.level), rec)
+        h = _model_response(fit.structure.build(fit.values, rec.level), rec)
+        fac = fit.structure.factor(fit.values, rec)
+        cache[key] = h if fac is None else h * fac
     return cache[key]
 
 
@@ -792,6 +895,19 @@ def _candidates(fam: _Family, passive: Sequence[str], pairs: Sequence[tuple[str,
         (_Extra('delay_s', 's', 0.0, 0.2, False, 'time delay on the body response'),),
         delay_build, [{'delay_s': 0.005}, {'delay_s': 0.03}],
         'a time delay e^(-s Td) on the body response (neuromuscular or sensor)'))
+    # stream latency of the body IMUs: everything a sensor measures is late
+    segs = sorted({o.split('.')[0] for o, _ in pairs})
+    if segs:
+        lat = {f'latency_{g}_s': g for g in segs}
+        out.append(_Structure(
+            'time_delay', 'time_delay@sensor',
+            tuple(_Extra(k, 's', -0.05, 0.1, False,
+                         f'latency of the {g} IMU stream against the platform IMU',
+                         SYNC_TOLERANCE_S) for k, g in lat.items()),
+            base_build, [{k: 0.0 for k in lat}],
+            'a latency of the body IMU stream(s): the whole measured response, rigid-body '
+            'part included, arrives late (sensor or transport delay, not physiology)',
+            latency=lat))
 
     # support compliance
     z_in = next((i for i in tmpl.input_labels if i.endswith('.z')), tmpl.input_labels[0])
@@ -934,7 +1050,8 @@ def diagnose(model: str | BiodynamicModel, records: FrfData | Sequence[FrfData],
              effects: Sequence[str] | None = None, refit: bool = True,
              min_coherence: float = 0.3, alpha: float = ALPHA,
              mass_kg: float | None = None, height_m: float | None = None,
-             posture: str | None = None, seed: int = 0) -> Diagnosis:
+             posture: str | None = None, seed: int = 0, resampled: bool = False
+             ) -> Diagnosis:
     """
     Diagnose what a (re-fitted) model structure misses in recordings.
 
@@ -966,6 +1083,10 @@ def diagnose(model: str | BiodynamicModel, records: FrfData | Sequence[FrfData],
         Family-wise error rate of the band scan and of the candidate tests.
     seed : int
         Seed of the identification's multi-start.
+    resampled : bool
+        The spectra come from streams resampled onto a common grid (bags: the aligner's
+        cubic interpolation at each stream's own clock): its bias bound is an equivalence
+        margin of the mismatch scan (:func:`interpolation_margin`).
 
     Returns
     -------
@@ -999,11 +1120,9 @@ def diagnose(model: str | BiodynamicModel, records: FrfData | Sequence[FrfData],
 
     # channels
     pairs: list[tuple[str, str]] = []
-    cross: list[tuple[str, str, str]] = []
     for rec in recs_in:
         inside, outside = _coupled_pairs(template, rec, band, min_coherence)
         pairs += [p for p in inside if p not in pairs]
-        cross += [(o, i, rec.source) for o, i in outside]
     if not pairs:
         raise FitError(f'no channel of the recordings is coupled in {template.family} with '
                        f'coherence >= {min_coherence:g}')
@@ -1011,7 +1130,8 @@ def diagnose(model: str | BiodynamicModel, records: FrfData | Sequence[FrfData],
         pairs = [p for p in pairs if p[0] in rec.output_labels and p[1] in rec.input_labels]
 
     def prep(data: Sequence[FrfData], lvls: Sequence[float | None]) -> list[_Rec]:
-        return [_prepare(d, lev, pairs, band, min_coherence) for d, lev in zip(data, lvls)]
+        return [_prepare(d, lev, pairs, band, min_coherence, resampled)
+                for d, lev in zip(data, lvls)]
 
     recs = prep(recs_in, lv)
 
@@ -1030,6 +1150,17 @@ def diagnose(model: str | BiodynamicModel, records: FrfData | Sequence[FrfData],
     start = {k: template.params[k].value for k in passive}
     base_struct = _Structure('none', 'nominal (re-fitted)', (),
                              lambda v, lev: fam.build({k: v[k] for k in passive}))
+    if resampled:
+        # separate sensor clocks: the base may shift each body stream within the clock-sync
+        # tolerance (a nuisance), so that a within-tolerance offset is never 'physics'
+        segs = sorted({o.split('.')[0] for o, _ in pairs})
+        lat = {f'sync_{g}_s': g for g in segs}
+        base_struct = _Structure(
+            'none', 'nominal (re-fitted, clock-sync tolerance)',
+            tuple(_Extra(k, 's', -SYNC_TOLERANCE_S, SYNC_TOLERANCE_S, False,
+                         f'{g} stream offset within the clock-sync tolerance')
+                  for k, g in lat.items()),
+            base_struct.build, [{k: 0.0 for k in lat}], latency=lat)
     base = _fit(base_struct, recs, passive, start, template) if passive else _Fit(
         base_struct, (), np.zeros(0, bool), np.zeros(0), {}, _score(base_struct, recs, {}),
         sum(r.n for r in recs), {}, [_record_residual(template, r) for r in recs])
@@ -1042,11 +1173,16 @@ def diagnose(model: str | BiodynamicModel, records: FrfData | Sequence[FrfData],
     # 2. locate
     mismatches = _scan(base, recs, alpha)
     kappa = max(r.kappa for r in recs)
-    glob_z = (base.chi2 - (base.n - base.n_params)) / math.sqrt(2.0 * base.n * kappa)
+    nu = min(r.nu for r in recs)
+    var_z2 = 2.0 if not math.isfinite(nu) else (2.0 * nu - 2.0) / (nu - 4.0)   # t law
+    glob_z = (base.chi2 - (base.n - base.n_params)) / math.sqrt(var_z2 * base.n * kappa)
     level_mm, level_info = _level_trend(base_struct, recs, passive, start, template, alpha) \
         if sum(x is not None for x in lv) >= 3 and len(recs) >= 3 else ([], None)
     mismatches += level_mm
-    cross_mm, cross_cands = _cross_axis(recs_in, cross, band, min_coherence)
+    cross_mm, cross_cands, cross_notes = cross_evidence(
+        nominal_template, recs_in, band, alpha, kappa,
+        fam.build({k: base.values[k] for k in passive}), min_coherence)
+    notes += cross_notes
 
     # 3. explain
     structs, skipped = _candidates(fam, passive, pairs, lv)
@@ -1101,12 +1237,22 @@ def diagnose(model: str | BiodynamicModel, records: FrfData | Sequence[FrfData],
         p = cands[k]['evidence'].get('p_value', 1.0)
         running = max(running, min(1.0, (m - rank) * p))
         cands[k]['evidence']['p_holm'] = running
+    floors = {st.label: {e.name: e.floor for e in st.extras if e.floor > 0} for st in structs}
+    for c in cands:
+        fl = floors.get(c['evidence'].get('variant'), {})
+        if fl and c['evidence'].get('p_holm', 1.0) < alpha and all(
+                abs(c['params'][k]['value']) < v for k, v in fl.items()):
+            c['evidence']['p_holm_before_floor'] = c['evidence']['p_holm']
+            c['evidence']['p_holm'] = 1.0
+            c['evidence']['below_floor'] = fl
     prelim = [c for c in cands if c['evidence'].get('p_holm', 1.0) < alpha
               and c['evidence'].get('delta_bic', -1.0) >= BIC_ACCEPT]
     prelim.sort(key=lambda c: -c['evidence']['delta_bic'])
     for c in cands:
         if c not in prelim and 'p_holm' in c['evidence']:
             c['evidence']['rejected_because'] = (
+                'every parameter within the set-up tolerance '
+                f"{c['evidence']['below_floor']}" if 'below_floor' in c['evidence'] else
                 'not significant after Holm correction' if c['evidence']['p_holm'] >= alpha
                 else f'Delta BIC below {BIC_ACCEPT:g}')
     ho_base = None
@@ -1203,72 +1349,6 @@ def diagnose(model: str | BiodynamicModel, records: FrfData | Sequence[FrfData],
                      else [float(x) for x in levels], final_models, notes)
 
 
-def _cross_axis(data: Sequence[FrfData], cross: Sequence[tuple[str, str, str]],
-                band: tuple[float, float], min_coherence: float
-                ) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
-    """
-    Coherent channels the model does not couple: sensor tilt or true cross-axis coupling.
-
-    A tilted sensor mixes the segment's response along the input axis into the cross axis
-    with a real, frequency-independent factor ``sin(tilt)``: ``H_cross = a H_direct``. The
-    factor is fitted by weighted least squares (noise of ``H_cross`` from its coherence);
-    when the one-parameter fit leaves no excess chi-square the cross response is a tilt
-    (``sensor_offset``), otherwise it has its own dynamics (``cross_axis_coupling``).
-    """
-    mm: list[dict[str, Any]] = []
-    cands: list[dict[str, Any]] = []
-    by_src = {d.source: d for d in data}
-    for out, inp, src in cross:
-        d = by_src.get(src)
-        if d is None:
-            continue
-        q, p = d.output_labels.index(out), d.input_labels.index(inp)
-        direct = f"{out.split('.')[0]}.{inp.split('.')[-1]}"
-        rows = (d.f >= band[0]) & (d.f <= band[1]) & (d.f > 0)
-        var = d.relative_variance()[:, q, p]
-        ok = rows & np.isfinite(var) & (np.nan_to_num(d.coherence[:, q, p]) >= min_coherence)
-        kappa = 1.0 + 2.0 * sum(_bin_correlation(d))
-        hx = d.h[ok, q, p]
-        sig2 = np.abs(hx) ** 2 * var[ok] / 2.0
-        zero = float(np.sum(np.abs(hx) ** 2 / sig2))
-        k_pk = int(np.argmax(np.abs(hx)))
-        mm.append({'output': out, 'input': inp,
-                   'band_hz': [float(d.f[ok][0]), float(d.f[ok][-1])], 'aspect': 'magnitude',
-                   'score': math.sqrt(zero / kappa), 'recording': src,
-                   'note': 'coherent response in a channel the model does not couple'})
-        ev: dict[str, Any] = {'variant': f'cross@{out}', 'output': out, 'input': inp,
-                              'direct': direct, 'n_bins': int(ok.sum())}
-        if direct in d.output_labels:
-            hz = d.h[ok, d.output_labels.index(direct), p]
-            wz = np.abs(hz) ** 2 / sig2
-            a = float(np.sum(np.real(hx * np.conj(hz)) / sig2) / np.sum(wz))
-            chi = float(np.sum(np.abs(hx - a * hz) ** 2 / sig2))
-            dof = max(2 * int(ok.sum()) - 1, 1)
-            red = chi / dof
-            limit = 1.0 + 3.0 * math.sqrt(2.0 * kappa / dof)
-            se_a = math.sqrt(kappa * max(1.0, red) / float(np.sum(wz)))
-            ev.update({'tilt_chi2_per_residual': red, 'tilt_limit': limit})
-            if red <= limit and abs(a) < 1.0:
-                tilt = math.degrees(math.asin(a))
-                se = math.degrees(se_a / math.sqrt(max(1.0 - a * a, 1e-6)))
-                cands.append({'effect': 'sensor_offset', 'accepted': True,
-                              'params': {'tilt_deg': {'value': tilt, 'se': se, 'unit': 'deg',
-                                                      'description': f'tilt of the {out} '
-                                                      f'sensor towards {direct}'}},
-                              'evidence': ev})
-                continue
-        else:
-            ev['note'] = f'tilt not testable: no {direct} channel in the recording'
-        cands.append({'effect': 'cross_axis_coupling', 'accepted': True,
-                      'params': {'peak_magnitude': {'value': float(np.abs(hx[k_pk])),
-                                                    'se': None, 'unit': '1',
-                                                    'description': 'largest |H_cross|'},
-                                 'peak_hz': {'value': float(d.f[ok][k_pk]), 'se': None,
-                                             'unit': 'Hz', 'description': 'at'}},
-                      'evidence': ev})
-    return mm, cands
-
-
 def _refit_nominal(template: BiodynamicModel, data: Sequence[FrfData], recs: Sequence[_Rec],
                    band: tuple[float, float], pairs: Sequence[tuple[str, str]],
                    min_coherence: float, seed: int, notes: list[str]
@@ -1317,8 +1397,9 @@ def _heldout(st: _Structure, passive: Sequence[str], start: Mapping[str, float],
              lv: Sequence[float | None]) -> tuple[float, int]:
     """Held-out chi-square and residual count (2-fold over halves, or on held-out runs)."""
     if halves is not None:
-        a = [_prepare(h[0], lev, pairs, band, min_coherence) for h, lev in zip(halves, lv)]
-        b = [_prepare(h[1], lev, pairs, band, min_coherence) for h, lev in zip(halves, lv)]
+        rs = bool(recs and recs[0].margin is not None and np.any(recs[0].margin))
+        a = [_prepare(h[0], lev, pairs, band, min_coherence, rs) for h, lev in zip(halves, lv)]
+        b = [_prepare(h[1], lev, pairs, band, min_coherence, rs) for h, lev in zip(halves, lv)]
         chi2, n = 0.0, 0
         for train, test in ((a, b), (b, a)):
             names = list(passive) + [e.name for e in st.extras]
@@ -1328,7 +1409,8 @@ def _heldout(st: _Structure, passive: Sequence[str], start: Mapping[str, float],
             n += sum(r.n for r in test)
         return chi2, n
     assert heldout is not None
-    test = [_prepare(h, None, pairs, band, min_coherence) for h in heldout]
+    rs = bool(recs and recs[0].margin is not None and np.any(recs[0].margin))
+    test = [_prepare(h, None, pairs, band, min_coherence, rs) for h in heldout]
     return _score(st, test, dict(start)), sum(r.n for r in test)
 
 
@@ -1394,16 +1476,29 @@ def _summary(template: BiodynamicModel, effect: str, best: dict[str, Any] | None
     text = _summary_main(template, effect, best, ambiguous, mismatches, fit, post_mm)
     if cross is not None:
         ev = cross['evidence']
-        if cross['effect'] == 'sensor_offset':
+        kind = ev.get('explained_by')
+        lead = (f" The {ev['output']} channel responds to {ev['input']} although "
+                f'{template.family} predicts it as zero (null test z = {ev["null_z"]:.1f})')
+        if kind == 'tilt':
             p = cross['params']['tilt_deg']
-            text += (f" The {ev['output']} channel responds to {ev['input']} although "
-                     f'{template.family} does not couple them: the ratio to '
-                     f"{ev['direct']} is a real constant, i.e. the sensor is tilted by "
-                     f"{_fmt(p['value'], p['se'], 'deg')} (re-mount or rotate the data).")
+            text += (f'{lead}: its ratio to {ev["fits"][0]["reference"]} is a real constant, '
+                     f"i.e. the sensor is tilted by {_fmt(p['value'], p['se'], 'deg')} "
+                     '(re-mount it or rotate the data).')
+        elif kind == 'lever_arm':
+            p = cross['params']['lever_arm_m']
+            text += (f"{lead}: it follows the model's pitch acceleration of the segment, i.e. "
+                     f"the sensor sits {_fmt(100 * p['value'], 100 * (p['se'] or 0), 'cm')} "
+                     'above the segment point and the rotation leaks into the fore-aft axis.')
+        elif kind == 'incline':
+            p = cross['params']['incline_deg']
+            ref = next(x['reference'] for x in ev['fits'] if x['kind'] == 'incline')
+            text += (f'{lead}: it is a real constant times {ref}, i.e. the support (and the '
+                     f"body on it) is inclined by {_fmt(p['value'], p['se'], 'deg')}: the "
+                     'platform motion couples into the body axis the model leaves out.')
         else:
             p = cross['params']
             text += (f" The {ev['output']} channel responds to {ev['input']} although "
-                     f'{template.family} does not couple them (transmissibility up to '
+                     f'{template.family} predicts it as zero (transmissibility up to '
                      f"{p['peak_magnitude']['value']:.2g} at {p['peak_hz']['value']:.1f} Hz, "
                      'frequency-dependent, so not a sensor tilt): cross-axis coupling '
                      'the model structure lacks.')

@@ -47,8 +47,19 @@ def recording_frf_halves(bag: str, overrides: dict[str, str], vals: dict[str, An
     from wbv_ros.offline.bag import ImuSeries
     segments, streams = A.read_bag(Path(bag), overrides)
     config = A.recording_config(vals, segments, streams)
+
+    def frf(res: Any, source: str) -> Any:
+        import dataclasses
+        from wbv_ros.core.diagnose_cross import multi_input_rel_var
+        d = FrfData.from_transmissibility(res.transmissibility, source=source, welch=config)
+        cs = res.pipeline.cross_spectra()
+        # the multi-input H1's own variance (right for cross channels and correlated inputs)
+        rv = multi_input_rel_var(d.h, cs.gxx, cs.gyy, d.multiple_coherence, d.n_averages,
+                                 d.overlap_factor)
+        return dataclasses.replace(d, rel_var=rv)
+
     res = A.analyze_streams(str(bag), streams, config, comfort=False)
-    full = FrfData.from_transmissibility(res.transmissibility, source=str(bag), welch=config)
+    full = frf(res, str(bag))
     plat = streams['platform'].acc
     level = float(np.sqrt(np.sum(np.var(plat, axis=0))))
     t0 = max(int(s.t_ns.min()) for s in streams.values())
@@ -65,9 +76,7 @@ def recording_frf_halves(bag: str, overrides: dict[str, str], vals: dict[str, An
             r = A.analyze_streams(str(bag), part, config, comfort=False)
         except BagError:
             return full, None, None, level
-        halves.append(FrfData.from_transmissibility(r.transmissibility, source=str(bag) +
-                                                    ('#a' if not halves else '#b'),
-                                                    welch=config))
+        halves.append(frf(r, str(bag) + ('#a' if not halves else '#b')))
     return full, halves[0], halves[1], level
 
 
@@ -78,6 +87,12 @@ def cmd_diagnose(args: argparse.Namespace) -> int:
     from wbv_ros.offline.cmd_identify import fit_setup
     from wbv_ros.offline.report import write_json
     template, overrides, vals, band = fit_setup(args)
+    # every measured channel is evidence: all platform and body axes (multi-input H1), also
+    # those the model predicts as zero (wbv_ros.core.diagnose_cross)
+    if not args.inputs:
+        vals['input_axes'] = ['x', 'y', 'z']
+    if not args.outputs:
+        vals['output_axes'] = ['x', 'y', 'z']
     effects = None
     if args.effects:
         effects = [e.strip() for e in args.effects.split(',') if e.strip()]
@@ -96,7 +111,7 @@ def cmd_diagnose(args: argparse.Namespace) -> int:
     levels = levels_arg or [o[3] for o in out]
     diag = diagnose(template, records, halves=use_halves, levels=levels, band_hz=band,
                     effects=effects, min_coherence=args.min_coherence,
-                    refit=not args.no_refit, seed=args.seed)
+                    refit=not args.no_refit, seed=args.seed, resampled=True)
     doc = diag.to_dict()
     doc['recordings'] = [str(b) for b in args.bags]
     doc['levels_mps2'] = levels
