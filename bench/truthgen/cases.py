@@ -108,7 +108,7 @@ def catalogue(quick: bool = False) -> list[Case]:
 
     # time delay: sensor latency of the head IMU stream; delayed neck reflex (seated)
     for ms in (5.0, 12.0, 25.0):
-        add(truth='time_delay', expected='time_delay', level=f'head IMU latency {ms:g} ms',
+        add(truth='time_delay', expected='time_delay', level=f'body IMU latency {ms:g} ms',
             model=SUPINE, imu={'head': {'latency_s': ms * 1e-3},
                                'sternum': {'latency_s': ms * 1e-3},
                                'pelvis': {'latency_s': ms * 1e-3}})
@@ -159,14 +159,14 @@ def catalogue(quick: bool = False) -> list[Case]:
         add(truth='muscle', expected='muscle', level=f'Hill muscle k_se {kse:g} N m/rad',
             model=model, fx={'hill': {'k_se': kse, 'c_ce': 0.6, 'k_pe': 2.0, 'i_m': 2e-4}})
     # controls
-    n_clean = 1 if quick else 8
-    for rate in RATES:
-        for j in range(n_clean):
-            model = (SUPINE, SEATED1, SEATED2)[j % 3] if j < 6 else SUPINE
+    for r_i, rate in enumerate(RATES):
+        for j in range(8):
+            k = (j + r_i) % 3
+            model = (SUPINE, SEATED1, SEATED2)[k] if j < 6 else SUPINE
             add(truth='none (clean)', expected='none', level=f'clean {rate:g} Hz #{j}',
                 model=model, rate=rate, kind=('flat', 'pink', 'vehicle')[j % 3],
                 control=True)
-    for j in range(2 if quick else 5):
+    for j in range(5):
         add(truth='none (wrong passive)', expected='none', level=f'passive +/-45 % #{j}',
             model=(SUPINE, SEATED2)[j % 2], perturb=0.45, control=True)
     for g in (1.05, 1.10):
@@ -178,11 +178,18 @@ def catalogue(quick: bool = False) -> list[Case]:
             level=f'sternum IMU notch 8 Hz Q {q:g}', model=SUPINE,
             imu={'sternum': {'notch_hz': 8.0, 'notch_q': q}}, control=True)
     if quick:
+        # one case per effect class (its middle level), every clean rate, one per control
         keep, seen = [], set()
         for c in out:
-            if c.control or c.truth not in seen:
-                keep.append(c)
-                seen.add(c.truth)
+            same = [x for x in out if x.truth == c.truth]
+            pick = same[len(same) // 2]
+            if c.truth in seen:
+                continue
+            if c.truth == 'none (clean)':
+                keep += [x for x in same if x.level.endswith('#0')]
+            else:
+                keep.append(pick)
+            seen.add(c.truth)
         out = keep
     return out
 

@@ -57,8 +57,8 @@ import scipy.optimize
 import scipy.stats
 
 from wbv_ros.core.diagnose_cross import cross_evidence
-from wbv_ros.core.diagnose_effects import add_support_compliance, add_wobbling_mass, \
-    body_mass_on_axis
+from wbv_ros.core.diagnose_effects import add_hill_muscle, add_support_compliance, \
+    add_wobbling_mass, body_mass_on_axis
 from wbv_ros.core.errors import ConfigError, DataError, FitError, ModelError
 from wbv_ros.core.identify import _kernel_grid, _template_overrides, FrfData, identify, \
     parameter_bounds
@@ -77,6 +77,9 @@ ALPHA = 0.01
 BIC_ACCEPT = 6.0
 BIC_AMBIGUOUS = 2.0
 _WINDOWS = (1, 3, 7, 15, 31)
+#: Muscle inertia of the Hill candidate [kg m^2] (fixed: small against the head's, its
+#: mode lies far above the band; the data do not determine it).
+HILL_INERTIA = 1e-4
 _STIFF_UNITS = ('N/m', 'N m/rad')
 _DAMP_UNITS = ('N s/m', 'N m s/rad')
 #: What separates two candidates that the data cannot tell apart.
@@ -97,6 +100,12 @@ _SEPARATE = {
         'a second accelerometer on the same segment at a known distance',
     frozenset({'time_delay', 'sensor_offset'}):
         'a co-located reference accelerometer pair to measure channel skew',
+    frozenset({'muscle', 'wobbling_mass'}):
+        'a relaxed / tensed contrast with EMG at the same vibration: a muscle element '
+        'changes with activation, a wobbling soft-tissue mass does not',
+    frozenset({'muscle', 'support_compliance'}):
+        'an accelerometer on the seat surface: a compliant support moves it, a muscle does '
+        'not',
 }
 _DEFAULT_SEPARATE = 'a repeat with a second sensor on the affected segment'
 
@@ -1012,7 +1021,27 @@ def _candidates(fam: _Family, passive: Sequence[str], pairs: Sequence[tuple[str,
                         'reason': 'needs 3 or more runs at different vibration magnitudes '
                                   '(levels)'})
 
-    # active muscle (seated passive structures)
+    # active muscle as a causal Hill-type network on the first joint (seated passive)
+    if tmpl.family.endswith('_passive') and not tmpl.muscles:
+        k0 = max((p.value for k, p in tmpl.params.items() if p.unit == 'N m/rad'
+                  and not p.derived), default=10.0)
+        c0 = max((p.value for k, p in tmpl.params.items() if p.unit == 'N m s/rad'
+                  and not p.derived), default=0.5)
+
+        def hill_build(vals: Mapping[str, float], level: float | None) -> BiodynamicModel:
+            return add_hill_muscle(base_build(vals, level), 0, vals['hill_k_se'],
+                                   vals['hill_c_ce'], vals['hill_k_pe'], HILL_INERTIA)
+
+        out.append(_Structure(
+            'muscle', 'muscle@hill',
+            (_Extra('hill_k_se', 'N m/rad', 1e-2, 1e4, True, 'series elastic element'),
+             _Extra('hill_c_ce', 'N m s/rad', 1e-3, 1e3, True, 'contractile damper'),
+             _Extra('hill_k_pe', 'N m/rad', 1e-3, 1e4, True, 'parallel elastic element')),
+            hill_build, [{'hill_k_se': 3 * k0, 'hill_c_ce': c0, 'hill_k_pe': 0.3 * k0},
+                         {'hill_k_se': 10 * k0, 'hill_c_ce': 3 * c0, 'hill_k_pe': k0}],
+            f'a Hill-type muscle on {tmpl.dof_labels[0]} (series elastic spring to a '
+            'contractile damper parallel to a parallel elastic spring)'))
+    # active muscle (seated passive structures), thesis form
     if tmpl.family.endswith('_passive') and tmpl.family.replace('_passive', '_muscle') \
             in list_models():
         mfam = tmpl.family.replace('_passive', '_muscle')
@@ -1297,6 +1326,21 @@ def diagnose(model: str | BiodynamicModel, records: FrfData | Sequence[FrfData],
     post_mm: list[dict[str, Any]] = []
     if best is not None:
         post_mm = _scan(best_fit, recs, alpha)
+        if post_mm and refit:
+            # the base re-fit was distorted by the effect itself (few parameters came out
+            # determined): the named element with every passive parameter free again
+            wide = _wide_refit(best_fit.structure.label, nominal_template, pairs, lv, recs,
+                               {**best_fit.values}, passive)
+            if wide is not None and wide.chi2 < best_fit.chi2:
+                post_wide = _scan(wide, recs, alpha)
+                if len(post_wide) < len(post_mm):
+                    best_fit, post_mm = wide, post_wide
+                    fits[best['evidence']['variant']] = wide
+                    best['params'] = {e.name: {'value': wide.values[e.name],
+                                               'se': wide.se[e.name], 'unit': e.unit,
+                                               'description': e.description}
+                                      for e in wide.structure.extras}
+                    best['evidence']['passive_refit'] = 'all default free parameters'
         best['evidence']['remaining_mismatches'] = len(post_mm)
     ambiguous = [c for c in accepted[1:] if c['effect'] != best['effect']
                  and best['evidence']['delta_bic'] - c['evidence']['delta_bic']
@@ -1347,6 +1391,28 @@ def diagnose(model: str | BiodynamicModel, records: FrfData | Sequence[FrfData],
     return Diagnosis(template.name, effect, summary, mismatches, cands, fit, base_model,
                      final_models[recs[0].level], list(recs_in), None if levels is None
                      else [float(x) for x in levels], final_models, notes)
+
+
+def _wide_refit(label: str, nominal: BiodynamicModel, pairs: Sequence[tuple[str, str]],
+                lv: Sequence[float | None], recs: Sequence[_Rec], start: Mapping[str, float],
+                passive: Sequence[str]) -> _Fit | None:
+    """A candidate (by label) on the nominal structure with every default free passive
+    parameter re-fitted (None when that adds nothing or fails)."""
+    from wbv_ros.core.identify import default_free
+    wide = [n for n in default_free(nominal) if nominal.params[n].value > 0]
+    if not set(wide) - set(passive):
+        return None
+    structs = {st.label: st for st in _candidates(_Family(nominal), wide, pairs, lv)[0]}
+    st = structs.get(label)
+    if st is None:
+        return None
+    vals = {k: nominal.params[k].value for k in wide}
+    vals.update({e.name: start[e.name] for e in st.extras if e.name in start})
+    try:
+        return _fit(dataclasses.replace(st, starts=[{}]), recs, wide, vals, nominal,
+                    max_nfev=100)
+    except FitError:
+        return None
 
 
 def _refit_nominal(template: BiodynamicModel, data: Sequence[FrfData], recs: Sequence[_Rec],

@@ -24,7 +24,9 @@ the physics that can put signal there, each a one-parameter fit of a real consta
 - none fits: a coupling with its own dynamics (asymmetric contact, ``cross_axis_coupling``).
 
 The fit accepts an explanation when its reduced chi-square stays within ``1 + 3 sqrt(2
-kappa / dof)``; the measured reference channels' own noise is part of the weight.
+kappa / dof)`` (the measured reference channels' own noise is part of the weight), or within
+5 times that while every other explanation is 10 times worse (a model-based reference carries
+the re-fitted model's own error).
 """
 
 from __future__ import annotations
@@ -223,9 +225,15 @@ def explain(data: FrfData, ch: CrossChannel, band: tuple[float, float], kappa: f
                           'input': ch.input, 'aspect': 'cross', 'null_z': ch.z,
                           'p_value': ch.p_value, 'n_bins': ch.n_bins, 'limit': limit,
                           'fits': fits}
-    good = [x for x in fits if x['chi2_red'] <= limit]
+    # an explanation fits within the noise, or (the re-fitted model's own error on the
+    # reference) within 5 x the limit while every other one is 10 x worse
+    ranked = sorted(fits, key=lambda x: x['chi2_red'])
+    good = [x for x in ranked if x['chi2_red'] <= limit]
+    if not good and ranked and ranked[0]['chi2_red'] <= 5.0 * limit and (
+            len(ranked) == 1 or ranked[1]['chi2_red'] >= 10.0 * ranked[0]['chi2_red']):
+        good = ranked[:1]
     if good:
-        best = min(good, key=lambda x: x['chi2_red'])
+        best = good[0]
         ev['explained_by'] = best['kind']
         if best['kind'] == 'lever_arm':
             params = {'lever_arm_m': {

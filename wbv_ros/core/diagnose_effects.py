@@ -24,6 +24,8 @@ report like any catalog model.
 - :func:`add_wobbling_mass`: a soft-tissue mass ``m_w`` on a spring-damper ``k_w``, ``c_w``
   attached at a sensor point along the sensor axis; its reaction force loads the segment.
   The sensor reads the segment, not the wobbling mass.
+- :func:`add_hill_muscle`: a Hill-type muscle (series elastic spring to a contractile
+  damper parallel to a parallel elastic spring, small muscle inertia) on a joint coordinate.
 - Delay, sensor lever arm and amplitude softening are catalog options / parameters
   (``delay_s``, ``px*_m``, the stiffness and damping values) and need no new element.
 """
@@ -182,3 +184,68 @@ def add_wobbling_mass(model: BiodynamicModel, output: str, m_w: float, k_w: floa
         printed_damping=None,
         notes=model.notes + (f'wobbling mass at {output}: m_w={m_w:.4g} kg, '
                              f'k_w={k_w:.4g} N/m, c_w={c_w:.4g} N s/m',))
+
+
+def add_hill_muscle(model: BiodynamicModel, joint: int, k_se: float, c_ce: float,
+                    k_pe: float, i_m: float) -> BiodynamicModel:
+    """
+    A Hill-type muscle on a joint coordinate: causal, stable, physical phase.
+
+    The series elastic element ``k_se`` connects the joint angle ``q_j`` to the contractile
+    element's angle ``xi`` (a new coordinate with a small muscle inertia ``i_m``); the
+    contractile damper ``c_ce`` acts on ``xi`` in parallel with the parallel elastic spring
+    ``k_pe``. Its joint impedance ``k_se (k_pe + s c_ce + s^2 i_m) / (k_se + k_pe + s c_ce +
+    s^2 i_m)`` moves from the series spring of ``k_se`` and ``k_pe`` at 0 Hz to ``k_se`` when
+    the contractile element locks: the stiffening with frequency of a real muscle, with the
+    phase of a passive network (the thesis jerk form keeps only its |H|).
+
+    Parameters
+    ----------
+    model : BiodynamicModel
+        Passive model.
+    joint : int
+        Index of the joint coordinate.
+    k_se, c_ce, k_pe, i_m : float
+        [N m/rad], [N m s/rad], [N m/rad], [kg m^2]; ``k_se > 0``, ``i_m > 0``, the others
+        >= 0.
+
+    Raises
+    ------
+    ModelError
+        Non-physical values or an unknown joint.
+    """
+    if not (k_se > 0 and c_ce >= 0 and k_pe >= 0 and i_m > 0):
+        raise ModelError(f'Hill muscle needs k_se > 0, c_ce >= 0, k_pe >= 0, i_m > 0 '
+                         f'(got {k_se}, {c_ce}, {k_pe}, {i_m})')
+    if model.muscles:
+        raise ModelError('a Hill muscle is assembled on passive models only')
+    n = model.ndof
+    if not 0 <= joint < n:
+        raise ModelError(f'{model.name}: no coordinate {joint}')
+    g = np.zeros(n + 1)
+    g[joint] = 1.0
+    g[n] = -1.0
+    mass = np.zeros((n + 1, n + 1))
+    mass[:n, :n] = model.mass
+    mass[n, n] = i_m
+    damp = np.zeros((n + 1, n + 1))
+    damp[:n, :n] = model.damping
+    damp[n, n] = c_ce
+    stiff = np.zeros((n + 1, n + 1))
+    stiff[:n, :n] = model.stiffness
+    stiff += k_se * np.outer(g, g)
+    stiff[n, n] += k_pe
+    b_in = np.vstack([model.b_input, np.zeros((1, model.b_input.shape[1]))])
+    s_q = np.hstack([model.s_q, np.zeros((model.s_q.shape[0], 1))])
+    params = dict(model.params)
+    src = 'diagnosis: Hill-type muscle'
+    for name, val, unit, what in (('hill_k_se', k_se, 'N m/rad', 'series elastic element'),
+                                  ('hill_c_ce', c_ce, 'N m s/rad', 'contractile damper'),
+                                  ('hill_k_pe', k_pe, 'N m/rad', 'parallel elastic element'),
+                                  ('hill_i_m', i_m, 'kg m^2', 'muscle inertia')):
+        params[name] = Parameter(float(val), unit, src, what)
+    return dataclasses.replace(
+        model, params=params, dof_labels=model.dof_labels + ('muscle.ce',), mass=mass,
+        damping=damp, stiffness=stiff, b_input=b_in, s_q=s_q, printed_damping=None,
+        notes=model.notes + (f'Hill muscle on {model.dof_labels[joint]}: k_se={k_se:.4g}, '
+                             f'c_ce={c_ce:.4g}, k_pe={k_pe:.4g}, i_m={i_m:.3g}',))
