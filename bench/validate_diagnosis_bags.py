@@ -54,24 +54,120 @@ def wilson(k: int, n: int, z: float = 1.959964) -> tuple[float, float]:
 
 
 def diagnose_cli(truth: dict[str, Any], case: C.Case, out_json: Path,
-                 extra: Sequence[str] = ()) -> tuple[dict[str, Any] | None, str, float]:
-    """Run ``wbv-ros diagnose`` on the case's bags; (document or None, stderr, wall s)."""
+                 extra: Sequence[str] = (), in_process: bool = False
+                 ) -> tuple[dict[str, Any] | None, str, float]:
+    """
+    Run ``wbv-ros diagnose`` on the case's bags; (document or None, last error line, wall
+    s). ``in_process``: call the command line's ``main`` here (tests) instead of a
+    subprocess.
+    """
     model = truth['model_file'] or case.model
-    # ~5 s Welch segments on the slowest stream's grid (what a lab would choose)
-    fs = min(truth['rates'].values())
-    nper = ['--nperseg', str(2 ** int(round(math.log2(5.0 * fs))))] \
-        if '--nperseg' not in extra else []
+    nper = ['--nperseg', str(_nperseg(truth))] if '--nperseg' not in extra else []
     argv = [sys.executable, '-m', 'wbv_ros.offline.cli', 'diagnose', *truth['bags'],
             '--model', model, '--mass', f"{truth['mass_kg']:.3f}",
             '--height', f"{truth['height_m']:.4f}", '--json', str(out_json), '--quiet',
             '--fs', 'auto', *nper, *extra]
-    env = dict(os.environ, OPENBLAS_NUM_THREADS='1')
     t0 = time.perf_counter()
+    if in_process:
+        from wbv_ros.offline.cli import main as cli_main
+        try:
+            cli_main(argv[3:])
+            code = 0
+        except SystemExit as ex:
+            code = int(ex.code or 0)
+        wall = time.perf_counter() - t0
+        if code != 0 or not out_json.exists():
+            return None, f'exit {code}', wall
+        return json.loads(out_json.read_text()), '', wall
+    env = dict(os.environ, OPENBLAS_NUM_THREADS='1')
     proc = subprocess.run(argv, capture_output=True, text=True, env=env, check=False)
     wall = time.perf_counter() - t0
     if proc.returncode != 0 or not out_json.exists():
         return None, (proc.stderr.strip().splitlines() or [f'exit {proc.returncode}'])[-1], wall
     return json.loads(out_json.read_text()), '', wall
+
+
+def _nperseg(side: dict[str, Any]) -> int:
+    """~5 s Welch segments on the slowest stream's grid (what a lab would choose)."""
+    return 2 ** int(round(math.log2(5.0 * min(side['rates'].values()))))
+
+
+def concealment(case: C.Case, side: dict[str, Any]) -> dict[str, float]:
+    """
+    Non-centrality of the case's effect left after the passive re-fit (research note 4.2):
+    the catalog structure is re-fitted (``identify``, every default parameter free) to the
+    *exact* truth transmissibility of each recorded channel, weighted by the recording's own
+    noise (its measured relative variance); ``lambda`` is the weighted residual left, over
+    the Welch bin correlation, in the channels the model couples plus the whole truth in the
+    channels it predicts as zero (``lambda_cross``).
+    """
+    import dataclasses
+
+    import numpy as np
+
+    from wbv_ros.core.diagnose_cross import predicted_zero
+    from wbv_ros.core.errors import WbvError
+    from wbv_ros.core.identify import identify
+    from wbv_ros.core.models import build_model, load_model_file
+    from wbv_ros.offline.cmd_diagnose import recording_frf_halves
+    out = {'lambda': math.nan, 'lambda_coupled': math.nan, 'lambda_cross': math.nan}
+    try:
+        template = load_model_file(side['model_file']) if side['model_file'] else \
+            build_model(case.model, side['mass_kg'], side['height_m'])
+        vals = _cli_values(side)
+        frfs = []
+        for j, bag in enumerate(side['bags']):
+            full = recording_frf_halves(bag, {}, vals)[0]
+            ht = C.truth_frf(case, side, full.f, j)
+            h = np.array(full.h, complex)
+            for q, o in enumerate(full.output_labels):
+                seg, ax = o.split('.')
+                for pi, i in enumerate(full.input_labels):
+                    h[:, q, pi] = ht[seg][:, 'xyz'.index(ax), 'xyz'.index(i.split('.')[1])]
+            frfs.append((full, dataclasses.replace(full, h=h)))
+        fs = min(side['rates'].values())
+        band = (0.5, min(20.0, 0.45 * fs))
+        coupled = [(o, i) for o in template.output_labels for i in template.input_labels
+                   if o in frfs[0][0].output_labels and i in frfs[0][0].input_labels]
+        try:
+            fitted = identify(template, [t for _, t in frfs], band_hz=band, channels=coupled,
+                              starts=1).model
+        except WbvError as err:        # nothing determined: the nominal (an upper bound)
+            fitted = template
+            out['refit'] = f'none ({err})'
+        lam_c = lam_x = 0.0
+        for meas, tru in frfs:
+            rows = (meas.f >= band[0]) & (meas.f <= band[1])
+            var = meas.relative_variance()
+            hm = fitted.frequency_response(meas.f[rows])
+            for o, i in coupled:
+                q, pi = meas.output_labels.index(o), meas.input_labels.index(i)
+                r = np.log(tru.h[rows, q, pi] / hm[template.output_labels.index(o),
+                                                   template.input_labels.index(i)])
+                v = var[rows, q, pi] / 2.0
+                ok = np.isfinite(v) & np.isfinite(r) & (meas.coherence[rows, q, pi] >= 0.3)
+                lam_c += float(np.sum(np.abs(r[ok]) ** 2 / v[ok]))
+            for o, i in predicted_zero(template, meas, band):
+                q, pi = meas.output_labels.index(o), meas.input_labels.index(i)
+                v = np.abs(meas.h[rows, q, pi]) ** 2 * var[rows, q, pi] / 2.0
+                ok = np.isfinite(v) & (v > 0)
+                lam_x += float(np.sum(np.abs(tru.h[rows, q, pi][ok]) ** 2 / v[ok]))
+        out.update({'lambda_coupled': lam_c / KAPPA, 'lambda_cross': lam_x / KAPPA,
+                    'lambda': (lam_c + lam_x) / KAPPA})
+    except (WbvError, ValueError, np.linalg.LinAlgError) as err:
+        out['error'] = f'{type(err).__name__}: {err}'
+    return out
+
+
+def _cli_values(side: dict[str, Any]) -> dict[str, Any]:
+    """Pipeline values of the suite's diagnose command line (all axes, auto rate)."""
+    ns = argparse.Namespace(params_file=None, fs='auto', nperseg=_nperseg(side), overlap=None,
+                            window=None, inputs=None, outputs=None, band=None)
+    from wbv_ros.offline.cmd_identify import _pipeline_values
+    vals = _pipeline_values(ns)
+    vals['input_axes'] = ['x', 'y', 'z']
+    vals['output_axes'] = ['x', 'y', 'z']
+    return vals
 
 
 def run_case(case: C.Case, seed: int, work: Path, duration_s: float,
@@ -86,14 +182,18 @@ def run_case(case: C.Case, seed: int, work: Path, duration_s: float,
         'model': case.model, 'kind': case.kind, 'seed': seed, 'rates': truth['rates'],
         'mass_kg': truth['mass_kg'], 'height_m': truth['height_m'], 'control': case.control,
         'generate_s': gen_s, 'diagnose_s': wall}
+    conc = concealment(case, truth) if not case.control or case.truth != 'none (clean)' \
+        else {'lambda': 0.0}
+    row['concealment_detail'] = conc
     if doc is None:
         row.update({'verdict': 'error', 'correct': False, 'summary': err,
-                    'concealment': math.nan, 'heldout_before': None, 'heldout_after': None,
-                    'evidence': None})
+                    'concealment': conc['lambda'], 'heldout_before': None,
+                    'heldout_after': None, 'evidence': None})
         return row
     fit = doc['fit']
     n = fit.get('n_residuals') or 0
-    lam = (fit['before'] - 1.0) * n / KAPPA if n else math.nan
+    row['excess_after_refit'] = (fit['before'] - 1.0) * n / KAPPA if n else math.nan
+    lam = conc['lambda']
     verdict = doc['verdict']['effect']
     acc = next((c for c in doc['candidates'] if c.get('accepted')), None)
     aspects = sorted({m['aspect'] for m in doc['mismatches']})
@@ -204,7 +304,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument('--quick', action='store_true',
                     help='one case per effect class, one clean control per rate')
     ap.add_argument('--duration', type=float, default=60.0, help='record length [s]')
-    ap.add_argument('--only', default=None, help='cases whose truth/level contains this')
+    ap.add_argument('--only', default=None,
+                    help='comma-separated case ids, or text in the truth/level of the cases')
     ap.add_argument('--seed', type=int, default=1)
     ap.add_argument('--json', type=Path, default=None)
     ap.add_argument('--keep', type=Path, default=None, help='keep the bags in this folder')
@@ -213,8 +314,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = ap.parse_args(argv)
     cases = C.catalogue(args.quick)
     if args.only:
-        cases = [c for c in cases if args.only in c.truth or args.only in c.level
-                 or args.only == c.cid]
+        want = args.only.split(',')
+        cases = [c for c in C.catalogue() if any(w in c.truth or w in c.level or w == c.cid
+                                                 for w in want)]
     rows = []
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix='wbv-suite-') as tmp:

@@ -247,3 +247,38 @@ def generate(case: Case, seed: int, out_dir: Path, duration_s: float = 60.0,
             'realities': dict(real.__dict__)}
     (out_dir / 'truth.json').write_text(json.dumps(side, indent=1, default=str))
     return side
+
+
+def truth_frf(case: Case, side: dict[str, Any], f_hz: np.ndarray, run: int = 0
+              ) -> dict[str, np.ndarray]:
+    """
+    Exact transmissibility of the case's truth as its IMUs measure it: ``{sensor: (nf, 3,
+    3)}`` body-sensor axis x platform (world) axis, with the support inclination, the mount
+    tilt, gain, notch and stream latency of each IMU (no noise, no Welch smoothing).
+    """
+    import scipy.signal
+    from truthgen import mechanics as M
+    fx = dict(case.fx)
+    if case.soft_beta:
+        fx['stiffness_scale'] = fx['damping_scale'] = case.runs[run] ** -case.soft_beta
+    mech = builder(case.model)(side['truth_sheet'], fx, case.offsets)
+    fb = S.reflex_feedback(mech, fx)
+    h = M.frequency_response(mech, f_hz, fb)
+    rot = S.support_rotation(fx)
+    s = 2j * np.pi * np.asarray(f_hz, float)
+    out = {}
+    for name, hs in h.items():
+        spec = case.imu.get(name, {})
+        t = math.radians(spec.get('tilt_deg', 0.0))
+        mount = np.array([[math.cos(t), 0, math.sin(t)], [0, 1, 0],
+                          [-math.sin(t), 0, math.cos(t)]])
+        hw = np.einsum('ij,fjk,kl->fil', mount, hs, rot.T) * spec.get('gain', 1.0)
+        if spec.get('notch_hz'):
+            bn, an = scipy.signal.iirnotch(spec['notch_hz'], spec.get('notch_q', 5.0),
+                                           fs=R.FS_SIM)
+            hz = scipy.signal.freqz(bn, an, worN=np.asarray(f_hz, float), fs=R.FS_SIM)[1]
+            hw[:, 2, :] *= hz[:, None]
+        if spec.get('latency_s'):
+            hw = hw * np.exp(-s * spec['latency_s'])[:, None, None]
+        out[name] = hw
+    return out

@@ -159,17 +159,24 @@ class Mechanism:
         return out
 
 
-def frequency_response(mech: Mechanism, f_hz: Vec) -> dict[str, Vec]:
+def frequency_response(mech: Mechanism, f_hz: Vec,
+                       feedback: tuple[Vec, float] | None = None) -> dict[str, Vec]:
     """
     Absolute sensor acceleration per unit support acceleration: ``{sensor: (nf, 3, 3)}``
     (sensor axis x/y/z, support axis x/y/z), support frame, no sensor rotation.
+    ``feedback = (F (n, 2n), delay s)``: generalised force ``F [q; q'](t - delay)``.
     """
     m, c, k, b = mech.matrices()
     maps = mech.sensor_maps()
+    n = mech.n
     out = {name: np.zeros((len(f_hz), 3, 3), complex) for name in maps}
     for fi, f in enumerate(np.asarray(f_hz, float)):
         s = 2j * np.pi * f
-        x = np.linalg.solve(s * s * m + s * c + k, b)         # q per unit a_s / s^2 ... (n, 3)
+        dyn = s * s * m + s * c + k
+        if feedback is not None:
+            fm, tau = feedback
+            dyn = dyn - (fm[:, :n] + s * fm[:, n:]) * np.exp(-s * tau)
+        x = np.linalg.solve(dyn, b)                           # q per unit a_s / s^2 (n, 3)
         for name, (jac, _) in maps.items():
             out[name][fi] = np.eye(3) + s * s * (jac @ x)
     return out

@@ -1,0 +1,66 @@
+# Copyright 2026 wbv_ros contributors
+# SPDX-License-Identifier: Apache-2.0
+"""
+A fixed subset of the bag suite (bench/validate_diagnosis_bags.py): recordings of the
+independent truth generator (bench/truthgen) written as rosbag2 bags and diagnosed through
+the ``wbv-ros diagnose`` command line, as a user runs it.
+
+One case per effect class the diagnosis names today and one clean control per IMU rate;
+effect classes it misses on these recordings are listed in ``KNOWN_MISSES`` (not asserted,
+so the test is not weakened into passing).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+import sys
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'bench'))
+
+import validate_diagnosis_bags as V  # noqa: E402
+from truthgen import cases as C  # noqa: E402
+
+pytestmark = pytest.mark.slow
+DURATION_S = 40.0
+SEED = 11
+CATALOGUE = {c.cid: c for c in C.catalogue()}
+#: case id -> what it is (the expected verdict is the case's own)
+SUBSET = {
+    'c001': 'time_delay: body IMU stream latency 12 ms',
+    'c014': 'cross_axis_coupling: support inclined 2 deg',
+    'c023': 'support_compliance: litter board 8 kg on springs x4',
+    'c033': 'clean 100 Hz (supine)',
+    'c041': 'clean 120 Hz (seated 1-DOF)',
+    'c049': 'clean 200 Hz (seated 2-DOF)',
+    'c057': 'clean 250 Hz (supine)',
+    'c065': 'clean 400 Hz (seated 1-DOF)',
+}
+#: effect classes whose case the diagnosis gets wrong today (see the README's validation)
+KNOWN_MISSES: dict[str, str] = {}
+
+
+@pytest.mark.parametrize('cid', sorted(SUBSET))
+def test_subset_case_through_bags_and_the_cli(cid: str, tmp_path: Path) -> None:
+    case = CATALOGUE[cid]
+    side = C.generate(case, SEED, tmp_path, DURATION_S)
+    assert all(Path(b, 'metadata.yaml').is_file() for b in side['bags'])
+    doc, err, _ = V.diagnose_cli(side, case, tmp_path / 'd.json', in_process=True)
+    assert doc is not None, err
+    assert doc['schema'] == 'wbv_ros.diagnosis/1'
+    effect = doc['verdict']['effect']
+    assert effect == case.expected, (SUBSET[cid], doc['verdict']['summary'])
+    if case.control:
+        assert not any(c['accepted'] for c in doc['candidates'])
+        return
+    named = next(c for c in doc['candidates'] if c['accepted'] and c['effect'] == effect)
+    ev = named['evidence']
+    if ev.get('aspect') == 'cross':
+        # found in a channel the model predicts as zero
+        assert any(m['aspect'] == 'cross' for m in doc['mismatches'])
+    else:
+        fit = doc['fit']
+        assert fit['after'] < fit['before']
+        if fit['heldout_before'] is not None:
+            assert fit['heldout_after'] < fit['heldout_before']
