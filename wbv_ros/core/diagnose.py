@@ -884,7 +884,8 @@ def _json(obj: Any) -> Any:
 
 # ---------------------------------------------------------------------------------- candidates
 def _candidates(fam: _Family, passive: Sequence[str], pairs: Sequence[tuple[str, str]],
-                levels: Sequence[float | None]) -> tuple[list[_Structure], list[dict]]:
+                levels: Sequence[float | None], streams: bool = True
+                ) -> tuple[list[_Structure], list[dict]]:
     tmpl = fam.template
     out: list[_Structure] = []
     skipped: list[dict[str, Any]] = []
@@ -905,7 +906,7 @@ def _candidates(fam: _Family, passive: Sequence[str], pairs: Sequence[tuple[str,
         delay_build, [{'delay_s': 0.005}, {'delay_s': 0.03}],
         'a time delay e^(-s Td) on the body response (neuromuscular or sensor)'))
     # stream latency of the body IMUs: everything a sensor measures is late
-    segs = sorted({o.split('.')[0] for o, _ in pairs})
+    segs = sorted({o.split('.')[0] for o, _ in pairs}) if streams else []
     if segs:
         lat = {f'latency_{g}_s': g for g in segs}
         out.append(_Structure(
@@ -1214,7 +1215,8 @@ def diagnose(model: str | BiodynamicModel, records: FrfData | Sequence[FrfData],
     notes += cross_notes
 
     # 3. explain
-    structs, skipped = _candidates(fam, passive, pairs, lv)
+    # a stream latency needs separately clocked streams (resampled bags)
+    structs, skipped = _candidates(fam, passive, pairs, lv, resampled)
     if effects is not None:
         structs = [s for s in structs if s.effect in effects]
     # the same candidates on the nominal values of the parameters the re-fit does not free:
@@ -1222,7 +1224,7 @@ def diagnose(model: str | BiodynamicModel, records: FrfData | Sequence[FrfData],
     nominal_structs: dict[str, _Structure] = {}
     if refit and base.chi2_red > 2.0 and nominal_start:
         nominal_structs = {s.label: s for s in _candidates(
-            _Family(nominal_template), passive, pairs, lv)[0]}
+            _Family(nominal_template), passive, pairs, lv, resampled)[0]}
     n_eff = base.n / kappa
     cands: list[dict[str, Any]] = []
     fits: dict[str, _Fit] = {}
