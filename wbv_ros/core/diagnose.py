@@ -1364,8 +1364,18 @@ def diagnose(model: str | BiodynamicModel, records: FrfData | Sequence[FrfData],
     else:
         effect = 'none'
     cross_best = next((c for c in cross_cands if c['accepted']), None)
+    coupled_too = False
     if effect == 'none' and cross_best is not None:
         effect = cross_best['effect']
+    elif effect == 'unexplained' and cross_best is not None and \
+            cross_best['evidence'].get('explained_by') == 'own dynamics':
+        # a coupling with its own dynamics (asymmetric contact) also changes the direct
+        # channels: the cross channel names it, the coupled channels cannot be re-fitted
+        effect = 'cross_axis_coupling'
+        coupled_too = True
+        best = None
+        best_fit = base
+        ambiguous = []
     mismatches = mismatches + cross_mm
     final_fit = best_fit if effect not in ('none', 'unexplained') else base
     ho_after = None
@@ -1381,6 +1391,12 @@ def diagnose(model: str | BiodynamicModel, records: FrfData | Sequence[FrfData],
         fit['heldout_after'] = ho_before
     summary = _summary(template, effect, best, ambiguous, mismatches, fit, level_info,
                        base, final_fit, post_mm, cross_best)
+    if coupled_too:
+        summary = (f'The channels {template.family} couples deviate beyond what a re-fit or a '
+                   'library element explains, and a channel it predicts as zero responds: '
+                   + _lower_first(summary.split('. ', 1)[-1].lstrip())
+                   + ' The same coupling changes the direct channels (the model structure '
+                   'lacks the coupled fore-aft and vertical motion).')
     final_models = {}
     for rec in recs:
         if rec.level not in final_models:
@@ -1529,6 +1545,10 @@ def _level_trend(st: _Structure, recs: Sequence[_Rec], passive: Sequence[str],
 
 
 # ---------------------------------------------------------------------------------- words
+def _lower_first(text: str) -> str:
+    return text[:1].lower() + text[1:]
+
+
 def _fmt(v: float, se: float | None, unit: str) -> str:
     unit = '' if unit == '1' else ' ' + unit
     if se is None or not math.isfinite(se):
