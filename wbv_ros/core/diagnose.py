@@ -902,7 +902,8 @@ def _candidates(fam: _Family, passive: Sequence[str], pairs: Sequence[tuple[str,
 
     out.append(_Structure(
         'time_delay', 'time_delay',
-        (_Extra('delay_s', 's', 0.0, 0.2, False, 'time delay on the body response'),),
+        (_Extra('delay_s', 's', 0.0, 0.2, False, 'time delay on the body response',
+                SYNC_TOLERANCE_S),),
         delay_build, [{'delay_s': 0.005}, {'delay_s': 0.03}],
         'a time delay e^(-s Td) on the body response (neuromuscular or sensor)'))
     # stream latency of the body IMUs: everything a sensor measures is late
