@@ -307,10 +307,13 @@ class _Structure:
     #: stream latencies: extra parameter -> body segment whose IMU stream it delays
     #: (everything that sensor measures, the rigid-body part included: H e^(-s T))
     latency: dict[str, str] = field(default_factory=dict)
+    #: resampling nuisance: extra parameter -> body segment whose |H| it scales by
+    #: ``exp(beta m(f))`` (m: the interpolation margin, |beta| <= 1)
+    shape: dict[str, str] = field(default_factory=dict)
 
     def factor(self, vals: Mapping[str, float], rec: '_Rec') -> ComplexArray | None:
-        """Per-bin, per-pair factor ``e^(-s T_sensor)`` of the stream latencies (or None)."""
-        if not self.latency:
+        """Per-bin, per-pair factor of the stream latencies and the resampling nuisance."""
+        if not self.latency and not self.shape:
             return None
         s = 2j * np.pi * rec.f
         out = np.ones((rec.f.size, len(rec.pairs)), complex)
@@ -318,6 +321,11 @@ class _Structure:
             for ci, (o, _) in enumerate(rec.pairs):
                 if o.split('.')[0] == seg:
                     out[:, ci] *= np.exp(-s * vals[name])
+        if rec.margin is not None:
+            for name, seg in self.shape.items():
+                for ci, (o, _) in enumerate(rec.pairs):
+                    if o.split('.')[0] == seg:
+                        out[:, ci] *= np.exp(vals[name] * rec.margin[:, ci, 0])
         return out
 
 
@@ -536,6 +544,12 @@ class _Objective:
                     for ci, (o, _) in enumerate(rec.pairs):
                         if o.split('.')[0] == seg:
                             dz[:, ci, j] = 2j * np.pi * rec.f
+                    continue
+                seg = self.structure.shape.get(self.names[j])
+                if seg is not None:
+                    for ci, (o, _) in enumerate(rec.pairs):
+                        if o.split('.')[0] == seg and rec.margin is not None:
+                            dz[:, ci, j] = -rec.margin[:, ci, 0]
                     continue
                 mats = self._dcache.get((rec.level, j)) if self.structure.cache_derivs \
                     else None
@@ -1184,14 +1198,20 @@ def diagnose(model: str | BiodynamicModel, records: FrfData | Sequence[FrfData],
     if resampled:
         # separate sensor clocks: the base may shift each body stream within the clock-sync
         # tolerance (a nuisance), so that a within-tolerance offset is never 'physics'
+        # and scale |H| within the aligner's interpolation margin (the grid resampling of
+        # each stream at its own clock phase)
         segs = sorted({o.split('.')[0] for o, _ in pairs})
         lat = {f'sync_{g}_s': g for g in segs}
+        shp = {f'resample_{g}': g for g in segs}
         base_struct = _Structure(
-            'none', 'nominal (re-fitted, clock-sync tolerance)',
+            'none', 'nominal (re-fitted, clock-sync and resampling tolerance)',
             tuple(_Extra(k, 's', -SYNC_TOLERANCE_S, SYNC_TOLERANCE_S, False,
                          f'{g} stream offset within the clock-sync tolerance')
-                  for k, g in lat.items()),
-            base_struct.build, [{k: 0.0 for k in lat}], latency=lat)
+                  for k, g in lat.items())
+            + tuple(_Extra(k, '1', -1.0, 1.0, False,
+                           f'{g} |H| within the resampling margin') for k, g in shp.items()),
+            base_struct.build, [{**{k: 0.0 for k in lat}, **{k: 0.0 for k in shp}}],
+            latency=lat, shape=shp)
     base = _fit(base_struct, recs, passive, start, template) if passive else _Fit(
         base_struct, (), np.zeros(0, bool), np.zeros(0), {}, _score(base_struct, recs, {}),
         sum(r.n for r in recs), {}, [_record_residual(template, r) for r in recs])
