@@ -29,6 +29,9 @@ CATALOGUE = {c.cid: c for c in C.catalogue()}
 #: case id -> what it is (the expected verdict is the case's own)
 SUBSET = {
     'c001': 'time_delay: body IMU stream latency 12 ms',
+    'c008': 'sensor_offset: head IMU 5 cm above the segment point (fore-aft cross channel)',
+    'c020': 'wobbling_mass: 5 kg on the torso at 6 Hz',
+    'c030': 'muscle: Hill-type neck muscle, k_se 20 N m/rad (seated 1-DOF)',
     'c014': 'cross_axis_coupling: support inclined 2 deg',
     'c023': 'support_compliance: litter board 8 kg on springs x4',
     'c033': 'clean 100 Hz (supine)',
@@ -36,6 +39,11 @@ SUBSET = {
     'c049': 'clean 200 Hz (seated 2-DOF)',
     'c057': 'clean 250 Hz (supine)',
     'c065': 'clean 400 Hz (seated 1-DOF)',
+}
+#: recovered element parameters (truth inside)
+PARAMS = {
+    'c001': {'latency_head_s': (0.011, 0.013), 'latency_sternum_s': (0.011, 0.013)},
+    'c014': {'incline_deg': (1.5, 2.5)},
 }
 #: effect classes whose case the diagnosis gets wrong today (see the README's validation)
 KNOWN_MISSES: dict[str, str] = {}
@@ -56,6 +64,8 @@ def test_subset_case_through_bags_and_the_cli(cid: str, tmp_path: Path) -> None:
         return
     named = next(c for c in doc['candidates'] if c['accepted'] and c['effect'] == effect)
     ev = named['evidence']
+    for key, (lo, hi) in PARAMS.get(cid, {}).items():
+        assert lo < abs(named['params'][key]['value']) < hi, (key, named['params'][key])
     if ev.get('aspect') == 'cross':
         # found in a channel the model predicts as zero
         assert any(m['aspect'] == 'cross' for m in doc['mismatches'])
