@@ -9,7 +9,6 @@ every wait is bounded in time.
 
 from __future__ import annotations
 
-import os
 import time
 
 import pytest
