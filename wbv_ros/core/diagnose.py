@@ -1232,7 +1232,7 @@ def diagnose(model: str | BiodynamicModel, records: FrfData | Sequence[FrfData],
     mismatches += level_mm
     cross_mm, cross_cands, cross_notes = cross_evidence(
         nominal_template, recs_in, band, alpha, kappa,
-        fam.build({k: base.values[k] for k in passive}), min_coherence)
+        fam.build({k: base.values[k] for k in passive}), min_coherence, halves)
     notes += cross_notes
 
     # 3. explain

@@ -232,6 +232,10 @@ def explain(data: FrfData, ch: CrossChannel, band: tuple[float, float], kappa: f
     if not good and ranked and ranked[0]['chi2_red'] <= 5.0 * limit and (
             len(ranked) == 1 or ranked[1]['chi2_red'] >= 10.0 * ranked[0]['chi2_red']):
         good = ranked[:1]
+    if good and abs(good[0]['a']) < 2.0 * good[0]['se']:
+        # the fitted constant is not off zero: the channel carries no named physics
+        ev['explained_by'] = 'none (constant within 2 se of zero)'
+        return {'effect': 'none', 'accepted': False, 'params': {}, 'evidence': ev}
     if good:
         best = good[0]
         ev['explained_by'] = best['kind']
@@ -259,28 +263,42 @@ def explain(data: FrfData, ch: CrossChannel, band: tuple[float, float], kappa: f
 
 def cross_evidence(model: BiodynamicModel, data: Sequence[FrfData], band: tuple[float, float],
                    alpha: float, kappa: float, base: BiodynamicModel | None,
-                   min_coherence: float) -> tuple[list[dict[str, Any]], list[dict[str, Any]],
-                                                  list[str]]:
+                   min_coherence: float,
+                   halves: Sequence[tuple[FrfData, FrfData]] | None = None
+                   ) -> tuple[list[dict[str, Any]], list[dict[str, Any]], list[str]]:
     """
     (mismatches with aspect ``cross``, explanation candidates, notes) over every recording.
+
+    With ``halves`` (two disjoint halves of each record) a cross channel must also replicate:
+    each half alone beyond the one-sided level ``sqrt(alpha / m)`` (both together: alpha /
+    m for independent halves), so a burst in a non-stationary input (a vehicle ride) that
+    the normal approximation of the null sum under-rates is not evidence.
     """
     tests = []
-    for d in data:
+    for k, d in enumerate(data):
         for o, i in predicted_zero(model, d, band):
             ch = null_test(d, o, i, band, kappa)
             if ch is not None:
-                tests.append((d, ch))
+                tests.append((k, d, ch))
     m = max(len(tests), 1)
     zcrit = float(scipy.stats.norm.isf(alpha / m))
+    zhalf = float(scipy.stats.norm.isf(math.sqrt(alpha / m)))
     mm: list[dict[str, Any]] = []
     cands: list[dict[str, Any]] = []
     notes = []
     if tests:
         notes.append(f'{len(tests)} channel(s) the model predicts as zero tested against '
                      f'their null distribution (z > {zcrit:.2f}: significant)')
-    for d, ch in tests:
+    for k, d, ch in tests:
         if ch.z <= zcrit:
             continue
+        if halves is not None and k < len(halves):
+            zs = [getattr(null_test(h, ch.output, ch.input, band, kappa), 'z', -math.inf)
+                  for h in halves[k]]
+            if min(zs) <= zhalf:
+                notes.append(f'{ch.output}/{ch.input}: z = {ch.z:.1f} but not in both halves '
+                             f'(z {zs[0]:.1f}, {zs[1]:.1f} <= {zhalf:.2f}): not evidence')
+                continue
         mm.append({'output': ch.output, 'input': ch.input,
                    'band_hz': [float(band[0]), float(band[1])], 'aspect': 'cross',
                    'score': ch.z, 'threshold': zcrit, 'recording': ch.source,
