@@ -44,6 +44,9 @@ from wbv_ros.core.errors import ConfigError, DataError
 
 RATE_WINDOW = 64
 """Intervals per rate estimate (the median of each consecutive group of 64)."""
+SATURATION_MPS2 = 156.9
+"""Default clipping level of every consumer's sample screen: 16 g, the range of common MEMS
+IMUs [m/s²]. A sample with any axis at or beyond it is an overload (ISO 8041-1)."""
 
 
 @dataclass(frozen=True)
@@ -71,7 +74,7 @@ class AlignConfig:
     fs: float
     max_bridge_s: float = 0.05
     gap_factor: float = 2.5
-    saturation_mps2: float = 156.9
+    saturation_mps2: float = SATURATION_MPS2
     rate_tolerance: float = 0.2
     max_lag_s: float = 30.0
 
@@ -125,6 +128,9 @@ class Screened:
         Newest stamp seen so far, kept or not (ordering is judged against it).
     received, non_finite, saturated, duplicates, out_of_order : int
         Counts of this push.
+    saturated_axes : tuple of 3 int
+        Finite samples at or beyond the clipping level, per axis x, y, z (the overload
+        indication of ISO 8041-1: which axis' metrics are affected).
     """
 
     t: NDArray[np.int64]
@@ -135,6 +141,7 @@ class Screened:
     saturated: int
     duplicates: int
     out_of_order: int
+    saturated_axes: tuple[int, int, int] = (0, 0, 0)
 
     def count(self, counters: object) -> None:
         """Add these counts to any counters object that has the same attribute names."""
@@ -145,7 +152,7 @@ class Screened:
 
 
 def screen_samples(stream: str, t_ns: ArrayLike, acc: ArrayLike, last_t: int | None,
-                   saturation_mps2: float = 0.0) -> Screened:
+                   saturation_mps2: float = SATURATION_MPS2) -> Screened:
     """
     Drop non-finite, saturated, duplicate and out-of-order samples of one stream.
 
@@ -162,7 +169,8 @@ def screen_samples(stream: str, t_ns: ArrayLike, acc: ArrayLike, last_t: int | N
     last_t : int or None
         Newest stamp seen before this push.
     saturation_mps2 : float
-        Any axis at or beyond this magnitude is clipped (0: no check) [m/s²].
+        Any axis at or beyond this magnitude is clipped (0: no check) [m/s²]; the default is
+        the same for every consumer.
     """
     t = np.asarray(t_ns, dtype=np.int64).reshape(-1)
     v = np.asarray(acc, dtype=np.float64).reshape(-1, 3)
@@ -173,9 +181,14 @@ def screen_samples(stream: str, t_ns: ArrayLike, acc: ArrayLike, last_t: int | N
     ok = np.all(np.isfinite(v), axis=1)
     non_finite = int(np.count_nonzero(~ok))
     saturated = 0
+    sat_axes = (0, 0, 0)
     if saturation_mps2 > 0:
-        sat = ok & np.any(np.abs(v) >= saturation_mps2, axis=1)
+        over = ok[:, None] & (np.abs(v) >= saturation_mps2)
+        sat = np.any(over, axis=1)
         saturated = int(np.count_nonzero(sat))
+        if saturated:
+            c = np.count_nonzero(over, axis=0)
+            sat_axes = (int(c[0]), int(c[1]), int(c[2]))
         ok &= ~sat
     # Ordering is judged against every stamp seen before, accepted or not.
     start = last_t if last_t is not None else np.iinfo(np.int64).min
@@ -184,7 +197,7 @@ def screen_samples(stream: str, t_ns: ArrayLike, acc: ArrayLike, last_t: int | N
     ooo = t < prev
     keep = ok & ~dup & ~ooo
     return Screened(t[keep], v[keep], int(max(prev[-1], t[-1])), int(t.size), non_finite,
-                    saturated, int(np.count_nonzero(dup)), int(np.count_nonzero(ooo)))
+                    saturated, int(np.count_nonzero(dup)), int(np.count_nonzero(ooo)), sat_axes)
 
 
 @dataclass(frozen=True)

@@ -712,6 +712,12 @@ class ComfortMetrics:
         Lowest ISO 8041-1 tolerance limit over the three axis filters [Hz].
     reduced_bandwidth : bool
         Some axis filter does not meet the tolerance up to ft4 at this rate.
+    overload : tuple of 3 bool
+        ISO 8041-1 overload indication per axis: some input sample of that axis was at or
+        beyond the clipping level (and was left out), so every metric of that axis - and the
+        vector sum and exposure built from it - was computed over an overload.
+    parts : int
+        Partial exposures combined into these values (:func:`combine_metrics`).
     """
 
     fs: float
@@ -736,6 +742,8 @@ class ComfortMetrics:
     vomiting_percent: float | None
     bandwidth_hz: float
     reduced_bandwidth: bool
+    overload: tuple[bool, bool, bool] = (False, False, False)
+    parts: int = 1
 
 
 def _triple(values: FloatArray) -> Triple:
@@ -839,6 +847,18 @@ class ComfortMeter:
         self._mtvv = np.zeros(3)
         self._current = np.zeros(3)
         self._sum2_f = 0.0
+        self._overload = np.zeros(3, dtype=bool)
+
+    def mark_overload(self, axes: ArrayLike) -> None:
+        """
+        Record an ISO 8041-1 overload on some axes (it stays until :meth:`reset`).
+
+        Parameters
+        ----------
+        axes : array_like of 3 bool
+            Axes x, y, z whose input reached the clipping level.
+        """
+        self._overload |= np.asarray(axes, dtype=bool).reshape(3)
 
     def _prime(self, level: FloatArray) -> None:
         for i, f in enumerate(self._filters):
@@ -935,24 +955,10 @@ class ComfortMeter:
             health=self._health(a_w, vdv, t), msdv=msdv,
             vomiting_percent=None if msdv is None else K_MOTION_SICKNESS * msdv,
             bandwidth_hz=min(b.tolerance_limit_hz for b in bws),
-            reduced_bandwidth=any(b.reduced for b in bws))
+            reduced_bandwidth=any(b.reduced for b in bws), overload=_bools(self._overload))
 
     def _health(self, a_w: FloatArray, vdv: FloatArray, t: float) -> HealthExposure | None:
-        if self.preset.k_health is None or t <= 0.0:
-            return None
-        k = np.asarray(self.preset.k_health)
-        exposure = self.exposure_duration_s if self.exposure_duration_s is not None else t
-        ka, kv = k * a_w, k * vdv
-        ia, iv = int(np.argmax(ka)), int(np.argmax(kv))
-        return HealthExposure(
-            exposure_duration_s=exposure, a8_axis=ia, a8_basis=float(ka[ia]),
-            a8=daily_exposure(float(ka[ia]), exposure),
-            time_to_eav_s=time_to_a8(float(ka[ia]), EAV_A8),
-            time_to_elv_s=time_to_a8(float(ka[ia]), ELV_A8),
-            vdv_axis=iv, vdv_basis=float(kv[iv]),
-            vdv_exposure=vdv_for_exposure(float(kv[iv]), t, exposure),
-            time_to_vdv_eav_s=time_to_vdv(float(kv[iv]), t, EAV_VDV),
-            time_to_vdv_elv_s=time_to_vdv(float(kv[iv]), t, ELV_VDV))
+        return _health(self.preset, a_w.tolist(), vdv.tolist(), t, self.exposure_duration_s)
 
 
 class ComfortBank:
@@ -1255,16 +1261,240 @@ def _health(p: LocationPreset, a_w: Sequence[float], vdv_: Sequence[float], t: f
     if p.k_health is None or t <= 0.0:
         return None
     exposure = exposure_duration_s if exposure_duration_s is not None else t
-    ka = [k * a for k, a in zip(p.k_health, a_w)]
-    kv = [k * v for k, v in zip(p.k_health, vdv_)]
-    ia, iv = ka.index(max(ka)), kv.index(max(kv))
+    return health_exposure(p.k_health, [(a_w, vdv_, t, exposure)])
+
+
+def health_exposure(k_health: Sequence[float],
+                    parts: Sequence[tuple[Sequence[float], Sequence[float], float, float]]
+                    ) -> HealthExposure | None:
+    """
+    Daily exposure from partial exposures (ISO 2631-1 Annex B, Directive 2002/44/EC).
+
+    Part i was measured for ``t_i`` with per-axis ``a_w,i`` and ``VDV_i`` and stands for an
+    exposure time ``T_i``. Per axis, with the health factors k::
+
+        A(8) = sqrt(sum((k a_w,i)**2 T_i) / 8 h)            (energy sum)
+        VDV  = (sum((k VDV_i)**4 T_i / t_i)) ** 0.25         (fourth-power sum)
+
+    and the worst axis of each is reported. With one part this is ``k a_w sqrt(T / 8 h)``
+    and ``k VDV (T / t)**0.25``; with ``T_i = t_i`` the VDV is ``(sum VDV_i**4)**0.25``.
+    The times to the action / limit values are total daily times at the mix of levels.
+
+    Parameters
+    ----------
+    k_health : sequence of 3 float
+        Health factors of x, y, z [-].
+    parts : sequence of (a_w, vdv, t_i, T_i)
+        Per-axis a_w [m/s²] and VDV [m/s^1.75], measured duration [s], exposure time [s].
+
+    Returns
+    -------
+    HealthExposure or None
+        None when no part has a duration.
+    """
+    k = np.asarray(k_health, dtype=np.float64)
+    ok = [(np.asarray(a, float), np.asarray(v, float), float(t), float(e))
+          for a, v, t, e in parts if t > 0.0 and e > 0.0]
+    if not ok:
+        return None
+    total = sum(e for _, _, _, e in ok)
+    energy = sum((k * a) ** 2 * e for a, _, _, e in ok)  # (m/s²)² s per axis
+    dose = sum((k * v) ** 4 * (e / t) for _, v, t, e in ok)  # m^4/s^7 per axis
+    measured = sum((k * v) ** 4 for _, v, _, _ in ok)
+    ia, iv = int(np.argmax(energy)), int(np.argmax(dose))
+    basis = math.sqrt(float(energy[ia]) / total)  # energy-equivalent k a_w of the day's mix
+    vdv_e = float(dose[iv]) ** 0.25
     return HealthExposure(
-        exposure_duration_s=exposure, a8_axis=ia, a8_basis=ka[ia],
-        a8=daily_exposure(ka[ia], exposure),
-        time_to_eav_s=time_to_a8(ka[ia], EAV_A8), time_to_elv_s=time_to_a8(ka[ia], ELV_A8),
-        vdv_axis=iv, vdv_basis=kv[iv], vdv_exposure=vdv_for_exposure(kv[iv], t, exposure),
-        time_to_vdv_eav_s=time_to_vdv(kv[iv], t, EAV_VDV),
-        time_to_vdv_elv_s=time_to_vdv(kv[iv], t, ELV_VDV))
+        exposure_duration_s=total, a8_axis=ia, a8_basis=basis,
+        a8=math.sqrt(float(energy[ia]) / T0_S),
+        time_to_eav_s=time_to_a8(basis, EAV_A8), time_to_elv_s=time_to_a8(basis, ELV_A8),
+        vdv_axis=iv, vdv_basis=float(measured[iv]) ** 0.25, vdv_exposure=vdv_e,
+        time_to_vdv_eav_s=time_to_vdv(vdv_e, total, EAV_VDV),
+        time_to_vdv_elv_s=time_to_vdv(vdv_e, total, ELV_VDV))
+
+
+def metrics_from_values(p: LocationPreset, fs: float, duration_s: float, a_w: Sequence[float],
+                        vdv_: Sequence[float], peak: Sequence[float], mtvv_: Sequence[float],
+                        *, running_rms_: Sequence[float] = (0.0, 0.0, 0.0),
+                        running_method: str = 'linear', tau_s: float = 1.0,
+                        msdv_: float | None = None, bandwidth: tuple[float, bool] = (math.nan,
+                                                                                     False),
+                        overload: Sequence[bool] = (False, False, False),
+                        health: HealthExposure | None = None,
+                        exposure_duration_s: float | None = None,
+                        parts: int = 1) -> ComfortMetrics:
+    """
+    Build a :class:`ComfortMetrics` from its primary values (the ratios, flags, vector sum,
+    labels and - unless given - the exposure are derived as in :meth:`ComfortMeter.metrics`).
+
+    Used for values read back (exposure records) and for combined partial exposures.
+
+    Parameters
+    ----------
+    p : LocationPreset
+        Preset.
+    fs, duration_s : float
+        Sample rate [Hz] and measured duration [s].
+    a_w, vdv_, peak, mtvv_ : sequence of 3 float
+        Per-axis a_w [m/s²], VDV [m/s^1.75], weighted peak and MTVV [m/s²].
+    running_rms_, running_method, tau_s, msdv_, bandwidth, overload
+        As the :class:`ComfortMetrics` attributes (bandwidth: (limit [Hz], reduced)).
+    health : HealthExposure, optional
+        Exposure; default from the values over ``exposure_duration_s``.
+    exposure_duration_s : float, optional
+        Exposure duration [s] (default the measured duration).
+    parts : int
+        Partial exposures behind the values.
+
+    Returns
+    -------
+    ComfortMetrics
+    """
+    a_w, vdv_ = tuple(float(v) for v in a_w), tuple(float(v) for v in vdv_)
+    pk, mt = tuple(float(v) for v in peak), tuple(float(v) for v in mtvv_)
+    t4 = duration_s ** 0.25
+    crest = tuple(_div(x, a) for x, a in zip(pk, a_w))
+    mtvv_ratio = tuple(_div(x, a) for x, a in zip(mt, a_w))
+    vdv_ratio = tuple(_div(x, a * t4) for x, a in zip(vdv_, a_w))
+    flags = AdditionalMethodFlags(
+        tuple(v > CREST_FACTOR_LIMIT for v in crest),  # type: ignore[arg-type]
+        tuple(v > MTVV_RATIO_LIMIT for v in mtvv_ratio),  # type: ignore[arg-type]
+        tuple(v > VDV_RATIO_LIMIT for v in vdv_ratio))  # type: ignore[arg-type]
+    a_v = vector_sum(a_w, p.k_comfort)
+    if health is None:
+        health = _health(p, a_w, vdv_, duration_s, exposure_duration_s)
+    return ComfortMetrics(
+        fs=float(fs), preset=p, duration_s=float(duration_s), a_w=a_w,  # type: ignore[arg-type]
+        vector_sum=a_v, running_rms=tuple(running_rms_),  # type: ignore[arg-type]
+        running_method=running_method, tau_s=float(tau_s), mtvv=mt,  # type: ignore[arg-type]
+        vdv=vdv_, peak=pk, crest_factor=crest, mtvv_ratio=mtvv_ratio,  # type: ignore[arg-type]
+        vdv_ratio=vdv_ratio, flags=flags, label=comfort_label(a_v),  # type: ignore[arg-type]
+        labels=comfort_labels(a_v), health=health, msdv=msdv_,
+        vomiting_percent=None if msdv_ is None else K_MOTION_SICKNESS * msdv_,
+        bandwidth_hz=float(bandwidth[0]), reduced_bandwidth=bool(bandwidth[1]),
+        overload=_bools(np.asarray(overload, dtype=bool)), parts=int(parts))
+
+
+def split_exposure(durations_s: Sequence[float], exposure_s: float | Sequence[float] | None
+                   ) -> list[float]:
+    """
+    Exposure time of each part: measured, given per part, or a total shared out.
+
+    Parameters
+    ----------
+    durations_s : sequence of float
+        Measured duration of each part [s].
+    exposure_s : float, sequence of float or None
+        None: each part stands for its own measured duration; one number: the total daily
+        exposure time, shared in proportion to the measured durations (the parts are samples
+        of the day's mix); one number per part: each part's exposure time [s].
+
+    Returns
+    -------
+    list of float
+        ``T_i`` [s].
+
+    Raises
+    ------
+    ConfigError
+        Wrong count or a value that is not > 0.
+    """
+    t = [float(d) for d in durations_s]
+    if exposure_s is None:
+        return t
+    if isinstance(exposure_s, (int, float)):
+        if not (math.isfinite(exposure_s) and exposure_s > 0.0):
+            raise ConfigError(f'exposure time {exposure_s!r} must be > 0 s')
+        total = sum(t)
+        return [float(exposure_s) * d / total if total > 0 else 0.0 for d in t]
+    values = [float(e) for e in exposure_s]
+    if len(values) != len(t):
+        raise ConfigError(f'{len(values)} exposure times for {len(t)} recordings: give one '
+                          'total or one per recording')
+    if not all(math.isfinite(e) and e > 0.0 for e in values):
+        raise ConfigError(f'exposure times {values!r} must all be > 0 s')
+    return values
+
+
+def combine_metrics(parts: Sequence[ComfortMetrics],
+                    exposure_s: float | Sequence[float] | None = None) -> ComfortMetrics:
+    """
+    Combine the metrics of partial exposures of one location (ISO 2631-1, 2002/44/EC).
+
+    ``a_w = sqrt(sum(a_i**2 t_i) / sum(t_i))`` (energy-equivalent), ``VDV = (sum
+    VDV_i**4)**0.25``, MTVV and peak the maximum, the overload of any part marks the whole,
+    MSDV ``sqrt(sum MSDV_i**2)`` when every part has one; the exposure with
+    :func:`health_exposure` (``A(8) = sqrt(sum a_i**2 T_i / 8 h)``). The running value is
+    the last part's.
+
+    Parameters
+    ----------
+    parts : sequence of ComfortMetrics
+        One location's partial exposures, same weightings.
+    exposure_s : float, sequence of float or None
+        Exposure times (:func:`split_exposure`).
+
+    Returns
+    -------
+    ComfortMetrics
+
+    Raises
+    ------
+    ConfigError
+        No parts, different weightings, or bad exposure times.
+    """
+    if not parts:
+        raise ConfigError('no partial exposure to combine')
+    p = parts[-1].preset
+    if any(q.preset.weightings != p.weightings or q.preset.k_health != p.k_health
+           for q in parts):
+        raise ConfigError('partial exposures with different weightings or factors cannot be '
+                          'combined')
+    t = [q.duration_s for q in parts]
+    e = split_exposure(t, exposure_s)
+    total = sum(t)
+    a_w = [math.sqrt(sum(q.a_w[i] ** 2 * q.duration_s for q in parts) / total) if total > 0
+           else 0.0 for i in range(3)]
+    vdv_ = [sum(q.vdv[i] ** 4 for q in parts) ** 0.25 for i in range(3)]
+    peak = [max(q.peak[i] for q in parts) for i in range(3)]
+    mt = [max(q.mtvv[i] for q in parts) for i in range(3)]
+    msdvs = [q.msdv for q in parts]
+    msdv_ = math.sqrt(sum(m * m for m in msdvs if m is not None)) \
+        if all(m is not None for m in msdvs) else None
+    health = None if p.k_health is None else health_exposure(
+        p.k_health, [(q.a_w, q.vdv, q.duration_s, ei) for q, ei in zip(parts, e)])
+    last = parts[-1]
+    return metrics_from_values(
+        p, last.fs, total, a_w, vdv_, peak, mt, running_rms_=last.running_rms,
+        running_method=last.running_method, tau_s=last.tau_s, msdv_=msdv_,
+        bandwidth=(min(q.bandwidth_hz for q in parts), any(q.reduced_bandwidth for q in parts)),
+        overload=[any(q.overload[i] for q in parts) for i in range(3)], health=health,
+        parts=sum(q.parts for q in parts))
+
+
+def additional_methods_reasons(m: ComfortMetrics) -> list[str]:
+    """
+    Why ISO 2631-1 advises the additional methods (6.3), one phrase per criterion and axis.
+
+    Parameters
+    ----------
+    m : ComfortMetrics
+        Snapshot.
+
+    Returns
+    -------
+    list of str
+        E.g. ``'crest factor z 17.6 > 9'``; empty when the basic method suffices.
+    """
+    out = []
+    for name, flags, values, limit in (
+            ('crest factor', m.flags.crest_factor, m.crest_factor, CREST_FACTOR_LIMIT),
+            ('MTVV/a_w', m.flags.mtvv_ratio, m.mtvv_ratio, MTVV_RATIO_LIMIT),
+            ('VDV/(a_w T^1/4)', m.flags.vdv_ratio, m.vdv_ratio, VDV_RATIO_LIMIT)):
+        for axis, flag, value in zip('xyz', flags, values):
+            if flag:
+                out.append(f'{name} {axis} {value:.3g} > {limit:g}')
+    return out
 
 
 def comfort_metrics(acc: ArrayLike, fs: float, **kwargs: object) -> ComfortMetrics:

@@ -28,10 +28,13 @@ Timestamped meters
 ------------------
 :class:`LocationMeter` wraps :class:`~wbv_ros.core.comfort.ComfortMeter` for samples that
 carry ``header.stamp`` (live node, bags, CSV files): it measures the sensor's rate from the
-first stamps (unless given), drops duplicate, out-of-order and non-finite samples, counts
-gaps, and - when a weighting cannot be realised at that rate - keeps the refusal reason
-instead of failing. Samples are used at the sensor's own rate (no resampling); the duration
-is the number of accepted samples over the rate.
+first stamps (unless given), screens the samples with the aligner's own
+:func:`~wbv_ros.core.align.screen_samples` (duplicate, out-of-order, non-finite and clipped
+samples are dropped, the same rules and clipping level for every consumer), keeps the ISO
+8041-1 overload indication of each axis that reached the clipping level, counts gaps, and -
+when a weighting cannot be realised at that rate - keeps the refusal reason instead of
+failing. Samples are used at the sensor's own rate (no resampling); the duration is the number
+of accepted samples over the rate.
 """
 
 from __future__ import annotations
@@ -43,9 +46,10 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from wbv_ros.core.align import AlignedBlock, screen_samples
-from wbv_ros.core.comfort import (ComfortMeter, ComfortMetrics, EAV_A8, EAV_VDV, ELV_A8, ELV_VDV,
-                                  ExposureLimits, preset, RunningMethod, RunningRms, T0_S, Triple)
+from wbv_ros.core.align import AlignedBlock, SATURATION_MPS2, screen_samples
+from wbv_ros.core.comfort import (additional_methods_reasons, ComfortMeter, ComfortMetrics,
+                                  EAV_A8, EAV_VDV, ELV_A8, ELV_VDV, ExposureLimits, preset,
+                                  RunningMethod, RunningRms, T0_S, Triple)
 from wbv_ros.core.errors import ConfigError, DataError
 from wbv_ros.core.pipeline import AXES, TransmissibilityPipeline
 from wbv_ros.core.spectral import CrossSpectralAccumulator, Transmissibility
@@ -247,6 +251,7 @@ class StreamCounters:
     duplicates: int = 0
     out_of_order: int = 0
     non_finite: int = 0
+    saturated: int = 0
     gaps: int = 0
 
     def as_dict(self) -> dict[str, int]:
@@ -277,6 +282,9 @@ class MeterSettings:
         Also compute MSDV_z.
     dc_window_s : float
         Start segment whose mean primes the filters [s].
+    saturation_mps2 : float
+        Clipping level [m/s²]: a sample with any axis at or beyond it is dropped and marks an
+        overload on that axis (0 = no check); the aligner's default.
     """
 
     posture: str = 'seated'
@@ -287,6 +295,7 @@ class MeterSettings:
     exposure_duration_s: float | None = None
     motion_sickness: bool = True
     dc_window_s: float = 1.0
+    saturation_mps2: float = SATURATION_MPS2
 
     def __post_init__(self) -> None:
         preset(self.posture, self.location)  # ConfigError for an unknown preset
@@ -300,6 +309,8 @@ class MeterSettings:
             raise ConfigError(f'exposure_duration_s={self.exposure_duration_s!r} must be > 0')
         if not (math.isfinite(self.dc_window_s) and self.dc_window_s >= 0.0):
             raise ConfigError(f'dc_window_s={self.dc_window_s!r} must be >= 0')
+        if not (math.isfinite(self.saturation_mps2) and self.saturation_mps2 >= 0.0):
+            raise ConfigError(f'saturation_mps2={self.saturation_mps2!r} must be >= 0')
 
     def meter(self, fs: float) -> ComfortMeter:
         """A :class:`ComfortMeter` at rate ``fs`` (ConfigError if a weighting is refused)."""
@@ -319,11 +330,17 @@ class LocationMeter:
         Location name ('platform', 'head', 'predicted/head', ...).
     settings : MeterSettings
         Preset and meter options.
+    absent_axes_allowed : bool
+        An axis that is non-finite in every sample so far (a model that does not predict it)
+        is metered as zero and reported absent (:attr:`absent_axes`) instead of dropping
+        every sample; the other axes are metered.
     """
 
-    def __init__(self, name: str, settings: MeterSettings | None = None) -> None:
+    def __init__(self, name: str, settings: MeterSettings | None = None,
+                 absent_axes_allowed: bool = False) -> None:
         self.name = name
         self.settings = settings if settings is not None else MeterSettings()
+        self.absent_axes_allowed = absent_axes_allowed
         self.reset()
 
     def reset(self) -> None:
@@ -337,8 +354,30 @@ class LocationMeter:
         self._pending_t: list[NDArray[np.int64]] = []
         self._pending_a: list[FloatArray] = []
         self._last_accepted: int | None = None
+        self.overload_samples = np.zeros(3, dtype=np.int64)
+        """Samples at or beyond the clipping level per axis x, y, z (dropped)."""
+        self._seen_finite = np.zeros(3, dtype=bool)
         if self.fs is not None:
             self._start(self.fs)
+
+    @property
+    def absent_axes(self) -> tuple[str, ...]:
+        """Axes metered as zero because no finite value came (``absent_axes_allowed``)."""
+        if not self.absent_axes_allowed or self.counters.received == 0:
+            return ()
+        return tuple(a for a, seen in zip(AXES, self._seen_finite) if not seen)
+
+    @property
+    def axes(self) -> tuple[str, ...]:
+        """Axes really measured."""
+        absent = self.absent_axes
+        return tuple(a for a in AXES if a not in absent)
+
+    @property
+    def overload(self) -> tuple[bool, bool, bool]:
+        """ISO 8041-1 overload indication per axis since the last reset."""
+        o = self.overload_samples > 0
+        return (bool(o[0]), bool(o[1]), bool(o[2]))
 
     def _start(self, fs: float) -> None:
         self.fs = fs
@@ -368,8 +407,15 @@ class LocationMeter:
         int
             Samples accepted.
         """
-        sc = screen_samples(self.name, t_ns, acc, self.t_last_ns)
+        if self.absent_axes_allowed:
+            acc = np.array(acc, dtype=np.float64).reshape(-1, 3)
+            if acc.shape[0]:
+                self._seen_finite |= np.any(np.isfinite(acc), axis=0)
+            acc[:, ~self._seen_finite] = 0.0  # an axis the source never gives: zero
+        sc = screen_samples(self.name, t_ns, acc, self.t_last_ns, self.settings.saturation_mps2)
         sc.count(self.counters)
+        if sc.saturated:
+            self.overload_samples += np.asarray(sc.saturated_axes, dtype=np.int64)
         self.t_last_ns = sc.last_t
         t, a = sc.t, sc.v
         if t.size == 0:
@@ -404,6 +450,7 @@ class LocationMeter:
         """Current metrics, or None before the first samples reach the meter / if refused."""
         if self.meter is None or self.meter.duration_s <= 0.0:
             return None
+        self.meter.mark_overload(self.overload_samples > 0)
         return self.meter.metrics()
 
     def status(self) -> str:
@@ -498,7 +545,7 @@ def metrics_dict(m: ComfortMetrics | None, *, reason: str | None = None,
     if m is None:
         return {'posture': posture, 'aw': xyz(None), 'vector_sum': None, 'vdv': xyz(None),
                 'mtvv': xyz(None), 'crest_factor': xyz(None), 'label': None,
-                'refused': reason}
+                'overload': dict.fromkeys(AXES, False), 'refused': reason}
     h = m.health
     health = None if h is None else {
         'exposure_duration_s': fin(h.exposure_duration_s), 'a8': fin(h.a8),
@@ -508,6 +555,7 @@ def metrics_dict(m: ComfortMetrics | None, *, reason: str | None = None,
         'time_to_vdv_eav_s': fin(h.time_to_vdv_eav_s),
         'time_to_vdv_elv_s': fin(h.time_to_vdv_elv_s),
         'eav_exceeded': h.eav_exceeded, 'elv_exceeded': h.elv_exceeded}
+    reasons = [r for r in additional_methods_reasons(m) if r.split()[-4] in axes]
     return {
         'posture': m.preset.posture, 'preset_location': m.preset.location,
         'weightings': dict(zip(AXES, m.preset.weightings)),
@@ -521,6 +569,8 @@ def metrics_dict(m: ComfortMetrics | None, *, reason: str | None = None,
             'crest_factor': dict(zip(AXES, m.flags.crest_factor)),
             'mtvv_ratio': dict(zip(AXES, m.flags.mtvv_ratio)),
             'vdv_ratio': dict(zip(AXES, m.flags.vdv_ratio))},
+        'additional_methods': {'advised': bool(reasons), 'reasons': reasons},
+        'overload': {a: bool(o) for a, o in zip(AXES, m.overload)},
         'running_rms': {'method': m.running_method, 'tau_s': m.tau_s},
         'label': m.label, 'labels': list(m.labels), 'health': health,
         'msdv_z': fin(m.msdv), 'vomiting_percent': fin(m.vomiting_percent),
@@ -612,7 +662,8 @@ def exposure_values(m: ComfortMetrics, reference_s: float | None = None
 
 def location_values(m: ComfortMetrics, exposure: ExposureValues | None = None,
                     seat: SeatValues | None = None,
-                    weighted: Mapping[str, float] | None = None) -> dict[str, Any]:
+                    weighted: Mapping[str, float] | None = None,
+                    axes: Sequence[str] = AXES) -> dict[str, Any]:
     """
     Flat key/values of one location (the ``/wbv/comfort`` status values).
 
@@ -626,15 +677,20 @@ def location_values(m: ComfortMetrics, exposure: ExposureValues | None = None,
         SEAT against the platform (body locations).
     weighted : mapping, optional
         Axis -> weighted transmissibility (body locations).
+    axes : sequence of str
+        Axes really measured: the per-axis values of the others are nan (``axes`` says
+        which were metered, e.g. 'z' for a model that predicts only z).
 
     Returns
     -------
     dict
         Keys of :data:`NUMERIC_KEYS` (floats, nan where undefined) plus text keys
-        ``label``, ``labels``, ``posture``, ``preset_location``, ``weightings``,
+        ``label``, ``labels``, ``posture``, ``preset_location``, ``weightings``, ``axes``,
         ``running_method``, ``reduced_bandwidth``, ``bandwidth_hz``,
-        ``additional_methods_advised``, ``a8_axis``, ``eav_exceeded``, ``elv_exceeded``,
-        ``seat_weightings_match``.
+        ``additional_methods_advised`` ('no' or e.g. 'crest_factor_z'),
+        ``additional_methods_reasons`` ('none' or e.g. 'crest factor z 17.6 > 9'),
+        ``overload`` ('no' or the overloaded axes, e.g. 'z'), ``overload_x`` ... (ISO 8041-1),
+        ``a8_axis``, ``eav_exceeded``, ``elv_exceeded``, ``seat_weightings_match``.
     """
     nan = math.nan
     out: dict[str, Any] = {
@@ -647,12 +703,18 @@ def location_values(m: ComfortMetrics, exposure: ExposureValues | None = None,
                 'vdv_ratio': m.vdv_ratio}
     for name, values in per_axis.items():
         for a, v in zip(AXES, values):
-            out[f'{name}_{a}'] = v
+            out[f'{name}_{a}'] = v if a in axes else nan
+    out['axes'] = ','.join(axes)
     out['running_method'] = f'{m.running_method}, tau {m.tau_s:g} s'
     kinds = (('crest_factor', m.flags.crest_factor), ('mtvv_ratio', m.flags.mtvv_ratio),
              ('vdv_ratio', m.flags.vdv_ratio))
     flagged = [f'{kind}_{a}' for kind, fl in kinds for a, f in zip(AXES, fl) if f]
     out['additional_methods_advised'] = ','.join(flagged) if flagged else 'no'
+    out['additional_methods_reasons'] = '; '.join(additional_methods_reasons(m)) or 'none'
+    for a, o in zip(AXES, m.overload):
+        out[f'overload_{a}'] = bool(o)
+    over = [a for a, o in zip(AXES, m.overload) if o]
+    out['overload'] = ','.join(over) if over else 'no'
     e = exposure
     out.update({
         'a8': e.a8 if e else nan, 'a8_axis': e.a8_axis if e else 'none',
