@@ -102,6 +102,76 @@ def load_params_file(path: Path, table: Sequence[Param],
     return out
 
 
+_IGNORED_KEYS = ('use_sim_time',)
+
+
+def load_node_params(path: Path, tables: Mapping[str, Sequence[Param]]
+                     ) -> tuple[dict[str, dict[str, Any]], list[str]]:
+    """
+    Read a ROS 2 parameter file with sections for several nodes, as ``ros2 run`` would.
+
+    A section named after a node (``wbv_comfort:``, or ``/ns/wbv_comfort:``) goes to that
+    node; keys it does not declare are refused, naming the key. A ``/**:`` section goes to
+    every node of ``tables`` that declares all of its keys (a file written for one node,
+    such as config/comfort.yaml, is that node's); if none declares all of them, each key
+    goes to the nodes that declare it, and a key no node declares is refused. Sections of
+    other nodes are ignored with a note. Nested keys are joined with dots.
+
+    Parameters
+    ----------
+    path : Path
+        The YAML file.
+    tables : mapping
+        Node name -> its parameter table.
+
+    Returns
+    -------
+    (dict, list of str)
+        Node name -> values (defaults, then the file's), and notes (ignored sections).
+
+    Raises
+    ------
+    ConfigError
+        Unreadable file, a section without ``ros__parameters``, or an unknown key.
+    """
+    try:
+        doc = yaml.safe_load(Path(path).read_text())
+    except (OSError, yaml.YAMLError) as err:
+        raise ConfigError(f'cannot read parameter file {path}: {err}') from err
+    if not isinstance(doc, dict):
+        raise ConfigError(f'{path}: not a ROS 2 parameter file (no mapping at the top)')
+    out = {node: defaults(table) for node, table in tables.items()}
+    known = {node: {p.name for p in table} for node, table in tables.items()}
+    notes: list[str] = []
+    for section, body in doc.items():
+        section = str(section)
+        names = [n for n in tables if section == n or section.endswith('/' + n)]
+        if section != '/**' and not names:
+            notes.append(f'{path}: section {section!r} ignored (not one of '
+                         f'{", ".join(tables)})')
+            continue
+        if not isinstance(body, dict) or 'ros__parameters' not in body:
+            raise ConfigError(f'{path}: {section} has no ros__parameters')
+        items = {k: v for k, v in _flatten(body['ros__parameters']).items()
+                 if not k.startswith('qos_overrides.') and k not in _IGNORED_KEYS}
+        if section == '/**':
+            names = [n for n in tables if set(items) <= known[n]]
+            if not names:
+                names = list(tables)
+                unknown = [k for k in items if not any(k in known[n] for n in names)]
+                if unknown:
+                    raise ConfigError(f'{path}: unknown parameter {unknown[0]!r} (no node of '
+                                      f'{", ".join(tables)} declares it)')
+        for node in names:
+            for key, value in items.items():
+                if key in known[node]:
+                    out[node][key] = value
+                elif section != '/**':
+                    raise ConfigError(f'{path}: {section}: unknown parameter {key!r} of '
+                                      f'{node}')
+    return out, notes
+
+
 def _flatten(d: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
     out: dict[str, Any] = {}
     for k, v in d.items():
@@ -178,10 +248,23 @@ COMFORT_PARAMS: tuple[Param, ...] = (
     Param('running.method', 'linear', 'Running r.m.s. / MTVV integration: linear or '
           'exponential'),
     Param('running.tau_s', 1.0, 'Running r.m.s. time constant [s] (ISO: 1 s)', 0.01, 3600.0),
-    Param('exposure.daily_duration_s', 0.0, 'Daily exposure A(8) and the VDV are projected '
-          'to [s]; 0 = the exposure measured since the last reset', 0.0, 86400.0),
+    Param('exposure.daily_duration_s', 0.0, 'Daily exposure time A(8) and the VDV exposure '
+          'are projected to [s] (wbv-ros analyze --exposure-hours H is 3600 H); 0 = the '
+          'exposure measured so far (every partial exposure of the record)', 0.0, 86400.0),
     Param('exposure.reference_s', 28800.0, 'Reference duration T0 of A(T0) [s]: 8 h per '
           'Directive 2002/44/EC; shorter only for tests and demos', 1.0, 86400.0),
+    Param('exposure.persist', True, 'Keep the exposure record across a restart: written to '
+          'exposure.state_file, read back on start (opt out: false)', read_only=True),
+    Param('exposure.state_file', '', "Exposure record file; '' = $ROS_HOME/wbv_ros/"
+          '<node name>_exposure.json (ROS_HOME default ~/.ros)', read_only=True),
+    Param('exposure.state_period_s', 5.0, 'Period of writing the exposure record [s]', 0.1,
+          3600.0),
+    Param('exposure.max_age_s', 57600.0, 'An exposure record last written longer ago is a '
+          'previous shift: started afresh [s]', 1.0, 1e7),
+    Param('reset_enabled', False, 'Offer the ~/reset service (std_srvs/Trigger) that starts a '
+          'new exposure', read_only=True),
+    Param('saturation_mps2', 156.9, 'Clipping level (0 = off) [m/s^2]: samples at or beyond '
+          'it are dropped and mark an ISO 8041-1 overload on their axis', 0.0, 1e5),
     Param('motion_sickness', True, 'Also compute MSDV_z (Wf; reported after 100 s)'),
     Param('dc_window_s', 1.0, 'Start segment whose mean primes the weighting filters '
           '(gravity) [s]', 0.0, 60.0),
@@ -234,7 +317,8 @@ def comfort_config(vals: Mapping[str, Any]) -> Any:
                               tau_s=float(vals['running.tau_s']),
                               exposure_duration_s=daily if daily > 0 else None,
                               motion_sickness=bool(vals['motion_sickness']),
-                              dc_window_s=float(vals['dc_window_s']))
+                              dc_window_s=float(vals['dc_window_s']),
+                              saturation_mps2=float(vals['saturation_mps2']))
     except ConfigError as err:
         raise ConfigError(f'posture/location/running.method: {err}') from None
     warn = float(vals['thresholds.comfort_warn_mps2'])
@@ -259,4 +343,10 @@ def comfort_config(vals: Mapping[str, Any]) -> Any:
     return ComfortConfig(meter=meter, segments=segments, predicted=bool(vals['predicted']),
                          exposure_reference_s=float(vals['exposure.reference_s']),
                          comfort_warn_mps2=warn, comfort_error_mps2=error,
-                         float_topics=floats, transmissibility=tr)
+                         float_topics=floats, transmissibility=tr,
+                         daily_duration_s=daily if daily > 0 else None,
+                         persist=bool(vals['exposure.persist']),
+                         state_file=str(vals['exposure.state_file']),
+                         state_period_s=float(vals['exposure.state_period_s']),
+                         max_age_s=float(vals['exposure.max_age_s']),
+                         reset_enabled=bool(vals['reset_enabled']))

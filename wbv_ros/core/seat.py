@@ -810,6 +810,18 @@ class ComfortConfig:
     transmissibility : PipelineConfig or None
         Pipeline of each body location's weighted transmissibility (one body stream
         named 'body'), or None when disabled.
+    daily_duration_s : float or None
+        Daily exposure time the partial exposures are projected to [s] (None: measured).
+    persist : bool
+        Keep the exposure record in ``state_file`` across restarts.
+    state_file : str
+        Exposure record path ('' = the node's default).
+    state_period_s : float
+        Period of writing the record [s].
+    max_age_s : float
+        A record older than this is a previous shift [s].
+    reset_enabled : bool
+        Offer the ``~/reset`` service.
     """
 
     meter: MeterSettings
@@ -820,3 +832,9 @@ class ComfortConfig:
     comfort_error_mps2: float
     float_topics: tuple[str, ...]
     transmissibility: Any = None
+    daily_duration_s: float | None = None
+    persist: bool = False
+    state_file: str = ''
+    state_period_s: float = 5.0
+    max_age_s: float = 57600.0
+    reset_enabled: bool = False

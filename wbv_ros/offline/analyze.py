@@ -22,9 +22,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from wbv_ros.core.comfort import (comfort_label, comfort_labels, daily_exposure, EAV_A8, EAV_VDV,
-                                  ELV_A8, ELV_VDV, time_to_a8, time_to_vdv, vdv_for_exposure,
-                                  vector_sum)
+from wbv_ros.core.comfort import combine_metrics, ComfortMetrics, split_exposure
 from wbv_ros.core.errors import BagError, ConfigError
 from wbv_ros.core.pipeline import AXES, PipelineConfig, summarize, TransmissibilityPipeline
 from wbv_ros.core.seat import (InputSpectrum, LocationMeter, MeterSettings, metrics_dict,
@@ -81,10 +79,19 @@ def segments_from_topics(path: Path, topics: Mapping[str, str], overrides: Mappi
     """
     :func:`discover_segments` from a bag's topic → message type (already read).
 
+    A recording with one IMU is metered alone (comfort and exposure, no transmissibility):
+    only a platform (no body topic), or only body segments (the default platform topic is
+    not in the bag and not mapped).
+
     Returns
     -------
     (list of str, dict)
         Body segments and role → topic.
+
+    Raises
+    ------
+    BagError
+        No IMU topic of the layout and none mapped (the message lists the Imu topics).
     """
     roles = dict(overrides)
     body = [r for r in roles if r != 'platform']
@@ -92,13 +99,16 @@ def segments_from_topics(path: Path, topics: Mapping[str, str], overrides: Mappi
         prefix = f'{namespace}/body/'
         body = sorted(t[len(prefix):-len('/imu')] for t, ty in topics.items()
                       if t.startswith(prefix) and t.endswith('/imu') and ty == IMU_TYPE)
-    if not body:
-        imus = sorted(t for t, ty in topics.items() if ty == IMU_TYPE)
-        raise BagError(f'{path}: no body IMU topic ({namespace}/body/<segment>/imu); Imu '
-                       f'topics there: {", ".join(imus) or "none"} (map one with --topic '
-                       f'head=/topic)')
     full = default_topics(body, namespace)
     full.update(roles)
+    if 'platform' not in roles and full['platform'] not in topics and body:
+        del full['platform']  # body IMUs only: each is metered alone
+    if not body and full['platform'] not in topics:
+        imus = sorted(t for t, ty in topics.items() if ty == IMU_TYPE)
+        raise BagError(f'{path}: no IMU topic of the layout ({namespace}/platform/imu, '
+                       f'{namespace}/body/<segment>/imu); Imu topics there: '
+                       f'{", ".join(imus) or "none"} (map one with --topic platform=/topic '
+                       'or --topic head=/topic)')
     return body, full
 
 
@@ -432,116 +442,128 @@ def _floats(a: np.ndarray) -> list[float | None]:
     return [_finite(v) for v in arr.tolist()]
 
 
-def recording_comfort(r: RecordingResult) -> dict[str, Any]:
+def recording_comfort(r: RecordingResult, exposure_s: float | None = None) -> dict[str, Any]:
     """
     The comfort block of one recording: metrics per location, SEAT and T_w per body location.
+
+    Parameters
+    ----------
+    r : RecordingResult
+        Analysed recording.
+    exposure_s : float, optional
+        Daily exposure time this recording stands for [s] (default its measured duration).
 
     Returns
     -------
     dict
         location -> :func:`~wbv_ros.core.seat.metrics_dict` plus, for body locations,
         ``seat`` ``{"aw": {x, y, z}, "vdv": {...}, "weightings_match": bool}`` and
-        ``weighted_transmissibility`` ``{x, y, z}``; ``samples`` and ``gaps`` counters.
+        ``weighted_transmissibility`` ``{x, y, z}``; ``samples``, ``gaps`` and
+        ``overload_samples`` counters.
     """
-    out: dict[str, Any] = {}
-    plat = r.meters.get('platform')
-    plat_m = plat.metrics() if plat is not None else None
+    metrics = {name: meter.metrics() for name, meter in r.meters.items()}
+    if exposure_s is not None:
+        metrics = {k: (combine_metrics([m], [exposure_s]) if m is not None else None)
+                   for k, m in metrics.items()}
     tw: dict[str, float] = {}
+    plat_m = metrics.get('platform')
     if r.transmissibility is not None and r.input_gxx is not None and plat_m is not None:
         tw = weighted_transmissibilities(r.transmissibility, r.input_gxx,
                                          dict(zip(AXES, plat_m.preset.weightings)))
-    for name, meter in r.meters.items():
-        m = meter.metrics()
-        axes = r.axes.get(name, AXES)
+    return _comfort_dicts(metrics, r.meters, {k: r.axes.get(k, AXES) for k in r.meters},
+                          {k: {a: _finite(tw.get(f'{k}.{a}')) for a in AXES}
+                           for k in r.meters if k != 'platform'}
+                          if r.transmissibility is not None else {}, [r.meters])
+
+
+def _comfort_dicts(metrics: Mapping[str, ComfortMetrics | None],
+                   meters: Mapping[str, LocationMeter], axes: Mapping[str, Sequence[str]],
+                   weighted: Mapping[str, Mapping[str, float | None]],
+                   all_meters: Sequence[Mapping[str, LocationMeter]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    plat_m = metrics.get('platform')
+    for name, m in metrics.items():
+        meter = meters[name]
+        ax = axes.get(name, AXES)
         d = metrics_dict(m, reason=meter.refused or meter.status(),
-                         posture=meter.settings.posture, axes=axes)
-        d['samples'] = meter.counters.accepted
-        d['gaps'] = meter.counters.gaps
+                         posture=meter.settings.posture, axes=ax)
+        mine = [ms[name] for ms in all_meters if name in ms]
+        d['samples'] = sum(x.counters.accepted for x in mine)
+        d['gaps'] = sum(x.counters.gaps for x in mine)
+        d['overload_samples'] = {a: int(sum(int(x.overload_samples[i]) for x in mine))
+                                 for i, a in enumerate(AXES)}
         if name != 'platform' and m is not None and plat_m is not None:
             sv = seat_values(m, plat_m)
-            d['seat'] = {'aw': {a: _finite(v) if a in axes else None
+            d['seat'] = {'aw': {a: _finite(v) if a in ax else None
                                 for a, v in zip(AXES, sv.aw)},
-                         'vdv': {a: _finite(v) if a in axes else None
+                         'vdv': {a: _finite(v) if a in ax else None
                                  for a, v in zip(AXES, sv.vdv)},
                          'weightings_match': sv.weightings_match}
-        if name != 'platform' and r.transmissibility is not None:
-            d['weighted_transmissibility'] = {a: _finite(tw.get(f'{name}.{a}'))
-                                              for a in AXES}
+        if name in weighted:
+            d['weighted_transmissibility'] = dict(weighted[name])
         out[name] = d
     return out
 
 
-def combine_comfort(blocks: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+def combine_comfort(results: Sequence[RecordingResult],
+                    exposure_s: float | Sequence[float] | None = None) -> dict[str, Any]:
     """
-    Comfort over several recordings of the same locations (ISO 2631-1 combinations).
+    Comfort and daily exposure over several recordings of one day (ISO 2631-1, 2002/44/EC).
 
-    a_w: energy-equivalent ``sqrt(sum(a_i**2 T_i) / sum(T_i))`` (Annex B.3); VDV:
-    ``(sum VDV_i**4)**0.25``; MTVV and peak: the maximum; crest factor: peak / a_w; vector sum
-    and label from the combined a_w; A(8) and the VDV exposure from the combined values over
-    the total duration. SEAT and weighted transmissibility are duration-weighted means.
+    Per location, the recordings are partial exposures (:func:`~wbv_ros.core.comfort.
+    combine_metrics`): a_w energy-equivalent ``sqrt(sum(a_i**2 t_i) / sum(t_i))``, VDV
+    ``(sum VDV_i**4)**0.25``, MTVV and peak the maximum, overload of any recording marks
+    the whole; ``A(8) = sqrt(sum(a_i**2 T_i) / 8 h)`` and the VDV exposure ``(sum(VDV_i**4
+    T_i / t_i))**0.25`` per axis, worst axis reported. ``T_i``: see
+    :func:`~wbv_ros.core.comfort.split_exposure` (None: each recording's duration; one
+    number: the total, shared in proportion to the durations; one per recording). SEAT
+    from the combined body and platform values; weighted transmissibility the
+    duration-weighted mean.
+
+    Parameters
+    ----------
+    results : sequence of RecordingResult
+        Analysed recordings.
+    exposure_s : float, sequence of float or None
+        Exposure times [s].
+
+    Returns
+    -------
+    dict
+        location -> comfort entry (as :func:`recording_comfort`) with ``recordings`` and
+        ``combined: "energy_equivalent"`` when there are several.
     """
-    if len(blocks) == 1:
-        return dict(blocks[0])
-    out: dict[str, Any] = {}
-    for loc in dict.fromkeys(k for b in blocks for k in b):
-        items = [b[loc] for b in blocks if loc in b and b[loc].get('label') is not None]
-        if not items:
-            out[loc] = dict(next(b[loc] for b in blocks if loc in b))
-            continue
-        base = dict(items[0])
-        dur = np.array([float(it['duration_s']) for it in items])
-        total = float(dur.sum())
-
-        def axis(key: str, fn: Any) -> dict[str, float | None]:
-            res = {}
-            for a in AXES:
-                vals = [it[key][a] for it in items]
-                res[a] = None if any(v is None for v in vals) else _finite(fn(np.array(vals)))
-            return res
-        aw = axis('aw', lambda v: math.sqrt(float(np.sum(v ** 2 * dur)) / total))
-        vdv = axis('vdv', lambda v: float(np.sum(v ** 4)) ** 0.25)
-        peak = axis('peak', lambda v: float(np.max(v)))
-        base.update({'duration_s': total, 'aw': aw, 'vdv': vdv, 'peak': peak,
-                     'mtvv': axis('mtvv', lambda v: float(np.max(v))),
-                     'samples': sum(int(it.get('samples', 0)) for it in items),
-                     'combined': 'energy_equivalent', 'recordings': len(items)})
-        base['crest_factor'] = {a: (_finite(peak[a] / aw[a]) if peak[a] is not None
-                                    and aw[a] else None) for a in AXES}
-        aw_arr = np.array([aw[a] or 0.0 for a in AXES])
-        vdv_arr = np.array([vdv[a] or 0.0 for a in AXES])
-        k = np.array(list(base.get('k_comfort', {'x': 1, 'y': 1, 'z': 1}).values()), float)
-        base['vector_sum'] = vector_sum(aw_arr, k)
-        base['label'] = comfort_label(base['vector_sum'])
-        base['labels'] = list(comfort_labels(base['vector_sum']))
-        for key in ('mtvv_ratio', 'vdv_ratio', 'additional_methods_advised', 'msdv_z',
-                    'vomiting_percent'):
-            base.pop(key, None)
-        if base.get('health') is not None and base.get('k_health') is not None:
-            kh = np.array([base['k_health'][a] for a in AXES], float)
-            ka, kv = kh * aw_arr, kh * vdv_arr
-            ia, iv = int(np.argmax(ka)), int(np.argmax(kv))
-            a8 = daily_exposure(float(ka[ia]), total)
-            vdv_e = vdv_for_exposure(float(kv[iv]), total, total)
-            base['health'] = {
-                'exposure_duration_s': total, 'a8': a8, 'a8_axis': AXES[ia],
-                'a8_basis': float(ka[ia]),
-                'time_to_eav_s': _finite(time_to_a8(float(ka[ia]), EAV_A8)),
-                'time_to_elv_s': _finite(time_to_a8(float(ka[ia]), ELV_A8)),
-                'vdv_axis': AXES[iv], 'vdv_exposure': vdv_e,
-                'time_to_vdv_eav_s': _finite(time_to_vdv(float(kv[iv]), total, EAV_VDV)),
-                'time_to_vdv_elv_s': _finite(time_to_vdv(float(kv[iv]), total, ELV_VDV)),
-                'eav_exceeded': a8 > EAV_A8 or vdv_e > EAV_VDV,
-                'elv_exceeded': a8 > ELV_A8 or vdv_e > ELV_VDV}
-        for key in ('seat', 'weighted_transmissibility'):
-            if all(key in it for it in items):
-                sub = [it[key] for it in items]
-                if key == 'seat':
-                    base[key] = {part: _weighted_mean([s[part] for s in sub], dur)
-                                 for part in ('aw', 'vdv')}
-                    base[key]['weightings_match'] = all(s['weightings_match'] for s in sub)
-                else:
-                    base[key] = _weighted_mean(sub, dur)
-        out[loc] = base
+    per_rec = [{name: meter.metrics() for name, meter in r.meters.items()} for r in results]
+    durations = [max((m.duration_s for m in ms.values() if m is not None), default=0.0)
+                 for ms in per_rec]
+    e = split_exposure(durations, exposure_s)
+    blocks = [recording_comfort(r) for r in results] if len(results) > 1 else []
+    metrics: dict[str, ComfortMetrics | None] = {}
+    meters: dict[str, LocationMeter] = {}
+    axes: dict[str, Sequence[str]] = {}
+    for loc in dict.fromkeys(k for r in results for k in r.meters):
+        idx = [i for i, ms in enumerate(per_rec) if ms.get(loc) is not None]
+        meters[loc] = next(r.meters[loc] for r in results if loc in r.meters)
+        axes[loc] = next(r.axes.get(loc, AXES) for r in results if loc in r.meters)
+        # each recording's T_i scaled to this location's share of that recording
+        metrics[loc] = combine_metrics(
+            [per_rec[i][loc] for i in idx],  # type: ignore[misc]
+            [e[i] * per_rec[i][loc].duration_s / durations[i]  # type: ignore[union-attr]
+             for i in idx]) if idx else None
+    weighted: dict[str, dict[str, float | None]] = {}
+    if results and all(r.transmissibility is not None for r in results):
+        single = [recording_comfort(r) for r in results] if not blocks else blocks
+        for loc in metrics:
+            subs = [b[loc] for b in single if 'weighted_transmissibility' in b.get(loc, {})]
+            if subs and len(subs) == len(single):
+                w = np.array([float(b.get('duration_s') or 0.0) for b in subs])
+                weighted[loc] = _weighted_mean([b['weighted_transmissibility'] for b in subs],
+                                               w if w.sum() > 0 else np.ones(len(subs)))
+    out = _comfort_dicts(metrics, meters, axes, weighted, [r.meters for r in results])
+    if len(results) > 1:
+        for loc, d in out.items():
+            d['combined'] = 'energy_equivalent'
+            d['recordings'] = sum(1 for ms in per_rec if ms.get(loc) is not None)
     return out
 
 
@@ -557,13 +579,15 @@ def _weighted_mean(dicts: Sequence[Mapping[str, float | None]], w: np.ndarray
 
 def analysis_json(results: Sequence[RecordingResult], tr: Transmissibility | None,
                   config: PipelineConfig | None, comfort: Mapping[str, Any] | None = None,
-                  welch: Mapping[str, Any] | None = None) -> dict[str, Any]:
+                  welch: Mapping[str, Any] | None = None,
+                  exposure_s: float | Sequence[float] | None = None) -> dict[str, Any]:
     """
     The ``wbv_ros.analysis/1`` document (DESIGN.md) for recordings and their estimate.
 
     ``comfort`` defaults to the comfort of the recordings (:func:`recording_comfort`,
     combined with :func:`combine_comfort`); ``comfort_by_recording`` holds each recording's
-    when there are several. Without a transmissibility (``tr`` None: no body stream),
+    when there are several; ``exposure_s`` are the daily exposure times
+    (:func:`combine_comfort`). Without a transmissibility (``tr`` None: no body stream),
     ``channels`` is empty and ``welch`` (fs, nperseg, ... with ``n_averages`` 0) is taken
     from ``welch``.
     """
@@ -603,10 +627,13 @@ def analysis_json(results: Sequence[RecordingResult], tr: Transmissibility | Non
                    for r in results},
         'config': config.as_dict() if config is not None else None,
     }
-    blocks = [recording_comfort(r) for r in results]
     if comfort is None:
-        comfort = combine_comfort(blocks) if blocks else {}
+        comfort = combine_comfort(results, exposure_s) if results else {}
     doc['comfort'] = dict(comfort)
-    if len(blocks) > 1:
-        doc['comfort_by_recording'] = {r.path: b for r, b in zip(results, blocks)}
+    if len(results) > 1:
+        durations = [max((m.metrics().duration_s for m in r.meters.values()
+                          if m.metrics() is not None), default=0.0) for r in results]
+        e = split_exposure(durations, exposure_s)
+        doc['comfort_by_recording'] = {r.path: recording_comfort(r, ei if ei > 0 else None)
+                                       for r, ei in zip(results, e)}
     return doc

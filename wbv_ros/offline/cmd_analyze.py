@@ -5,7 +5,15 @@
 
 Inputs are bags (rosbag2 sqlite3 / mcap, ROS 1) or plain accelerometer files (CSV / text):
 ``wbv-ros analyze FILE.csv --fs 500 --columns platform.x,platform.y,platform.z``. A file with
-only platform columns gives comfort metrics only (``channels: []``).
+only platform columns gives comfort metrics only (``channels: []``); so does a bag with one IMU
+(``--topic platform=/imu/data_raw``).
+
+Daily exposure: ``--exposure-hours H`` is the daily exposure time the recordings stand for
+(one number: the total, shared in proportion to the recordings' durations; ``H1,H2,...``: one
+per recording); the partial exposures are combined as ISO 2631-1 / 2002/44/EC do
+(:func:`wbv_ros.core.comfort.combine_metrics`). ``--params-file`` takes a ROS parameter file
+with the transmissibility node's and the comfort node's sections, each validated by its
+node's own validator.
 """
 
 from __future__ import annotations
@@ -18,7 +26,8 @@ from typing import Any
 
 def _add_pipeline_options(p: argparse.ArgumentParser) -> None:
     p.add_argument('--params-file', type=Path,
-                   help='node parameter YAML (/**: ros__parameters:) to take settings from')
+                   help='node parameter YAML (/**: or wbv_transmissibility: / wbv_comfort: '
+                        'sections with ros__parameters) to take settings from')
     p.add_argument('--fs', default=None,
                    help="grid rate [Hz], or 'auto' (slowest stream's rate); default: from "
                         'the params file, else auto; also the sample rate of plain files '
@@ -33,14 +42,31 @@ def _add_pipeline_options(p: argparse.ArgumentParser) -> None:
                    help='map a role (platform, head, ...) to a bag topic; repeatable')
 
 
-def _pipeline_values(args: argparse.Namespace) -> dict[str, Any]:
-    from wbv_ros.core.params import defaults, load_params_file, TRANSMISSIBILITY_PARAMS
+TRANSMISSIBILITY_NODE, COMFORT_NODE = 'wbv_transmissibility', 'wbv_comfort'
+
+
+def _node_values(args: argparse.Namespace) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Transmissibility and comfort parameter values (defaults, params file, options)."""
+    from wbv_ros.core.params import (COMFORT_PARAMS, defaults, load_node_params,
+                                     TRANSMISSIBILITY_PARAMS)
+    tables = {TRANSMISSIBILITY_NODE: TRANSMISSIBILITY_PARAMS, COMFORT_NODE: COMFORT_PARAMS}
     if args.params_file:
-        vals = load_params_file(args.params_file, TRANSMISSIBILITY_PARAMS,
-                                ('wbv_transmissibility',))
+        by_node, notes = load_node_params(args.params_file, tables)
+        for note in notes:
+            if not args.quiet:
+                print(f'note: {note}')
+        vals, comfort = by_node[TRANSMISSIBILITY_NODE], by_node[COMFORT_NODE]
     else:
-        vals = defaults(TRANSMISSIBILITY_PARAMS)
+        vals, comfort = defaults(TRANSMISSIBILITY_PARAMS), defaults(COMFORT_PARAMS)
         vals['fs_hz'] = 'auto'
+    return _pipeline_values(args, vals), comfort
+
+
+def _pipeline_values(args: argparse.Namespace, vals: dict[str, Any] | None = None
+                     ) -> dict[str, Any]:
+    """Transmissibility values with the command-line options applied (identify, diagnose)."""
+    if vals is None:
+        vals = _node_values(args)[0]
     if args.fs is not None:
         vals['fs_hz'] = args.fs if args.fs == 'auto' else _float(args.fs, '--fs')
     if args.nperseg is not None:
@@ -66,16 +92,40 @@ def _float(text: str, name: str) -> float:
         raise ConfigError(f'{name} {text!r} is not a number') from None
 
 
+def _exposure_s(args: argparse.Namespace, comfort: dict[str, Any]) -> float | list[float] | None:
+    """Daily exposure time(s) [s] from --exposure-hours, else exposure.daily_duration_s."""
+    from wbv_ros.core.errors import ConfigError
+    if args.exposure_hours is None:
+        daily = float(comfort['exposure.daily_duration_s'])
+        return daily if daily > 0 else None
+    hours = [_float(h, '--exposure-hours') for h in str(args.exposure_hours).split(',')]
+    if not all(math.isfinite(h) and 0.0 < h <= 24.0 for h in hours):
+        raise ConfigError(f'--exposure-hours {args.exposure_hours}: each value must be within '
+                          '(0, 24] h')
+    if len(hours) == 1:
+        return 3600.0 * hours[0]
+    if len(hours) != len(args.bags):
+        raise ConfigError(f'--exposure-hours gives {len(hours)} values for {len(args.bags)} '
+                          'recordings: give one total or one per recording')
+    if sum(hours) > 24.0:
+        raise ConfigError(f'--exposure-hours {args.exposure_hours}: more than 24 h in total')
+    return [3600.0 * h for h in hours]
+
+
 def cmd_analyze(args: argparse.Namespace) -> int:
     """Transmissibility and comfort of recordings (JSON and report)."""
+    import dataclasses
     from wbv_ros.core.errors import BagError
-    from wbv_ros.core.seat import MeterSettings
+    from wbv_ros.core.params import comfort_config
     from wbv_ros.offline import analyze as A
     from wbv_ros.offline.bag import parse_topic_overrides
     from wbv_ros.offline.report import write_json, write_report
     overrides = parse_topic_overrides(args.topic)
-    vals = _pipeline_values(args)
-    settings = MeterSettings(posture=args.posture)
+    vals, comfort_vals = _node_values(args)
+    settings = comfort_config(comfort_vals).meter  # the comfort node's own validator
+    if args.posture is not None:
+        settings = dataclasses.replace(settings, posture=args.posture, location=None)
+    exposure = _exposure_s(args, comfort_vals)
     columns = A.parse_columns(args.columns) if args.columns else None
     file_fs = None if args.fs in (None, 'auto') else _float(args.fs, '--fs')
     results = []
@@ -93,7 +143,9 @@ def cmd_analyze(args: argparse.Namespace) -> int:
         else:
             segments, streams = A.read_bag(path, overrides)
             axes = {k: ('x', 'y', 'z') for k in streams}
-            with_body = True
+            with_body = bool(segments) and 'platform' in streams
+        if not with_body and not args.quiet:
+            print(f'{path}: no transmissibility: {_why_no_channels(streams)}')
         cfg = None
         if with_body:
             cfg = config = A.recording_config(vals, segments, streams)
@@ -110,7 +162,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     welch = {'fs_hz': file_fs, 'nperseg': int(vals['welch.nperseg']),
              'noverlap': int(round(float(vals['welch.overlap']) * int(vals['welch.nperseg']))),
              'window': str(vals['welch.window'])}
-    doc = A.analysis_json(results, tr, config, welch=welch)
+    doc = A.analysis_json(results, tr, config, welch=welch, exposure_s=exposure)
     if args.json:
         write_json(args.json, doc)
     if args.report:
@@ -121,29 +173,72 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     return 0
 
 
+def _why_no_channels(streams: dict[str, Any]) -> str:
+    """One line: why a recording gives no transmissibility channels."""
+    names = ', '.join(streams) or 'none'
+    if 'platform' not in streams:
+        return (f'it needs a platform IMU and a body IMU; this recording has body only '
+                f'({names}): comfort and exposure of each')
+    return (f'it needs a platform IMU and a body IMU; this recording has the platform only: '
+            f'comfort and exposure only')
+
+
+def _hours(seconds: float | None) -> str:
+    if seconds is None:
+        return '-'
+    if seconds >= 3600.0:
+        return f'{seconds / 3600.0:.3g} h'
+    return f'{seconds / 60.0:.3g} min' if seconds >= 60.0 else f'{seconds:.3g} s'
+
+
 def _print_comfort(doc: dict[str, Any]) -> None:
+    """The comfort table: values, exposure time next to A(8), overload (*) and flags."""
     comfort = doc.get('comfort') or {}
     if not comfort:
         return
     print(f"{'location':<16}{'a_w x':>8}{'a_w y':>8}{'a_w z':>8}{'a_v':>8}{'VDV z':>8}"
-          f"{'A(8)':>8}  label")
+          f"{'A(8)':>8} {'T_exp':<9}{'CF x':>6}{'CF y':>6}{'CF z':>6}  label")
+    notes = []
     for loc, d in comfort.items():
         if d.get('label') is None:
             print(f"{loc:<16}  refused: {d.get('refused')}")
             continue
+        over = d.get('overload') or {}
+        any_over = any(over.values())
 
-        def n(v: Any) -> str:
-            return f'{v:>8.3f}' if v is not None else f"{'-':>8}"
-        a8 = (d.get('health') or {}).get('a8')
-        print(f"{loc:<16}{n(d['aw']['x'])}{n(d['aw']['y'])}{n(d['aw']['z'])}"
-              f"{n(d['vector_sum'])}{n(d['vdv']['z'])}{n(a8)}  {d['label']}")
+        def n(v: Any, axis: str | None = None, width: int = 8, fmt: str = '.3f') -> str:
+            # '*': computed over an overload (ISO 8041-1)
+            mark = '*' if (over.get(axis) if axis else any_over) else ' '
+            return f'{v:>{width - 1}{fmt}}{mark}' if v is not None else f"{'-':>{width - 1}} "
+        h = d.get('health') or {}
+        t_exp = _hours(h.get('exposure_duration_s')) if h else ''
+        cf = d.get('crest_factor') or {}
+        print(f"{loc:<16}{n(d['aw']['x'], 'x')}{n(d['aw']['y'], 'y')}{n(d['aw']['z'], 'z')}"
+              f"{n(d['vector_sum'])}{n(d['vdv']['z'], 'z')}{n(h.get('a8'))} {t_exp:<9}"
+              f"{n(cf.get('x'), 'x', 6, '.1f')}{n(cf.get('y'), 'y', 6, '.1f')}"
+              f"{n(cf.get('z'), 'z', 6, '.1f')}  {d['label']}")
+        if any_over:
+            axes = ','.join(a for a, o in over.items() if o)
+            counts = d.get('overload_samples') or {}
+            k = sum(int(counts.get(a, 0)) for a in over if over[a])
+            notes.append(f'{loc}: overload on {axes} (ISO 8041-1): {k} sample(s) at the '
+                         'clipping level left out; values marked * were computed over it')
+        reasons = (d.get('additional_methods') or {}).get('reasons') or []
+        if reasons:
+            notes.append(f'{loc}: ISO 2631-1 additional methods advised (6.3): '
+                         + '; '.join(reasons))
+        if h.get('eav_exceeded'):
+            what = 'limit' if h.get('elv_exceeded') else 'action'
+            notes.append(f"{loc}: exposure {what} value exceeded (A(8) {h.get('a8', 0):.3g} "
+                         f"m/s², VDV {h.get('vdv_exposure', 0):.3g} m/s^1.75 over {t_exp})")
+    for line in notes:
+        print(line)
 
 
 def _print_channels(doc: dict[str, Any]) -> None:
     w = doc['welch']
     if not doc['channels']:
-        print(f"{len(doc['recordings'])} recording(s): no body stream, comfort only")
-        return
+        return  # each recording said why (no platform + body pair)
     print(f"{len(doc['recordings'])} recording(s), fs {w['fs_hz']:g} Hz, nperseg "
           f"{w['nperseg']}, {w['n_averages']:.0f} averages")
     print(f"{'output':<12}{'input':<13}{'peak Hz':>9}{'|H1|':>8}{'coh':>7}")
@@ -171,8 +266,14 @@ def register(sub: Any) -> None:
                         "platform.z (location.axis, 't' = time [s], '-' = skip; write "
                         "--columns=-,... when the first is skipped); without a 't' column "
                         '--fs is the sample rate')
-    p.add_argument('--posture', default='seated', choices=('seated', 'standing', 'recumbent'),
-                   help='ISO 2631-1 weightings and factors of every location (default seated)')
+    p.add_argument('--posture', default=None, choices=('seated', 'standing', 'recumbent'),
+                   help='ISO 2631-1 weightings and factors of every location (default: the '
+                        "params file's comfort posture, else seated)")
+    p.add_argument('--exposure-hours', metavar='H[,H...]',
+                   help='daily exposure time for A(8) and the VDV exposure [h]: one value = '
+                        'the total the recordings stand for (shared in proportion to their '
+                        'durations), or one value per recording; default: the recordings\' '
+                        'own durations')
     p.add_argument('--json', type=Path, help='write wbv_ros.analysis/1 JSON here')
     p.add_argument('--report', type=Path, help='write PNG plots and index.html here')
     p.add_argument('--quiet', action='store_true', help='print nothing on success')
