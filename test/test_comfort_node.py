@@ -54,7 +54,8 @@ class Graph:
             Parameter('publish_period_s', value=0.1),
             Parameter('diagnostics_period_s', value=0.1),
             Parameter('transmissibility.nperseg', value=256),
-            Parameter('float_topics', value=['aw_z', 'vector_sum', 'seat_aw_z'])])
+            Parameter('float_topics', value=['aw_z', 'vector_sum', 'seat_aw_z']),
+            Parameter('reset_enabled', value=True), Parameter('exposure.persist', value=False)])
         self.test = rclpy.create_node('wbv_comfort_test')
         qos = QoSProfile(depth=500)
         self.pubs = {name: self.test.create_publisher(Imu, topic, qos) for name, topic in (
@@ -215,6 +216,8 @@ def test_reset_service_then_action_value_warns(graph: Graph) -> None:
     vib[:, 2] = 0.5 * np.sin(2.0 * np.pi * 5.0 * (t - t[0]) * 1e-9)
     graph.send({'platform': (t, vib + G)})
     name = f'{graph.node.get_fully_qualified_name()}: comfort platform'
+    # The node has every sample (metered or still buffered) before the message is taken.
+    assert graph.wait_for(lambda: graph.received('platform') == t.size)
 
     def warned() -> bool:
         st = graph.latest_status(graph.diags, name)
@@ -226,4 +229,7 @@ def test_reset_service_then_action_value_warns(graph: Graph) -> None:
     vals = values_of(graph.latest_status(graph.comfort, 'platform'))
     assert 0.5 < float(vals['a8']) < 1.15
     assert vals['eav_exceeded'] == 'True' and vals['elv_exceeded'] == 'False'
-    assert float(vals['duration_s']) == pytest.approx(5.0)
+    # The duration is what was metered at that message: its samples over the rate - and,
+    # with every sample drained, the whole 5 s.
+    assert float(vals['duration_s']) == pytest.approx(int(vals['samples']) / FS, rel=1e-9)
+    assert int(vals['samples']) == t.size

@@ -300,6 +300,8 @@ def comfort_config(vals: Mapping[str, Any]) -> Any:
         Naming the parameter and the reason.
     """
     from wbv_ros.core.seat import ComfortConfig, MeterSettings, NUMERIC_KEYS
+    if vals['segments'] is None:  # 'segments: []' in a params file: rcl cannot type it
+        vals = dict(vals, segments=[])
     check_ranges(COMFORT_PARAMS, vals)
     segments = tuple(str(s) for s in vals['segments'])
     bad = [s for s in segments if not s or not s.replace('_', '').isalnum()]

@@ -48,7 +48,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from wbv_ros.core.align import AlignedBlock, SATURATION_MPS2, screen_samples
 from wbv_ros.core.comfort import (additional_methods_reasons, ComfortMeter, ComfortMetrics,
-                                  EAV_A8, EAV_VDV, ELV_A8, ELV_VDV, ExposureLimits, preset,
+                                  EAV_A8, EAV_VDV, ELV_A8, ELV_VDV, ExposureLimits,
+                                  LocationPreset, preset,
                                   RunningMethod, RunningRms, T0_S, Triple)
 from wbv_ros.core.errors import ConfigError, DataError
 from wbv_ros.core.pipeline import AXES, TransmissibilityPipeline
@@ -311,6 +312,10 @@ class MeterSettings:
             raise ConfigError(f'dc_window_s={self.dc_window_s!r} must be >= 0')
         if not (math.isfinite(self.saturation_mps2) and self.saturation_mps2 >= 0.0):
             raise ConfigError(f'saturation_mps2={self.saturation_mps2!r} must be >= 0')
+
+    def meter_preset(self) -> LocationPreset:
+        """The preset of every location metered with these settings."""
+        return preset(self.posture, self.location)
 
     def meter(self, fs: float) -> ComfortMeter:
         """A :class:`ComfortMeter` at rate ``fs`` (ConfigError if a weighting is refused)."""

@@ -20,13 +20,27 @@ The subscription callbacks only append ``(stamp, x, y, z)`` to a list; a timer e
 * ``/diagnostics``: per location the stream health (rate, counters, refusal reason) and the
   alarm (action / limit values, comfort thresholds), every ``diagnostics_period_s``.
 
-``~/reset`` (``std_srvs/Trigger``) starts a new exposure: every meter, SEAT and spectrum is
-cleared (so is any change of a meter parameter, posture or segments).
+``~/reset`` (``std_srvs/Trigger``, offered only with ``reset_enabled: true``) starts a new
+exposure: every meter, SEAT, spectrum and the exposure record are cleared (so is any change of
+a meter parameter, posture or segments).
+
+One IMU is enough: with ``segments: []`` only the platform is metered. A prediction whose
+model leaves an axis out (NaN on it) is metered on its finite axes; ``axes`` says which.
+
+Exposure across restarts (``exposure.persist``, default on): every ``exposure.state_period_s``
+and at shutdown the partial exposures of the shift are written atomically to
+``exposure.state_file`` (:mod:`wbv_ros.core.exposure_record`); a restarted node reads them back
+(validated: a corrupt record is reported on ``/diagnostics`` and ignored) and publishes the
+daily values combined from every part (``A(8) = sqrt(sum a_i**2 T_i / 8 h)``, ``VDV = (sum
+VDV_i**4)**0.25``).
 """
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
 import sys
+import time
 from typing import Any, Callable
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -40,7 +54,9 @@ from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
 from wbv_ros.core import params as P
+from wbv_ros.core.comfort import combine_metrics, ComfortMetrics
 from wbv_ros.core.errors import ConfigError, DataError
+from wbv_ros.core.exposure_record import read_record, record_doc, RecordError, write_record
 from wbv_ros.core.pipeline import TransmissibilityPipeline
 from wbv_ros.core.seat import (alarm, ComfortConfig, exposure_values, InputSpectrum,
                                LocationMeter, location_values, seat_values,
@@ -60,7 +76,10 @@ class _Location:
 
     def __init__(self, name: str, config: ComfortConfig, body: bool) -> None:
         self.name = name
-        self.meter = LocationMeter(name, config.meter)
+        # a model may predict only some axes (NaN on the others): meter the finite ones
+        self.meter = LocationMeter(name, config.meter,
+                                   absent_axes_allowed=name.startswith('predicted/'))
+        self.previous: list[ComfortMetrics] = []  # partial exposures before this run
         self.buf: list[tuple[int, float, float, float]] = []
         self.body = body
         self.pipeline: TransmissibilityPipeline | None = None
@@ -75,6 +94,7 @@ class _Location:
 
     def reset(self) -> None:
         self.meter.reset()
+        self.previous = []
         self.buf.clear()
         if self.pipeline is not None and self.spectrum is not None:
             self.pipeline.reset()
@@ -100,14 +120,74 @@ class ComfortNode(Node):
         self._problems: list[str] = []
         self.publications = 0
         self.resets = 0
+        self._record_note: tuple[int, str] | None = None  # (level, text) for /diagnostics
+        self.state_path = self._state_path()
         self._build()
+        self._load_record()
         self.add_on_set_parameters_callback(self._on_set)
         self.add_post_set_parameters_callback(self._post_set)
-        self._reset_srv = self.create_service(Trigger, '~/reset', self._on_reset)
+        self._reset_srv = self.create_service(Trigger, '~/reset', self._on_reset) \
+            if self.config.reset_enabled else None
+        self._state_timer = self.create_timer(self.config.state_period_s, self.save_record) \
+            if self.state_path is not None else None
         self._pub_timer = self.create_timer(float(self._vals['publish_period_s']),
                                             self.publish_metrics)
         self._diag_timer = self.create_timer(float(self._vals['diagnostics_period_s']),
                                              self.publish_diagnostics)
+
+    # -- exposure record -----------------------------------------------------------------------
+    def _state_path(self) -> Path | None:
+        if not self.config.persist:
+            return None
+        if self.config.state_file:
+            return Path(os.path.expanduser(self.config.state_file))
+        home = Path(os.environ.get('ROS_HOME') or Path.home() / '.ros')
+        name = self.get_fully_qualified_name().strip('/').replace('/', '_')
+        return home / 'wbv_ros' / f'{name}_exposure.json'
+
+    def _load_record(self) -> None:
+        """Continue the shift from the record (a bad record is reported, never fatal)."""
+        if self.state_path is None:
+            return
+
+        def preset_of(name: str) -> Any:
+            return self.config.meter.meter_preset() if name in self.locations else None
+        try:
+            parts, note = read_record(self.state_path, preset_of, time.time(),
+                                      self.config.max_age_s)
+        except (RecordError, ConfigError) as err:
+            self._record_note = (WARN, f'{err}; ignored, a new exposure started')
+            self.get_logger().warning(self._record_note[1])
+            return
+        for name, ms in parts.items():
+            self.locations[name].previous = ms
+        if note:
+            self._record_note = (OK, note)
+            self.get_logger().info(note)
+
+    def exposure_parts(self, loc: _Location) -> list[ComfortMetrics]:
+        """Partial exposures of a location: the previous runs' and this run's."""
+        m = loc.meter.metrics()
+        return loc.previous + ([m] if m is not None else [])
+
+    def save_record(self) -> None:
+        """Write the exposure record now (atomically; a failure is reported)."""
+        if self.state_path is None:
+            return
+        parts = {name: self.exposure_parts(loc) for name, loc in self.locations.items()}
+        if not any(parts.values()) and not self.state_path.exists():
+            return
+        try:
+            write_record(self.state_path, record_doc(parts, time.time()))
+        except (OSError, ValueError) as err:
+            self._report(f'exposure record {self.state_path}: cannot write it ({err})')
+
+    def destroy_node(self) -> None:
+        """Write the exposure record a last time, then destroy the node."""
+        if self.state_path is not None:
+            self.drain()
+            self.save_record()
+        super().destroy_node()
 
     # -- set-up --------------------------------------------------------------------------------
     def _topic(self, name: str) -> str:
@@ -158,16 +238,21 @@ class ComfortNode(Node):
             self._pub_timer.cancel()
             self._pub_timer = self.create_timer(float(self._vals['publish_period_s']),
                                                 self.publish_metrics)
+        if 'exposure.state_period_s' in names and self._state_timer is not None:
+            self._state_timer.cancel()
+            self._state_timer = self.create_timer(self.config.state_period_s, self.save_record)
         if 'diagnostics_period_s' in names:
             self._diag_timer.cancel()
             self._diag_timer = self.create_timer(float(self._vals['diagnostics_period_s']),
                                                  self.publish_diagnostics)
 
     def reset(self) -> None:
-        """Start a new exposure: clear every meter, SEAT and spectrum."""
+        """Start a new exposure: clear every meter, SEAT, spectrum and the record."""
         for loc in self.locations.values():
             loc.reset()
         self.resets += 1
+        self._record_note = None
+        self.save_record()
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response
                   ) -> Trigger.Response:
@@ -231,9 +316,14 @@ class ComfortNode(Node):
         """Drain, then recompute every location's values and alarm level."""
         self.drain()
         cfg = self.config
-        plat_m = self.locations[PLATFORM].meter.metrics()
+        combined: dict[str, ComfortMetrics | None] = {}
         for name, loc in self.locations.items():
-            m = loc.meter.metrics()
+            parts = self.exposure_parts(loc)
+            # every partial exposure of the shift, projected to the daily time if given
+            combined[name] = combine_metrics(parts, cfg.daily_duration_s) if parts else None
+        plat_m = combined[PLATFORM]
+        for name, loc in self.locations.items():
+            m = combined[name]
             if m is None:
                 loc.values = None
                 loc.level, loc.reasons = (ERROR, [loc.meter.status()]) \
@@ -242,8 +332,11 @@ class ComfortNode(Node):
             exposure = exposure_values(m, cfg.exposure_reference_s)
             seat = seat_values(m, plat_m) if loc.body and plat_m is not None else None
             weighted = self._weighted(loc, m.preset.weightings) if loc.body else None
-            vals = location_values(m, exposure, seat, weighted)
+            vals = location_values(m, exposure, seat, weighted, loc.meter.axes)
             vals['samples'] = loc.meter.counters.accepted
+            vals['exposure_duration_s'] = m.health.exposure_duration_s \
+                if m.health is not None else float('nan')
+            vals['exposure_parts'] = m.parts
             level, why = alarm(m, exposure, cfg.comfort_warn_mps2, cfg.comfort_error_mps2)
             if level > loc.level:
                 log = self.get_logger().error if level == ERROR else self.get_logger().warning
@@ -268,6 +361,11 @@ class ComfortNode(Node):
                                          {'samples': loc.meter.counters.accepted}, me))
                 continue
             text = '; '.join(loc.reasons) if loc.reasons else loc.values['label']
+            if loc.values['overload'] != 'no':
+                text += f"; overload {loc.values['overload']} (ISO 8041-1): values marked"
+            if loc.meter.absent_axes:
+                text += (f"; metering {loc.values['axes'] or 'no axis'} (no "
+                         f"{', '.join(loc.meter.absent_axes)} in the prediction)")
             msg.status.append(status(name, loc.level, text, loc.values, me))
             for key in self.config.float_topics:
                 v = loc.values.get(key)
@@ -303,6 +401,9 @@ class ComfortNode(Node):
                 level, parts = ERROR, [loc.meter.status()]
             elif c['received'] == 0:
                 level, parts = max(level, WARN), ['no data yet']
+            elif c['accepted'] == 0:
+                level, parts = max(level, WARN), [f"every sample dropped ({c['non_finite']} "
+                                                  f"non-finite, {c['saturated']} clipped)"]
             elif grew:
                 level, parts = max(level, WARN), parts + ['bad input: ' + ', '.join(grew)]
             text = '; '.join(parts) if parts else loc.meter.status()
@@ -311,15 +412,19 @@ class ComfortNode(Node):
             info['topic'] = self._topic(name)
             if loc.values is not None:
                 for key in ('label', 'vector_sum', 'a8', 'vdv_exposure', 'time_to_eav_s',
-                            'eav_exceeded', 'elv_exceeded', 'reduced_bandwidth'):
+                            'eav_exceeded', 'elv_exceeded', 'reduced_bandwidth', 'overload',
+                            'axes', 'exposure_parts'):
                     info[key] = loc.values[key]
             msg.status.append(status(f'{me}: comfort {name}', level, text, info, me))
         level = ERROR if self._problems else OK
         text = '; '.join(self._problems[-3:]) if self._problems else 'ok'
         self._problems.clear()
+        if self._record_note is not None:
+            level = max(level, self._record_note[0])
+            text = self._record_note[1] if text == 'ok' else f'{text}; {self._record_note[1]}'
         msg.status.append(status(f'{me}: node', level, text,
-                                 {'publications': self.publications, 'resets': self.resets},
-                                 me))
+                                 {'publications': self.publications, 'resets': self.resets,
+                                  'exposure_record': str(self.state_path or 'off')}, me))
         self._diag_pub.publish(msg)
 
 

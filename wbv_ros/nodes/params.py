@@ -14,6 +14,10 @@ from wbv_ros.core.params import Param
 def descriptor(p: Param) -> ParameterDescriptor:
     """The rcl descriptor (description, range) shown by ``ros2 param describe``."""
     d = ParameterDescriptor(description=p.description, read_only=p.read_only)
+    if isinstance(p.default, list):
+        # rcl cannot type an empty list ('segments: []' arrives as BYTE_ARRAY): accept any
+        # type here, the table's validator checks that it is a list of the right items.
+        d.dynamic_typing = True
     if p.lo is not None and p.hi is not None and not isinstance(p.default, bool):
         if isinstance(p.default, int):
             d.integer_range = [IntegerRange(from_value=int(p.lo), to_value=int(p.hi), step=0)]
