@@ -1406,6 +1406,8 @@ def split_exposure(durations_s: Sequence[float], exposure_s: float | Sequence[fl
         if not (math.isfinite(exposure_s) and exposure_s > 0.0):
             raise ConfigError(f'exposure time {exposure_s!r} must be > 0 s')
         total = sum(t)
+        if len(t) == 1:
+            return [float(exposure_s)]  # exactly the given time
         return [float(exposure_s) * d / total if total > 0 else 0.0 for d in t]
     values = [float(e) for e in exposure_s]
     if len(values) != len(t):

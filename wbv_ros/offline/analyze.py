@@ -505,6 +505,11 @@ def _comfort_dicts(metrics: Mapping[str, ComfortMetrics | None],
     return out
 
 
+def _share(exposure_s: float, duration_s: float, recording_s: float) -> float:
+    """A location's share of its recording's exposure time (all of it when it ran throughout)."""
+    return exposure_s if duration_s == recording_s else exposure_s * duration_s / recording_s
+
+
 def combine_comfort(results: Sequence[RecordingResult],
                     exposure_s: float | Sequence[float] | None = None) -> dict[str, Any]:
     """
@@ -548,7 +553,7 @@ def combine_comfort(results: Sequence[RecordingResult],
         # each recording's T_i scaled to this location's share of that recording
         metrics[loc] = combine_metrics(
             [per_rec[i][loc] for i in idx],  # type: ignore[misc]
-            [e[i] * per_rec[i][loc].duration_s / durations[i]  # type: ignore[union-attr]
+            [_share(e[i], per_rec[i][loc].duration_s, durations[i])  # type: ignore[union-attr]
              for i in idx]) if idx else None
     weighted: dict[str, dict[str, float | None]] = {}
     if results and all(r.transmissibility is not None for r in results):
