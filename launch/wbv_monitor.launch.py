@@ -13,7 +13,13 @@ from launch_ros.actions import Node
 
 
 def generate_launch_description():
-    """Transmissibility, prediction and comfort nodes; rig:=true adds the simulated rig."""
+    """
+    Transmissibility, prediction and comfort nodes; rig:=true adds the simulated rig.
+
+    One ``model`` argument (default 'rig', the simulated rig's seated chain) goes to the rig
+    and to the prediction node, so that with the defaults the prediction is the rig's own
+    body (every axis predicted); give a catalog name or model file for a real subject.
+    """
     share = get_package_share_directory('wbv_ros')
     params = os.path.join(share, 'config', 'transmissibility.yaml')
     prediction = os.path.join(share, 'config', 'prediction.yaml')
@@ -28,11 +34,15 @@ def generate_launch_description():
              output='screen'),
         DeclareLaunchArgument('predict', default_value='true',
                               description='also start the prediction node'),
+        DeclareLaunchArgument('model', default_value='rig',
+                              description="body model of the rig and the prediction: 'rig' "
+                                          '(seated chain), a catalog name or a model file'),
         Node(package='wbv_ros', executable='prediction_node', name='wbv_prediction',
-             parameters=[prediction], condition=IfCondition(LaunchConfiguration('predict')),
-             output='screen'),
+             parameters=[prediction, {'model': LaunchConfiguration('model')}],
+             condition=IfCondition(LaunchConfiguration('predict')), output='screen'),
         Node(package='wbv_ros', executable='comfort_node', name='wbv_comfort',
              parameters=[comfort], output='screen'),
         Node(package='wbv_ros', executable='simulated_rig_node', name='wbv_simulated_rig',
+             parameters=[{'model': LaunchConfiguration('model')}],
              condition=IfCondition(LaunchConfiguration('rig')), output='screen'),
     ])

@@ -53,7 +53,9 @@ def run_demo(args: argparse.Namespace) -> int:
         # The prediction node runs the rig's body model (the chain: model 'rig').
         pn = PredictionNode(parameter_overrides=[
             rclpy.parameter.Parameter('model', value=RIG_MODEL)])
-        cn = ComfortNode()
+        # a demo is not a shift: no exposure record carried from one demo to the next
+        cn = ComfortNode(parameter_overrides=[
+            rclpy.parameter.Parameter('exposure.persist', value=False)])
         monitor = rclpy.create_node('wbv_demo_monitor')
         nodes = [tn, rig, pn, cn, monitor]
         updates: list[Any] = []
@@ -218,6 +220,19 @@ def _comfort_summary(msgs: list[Any]) -> dict[str, dict[str, str]]:
     return {st.name: {kv.key: kv.value for kv in st.values} for st in msgs[-1].status}
 
 
+def _flags(kv: dict[str, str]) -> str:
+    """The flags of one /wbv/comfort status: overload and the additional-methods advice."""
+    parts = []
+    if kv.get('overload', 'no') != 'no':
+        parts.append(f"overload {kv['overload']}")
+    advised = kv.get('additional_methods_advised', 'no')
+    if advised not in ('no', ''):  # e.g. 'mtvv_ratio_x,crest_factor_z'
+        reasons = kv.get('additional_methods_reasons', '')
+        parts.append('additional methods: ' + (reasons if reasons not in ('', 'none')
+                                               else advised))
+    return '; '.join(parts)
+
+
 def _print_comfort(c: dict[str, dict[str, str]]) -> None:
     print()
     if not c:
@@ -233,8 +248,7 @@ def _print_comfort(c: dict[str, dict[str, str]]) -> None:
         except ValueError:
             return f"{'–':>8}"
     for loc, kv in c.items():
-        flags = 'additional methods advised' if kv.get('additional_methods_advised') == 'True' \
-            else ''
+        flags = _flags(kv)
         print(f"{loc:<18}{num(kv.get('aw_x'))}{num(kv.get('aw_y'))}{num(kv.get('aw_z'))}"
               f"{num(kv.get('vector_sum'))}{num(kv.get('vdv_z'))}  {kv.get('label', ''):<22}"
               f'{flags}')

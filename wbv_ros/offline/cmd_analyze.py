@@ -177,10 +177,10 @@ def _why_no_channels(streams: dict[str, Any]) -> str:
     """One line: why a recording gives no transmissibility channels."""
     names = ', '.join(streams) or 'none'
     if 'platform' not in streams:
-        return (f'it needs a platform IMU and a body IMU; this recording has body only '
+        return ('it needs a platform IMU and a body IMU; this recording has body only '
                 f'({names}): comfort and exposure of each')
-    return (f'it needs a platform IMU and a body IMU; this recording has the platform only: '
-            f'comfort and exposure only')
+    return ('it needs a platform IMU and a body IMU; this recording has the platform only: '
+            'comfort and exposure only')
 
 
 def _hours(seconds: float | None) -> str:
