@@ -115,6 +115,7 @@ def _exposure_s(args: argparse.Namespace, comfort: dict[str, Any]) -> float | li
 def cmd_analyze(args: argparse.Namespace) -> int:
     """Transmissibility and comfort of recordings (JSON and report)."""
     import dataclasses
+    from wbv_ros.core.align import screen_samples
     from wbv_ros.core.errors import BagError
     from wbv_ros.core.params import comfort_config
     from wbv_ros.offline import analyze as A
@@ -156,7 +157,10 @@ def cmd_analyze(args: argparse.Namespace) -> int:
                 meter = results[-1].meters[loc]
                 if meter.meter is not None:
                     tag = loc if len(args.bags) == 1 else f'{len(results)}_{loc}'
-                    sources.append((tag, loc, s.acc, float(meter.fs or 0.0), settings,
+                    # the plots show the samples the meter used (the same screen)
+                    kept = screen_samples(loc, s.t_ns, s.acc, None,
+                                          settings.saturation_mps2).v
+                    sources.append((tag, loc, kept, float(meter.fs or 0.0), settings,
                                     axes.get(loc, ('x', 'y', 'z'))))
     tr = A.combine(results)
     welch = {'fs_hz': file_fs, 'nperseg': int(vals['welch.nperseg']),
