@@ -112,6 +112,17 @@ def test_one_imu_phidgets_bag_every_format(realdata: Path, tmp_path: Path, name:
     key.write_text(json.dumps(values))
 
 
+def test_one_body_imu_alone(realdata: Path, tmp_path: Path,
+                            capsys: pytest.CaptureFixture[str]) -> None:
+    path = realdata / 'imu_tools_phidgets' / PHIDGETS[0]
+    _, text, doc = run(capsys, tmp_path, str(path), '--topic', 'head=/imu/data_raw')
+    assert doc['channels'] == [] and list(doc['comfort']) == ['head']
+    assert 'this recording has body only (head)' in text
+    s = read_imu_streams(path, {'head': '/imu/data_raw'})['head']
+    ref = R.metrics(s.acc, 1e9 / float(np.median(np.diff(s.t_ns))))
+    check_location(doc['comfort']['head'], ref)
+
+
 @pytest.mark.parametrize('name, vehicle', [('L3_Pionierska_RacianskeMyto.csv', 'tram'),
                                            ('L35_1915_Borska_Zaluhy.csv', 'bus')])
 def test_tram_and_bus_daily_exposure_8_h(realdata: Path, tmp_path: Path, name: str,

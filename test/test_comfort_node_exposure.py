@@ -208,6 +208,7 @@ def test_corrupt_exposure_record_reported_and_ignored(ros: Any, tmp_path: Path) 
     try:
         st = rig.node_status()
         assert st.level == b'\x01' and 'not JSON' in st.message and 'ignored' in st.message
+        assert (tmp_path / 'shift.json.corrupt').exists()  # kept for whoever looks into it
         t, acc = sine(3.0, 1.0, 0.0)
         rig.send('platform', t, acc)
         v = rig.values('platform')

@@ -156,7 +156,14 @@ class ComfortNode(Node):
             parts, note = read_record(self.state_path, preset_of, time.time(),
                                       self.config.max_age_s)
         except (RecordError, ConfigError) as err:
-            self._record_note = (WARN, f'{err}; ignored, a new exposure started')
+            kept = self.state_path.with_name(self.state_path.name + '.corrupt')
+            try:  # keep the evidence; the node writes a fresh record
+                os.replace(self.state_path, kept)
+                where = f' (kept as {kept})'
+            except OSError:
+                where = ''
+            # a lost part of the shift stays visible (WARN) until the next reset
+            self._record_note = (WARN, f'{err}; ignored{where}, a new exposure started')
             self.get_logger().warning(self._record_note[1])
             return
         for name, ms in parts.items():
