@@ -223,9 +223,14 @@ def test_reset_service_then_action_value_warns(graph: Graph) -> None:
         st = graph.latest_status(graph.diags, name)
         return st is not None and st.level == b'\x01' and 'action value' in st.message
     assert graph.wait_for(warned)
-    n0 = len(graph.comfort)
     graph.node.publish_metrics()  # everything is drained now
-    assert graph.wait_for(lambda: len(graph.comfort) > n0)
+    # A timer message published just before may still arrive after this call: wait for the
+    # message that holds every sample (the older ones have fewer, and a shorter duration).
+
+    def complete() -> bool:
+        st = graph.latest_status(graph.comfort, 'platform')
+        return st is not None and values_of(st).get('samples') == str(t.size)
+    assert graph.wait_for(complete)
     vals = values_of(graph.latest_status(graph.comfort, 'platform'))
     assert 0.5 < float(vals['a8']) < 1.15
     assert vals['eav_exceeded'] == 'True' and vals['elv_exceeded'] == 'False'

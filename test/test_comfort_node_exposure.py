@@ -87,16 +87,29 @@ class Rig:
             goal += min(100, t.size - start)
             assert self.wait(lambda: self.received(name) >= goal)
 
-    def values(self, name: str) -> dict[str, str]:
-        """Values of ``name`` in a /wbv/comfort message taken after every sample arrived."""
-        n0 = len(self.comfort)
-        self.node.publish_metrics()
-        assert self.wait(lambda: len(self.comfort) > n0)
+    def latest(self, name: str) -> dict[str, str] | None:
         for msg in reversed(self.comfort):
             for st in msg.status:
                 if st.name == name:
                     return {kv.key: kv.value for kv in st.values} | {'_message': st.message}
-        raise AssertionError(f'no status {name}')
+        return None
+
+    def values(self, name: str, samples: int) -> dict[str, str]:
+        """
+        Values of ``name`` from the /wbv/comfort message that has metered ``samples``.
+
+        Every sample has reached the node (``send``); a timer message published before the
+        last drain may still be in flight, so wait for the one with all of them.
+        """
+        self.node.publish_metrics()
+
+        def complete() -> bool:
+            v = self.latest(name)
+            return v is not None and v.get('samples') == str(samples)
+        assert self.wait(complete), self.latest(name)
+        v = self.latest(name)
+        assert v is not None
+        return v
 
     def node_status(self) -> Any:
         name = f'{self.node.get_fully_qualified_name()}: node'
@@ -129,11 +142,10 @@ def test_one_imu_node_meters_the_platform_and_marks_overload(ros: Any) -> None:
         t, acc = sine(6.0, 1.0, 0.0)
         acc[[700, 701], 2] = SATURATION_MPS2  # two clipped samples
         rig.send('platform', t, acc)
-        v = rig.values('platform')
+        v = rig.values('platform', t.size - 2)  # the clipped ones left out
         assert float(v['aw_z']) == pytest.approx(WK / math.sqrt(2), rel=0.02)
         assert v['overload'] == 'z' and v['overload_z'] == 'True'
         assert v['overload_x'] == 'False' and 'overload z (ISO 8041-1)' in v['_message']
-        assert int(v['samples']) == t.size - 2
         assert rig.node._reset_srv is None  # reset_enabled defaults to false
         assert rig.wait(lambda: '/wbv_comfort/get_parameters' in
                         {n for n, _ in rig.peer.get_service_names_and_types()})
@@ -150,10 +162,9 @@ def test_prediction_with_nan_axes_metered_on_its_finite_axis(ros: Any) -> None:
         t, acc = sine(6.0, 0.5, 0.0)
         acc[:, :2] = np.nan  # the model predicts z only
         rig.send('predicted/head', t, acc)
-        v = rig.values('predicted/head')
+        v = rig.values('predicted/head', t.size)
         assert v['axes'] == 'z' and v['aw_x'] == 'nan' and v['aw_y'] == 'nan'
         assert float(v['aw_z']) == pytest.approx(0.5 * WK / math.sqrt(2), rel=0.02)
-        assert int(v['samples']) == t.size
         assert 'metering z (no x, y in the prediction)' in v['_message']
     finally:
         rig.close()
@@ -175,7 +186,7 @@ def test_exposure_record_survives_a_restart(ros: Any, tmp_path: Path) -> None:
     try:
         t, acc = sine(6.0, 1.0, 0.0)
         rig.send('platform', t, acc)
-        first = rig.values('platform')
+        first = rig.values('platform', t.size)
     finally:
         rig.close()  # writes the record at shutdown
     doc = json.loads(state.read_text())
@@ -187,7 +198,7 @@ def test_exposure_record_survives_a_restart(ros: Any, tmp_path: Path) -> None:
         assert 'continued' in st.message and st.level == b'\x00'
         t, acc = sine(4.0, 2.0, 100.0)
         rig.send('platform', t, acc)
-        v = rig.values('platform')
+        v = rig.values('platform', t.size)
         a8, vdv = _expected([(1.0, 6.0), (2.0, 4.0)])
         assert int(v['exposure_parts']) == 2
         assert float(v['duration_s']) == pytest.approx(10.0)
@@ -211,7 +222,7 @@ def test_corrupt_exposure_record_reported_and_ignored(ros: Any, tmp_path: Path) 
         assert (tmp_path / 'shift.json.corrupt').exists()  # kept for whoever looks into it
         t, acc = sine(3.0, 1.0, 0.0)
         rig.send('platform', t, acc)
-        v = rig.values('platform')
+        v = rig.values('platform', t.size)
         assert int(v['exposure_parts']) == 1
         assert float(v['duration_s']) == pytest.approx(3.0)
     finally:
