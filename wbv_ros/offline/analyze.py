@@ -105,10 +105,15 @@ def segments_from_topics(path: Path, topics: Mapping[str, str], overrides: Mappi
         del full['platform']  # body IMUs only: each is metered alone
     if not body and full['platform'] not in topics:
         imus = sorted(t for t, ty in topics.items() if ty == IMU_TYPE)
+        # Recorded under another namespace (a graph started with -r __ns:=/rig2)?
+        others = sorted({t[:t.index('/body/')] or '/' for t in imus if '/body/' in t}
+                        | {t[:-len('/platform/imu')] or '/' for t in imus
+                           if t.endswith('/platform/imu')})
+        hint = f'--namespace {others[0]}' if others else \
+            '--topic platform=/topic or --topic head=/topic'
         raise BagError(f'{path}: no IMU topic of the layout ({namespace}/platform/imu, '
                        f'{namespace}/body/<segment>/imu); Imu topics there: '
-                       f'{", ".join(imus) or "none"} (map one with --topic platform=/topic '
-                       'or --topic head=/topic)')
+                       f'{", ".join(imus) or "none"} (try {hint})')
     return body, full
 
 

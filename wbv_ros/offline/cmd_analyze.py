@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import math
 from pathlib import Path
+import sys
 from typing import Any
 
 
@@ -40,6 +41,23 @@ def _add_pipeline_options(p: argparse.ArgumentParser) -> None:
     p.add_argument('--band', help='band for peaks and mean coherence, lo,hi [Hz]')
     p.add_argument('--topic', action='append', default=[], metavar='ROLE=/TOPIC',
                    help='map a role (platform, head, ...) to a bag topic; repeatable')
+    p.add_argument('--namespace', default='/wbv', type=namespace_arg, metavar='NS',
+                   help='namespace the bag was recorded under: its topics are '
+                        'NS/platform/imu and NS/body/<segment>/imu (default /wbv)')
+    from wbv_ros.offline.recording import add_mounting_options
+    add_mounting_options(p)
+
+
+def namespace_arg(text: str) -> str:
+    """``--namespace``: an absolute ROS namespace, without a trailing slash ('/' = root)."""
+    ns = '/' + text.strip().strip('/')
+    if not text.startswith('/') or '//' in ns or not all(
+            part.replace('_', 'a').isalnum() and not part[0].isdigit()
+            for part in ns.split('/')[1:] if part):
+        # argparse prints an ArgumentTypeError's text as it is (one line, exit 2).
+        raise argparse.ArgumentTypeError(f'{text!r} must be an absolute ROS namespace such as '
+                                         '/wbv or /rig2')
+    return '' if ns == '/' else ns
 
 
 TRANSMISSIBILITY_NODE, COMFORT_NODE = 'wbv_transmissibility', 'wbv_comfort'
@@ -116,10 +134,10 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     """Transmissibility and comfort of recordings (JSON and report)."""
     import dataclasses
     from wbv_ros.core.align import screen_samples
-    from wbv_ros.core.errors import BagError
     from wbv_ros.core.params import comfort_config
     from wbv_ros.offline import analyze as A
     from wbv_ros.offline.bag import parse_topic_overrides
+    from wbv_ros.offline.recording import mounting_note, mounting_options, read_recording
     from wbv_ros.offline.report import write_json, write_report
     overrides = parse_topic_overrides(args.topic)
     vals, comfort_vals = _node_values(args)
@@ -132,19 +150,21 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     results = []
     config = None
     sources = []
+    mvals = dict(vals)
+    if not mvals.get('mounting') and comfort_vals.get('mounting'):
+        mvals['mounting'] = comfort_vals['mounting']  # a comfort-only parameter file
+    mount_opts = mounting_options(args, mvals)
+    sensors = {}
     for item in args.bags:
         path = Path(item)
-        if columns is not None or A.is_plain_file(path):
-            if not path.is_file():
-                raise BagError(f'no such file: {path}')
-            acc_file = A.read_accel_file(path, columns, file_fs)
-            streams, axes = acc_file.streams, acc_file.axes
-            segments = [s for s in streams if s != 'platform']
-            with_body = bool(segments) and 'platform' in streams
-        else:
-            segments, streams = A.read_bag(path, overrides)
-            axes = {k: ('x', 'y', 'z') for k in streams}
-            with_body = bool(segments) and 'platform' in streams
+        # The one place where samples enter: read, gravity check, mounting (ISO axes).
+        rec = read_recording(path, overrides, columns, file_fs, mount_opts,
+                             args.namespace)
+        streams, axes, segments, with_body = rec.streams, rec.axes, rec.segments, rec.with_body
+        sensors[str(path)] = rec.sensors
+        if not args.quiet:
+            for line in rec.warnings:
+                print(f'warning: {line}', file=sys.stderr)
         if not with_body and not args.quiet:
             print(f'{path}: no transmissibility: {_why_no_channels(streams)}')
         cfg = None
@@ -167,6 +187,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
              'noverlap': int(round(float(vals['welch.overlap']) * int(vals['welch.nperseg']))),
              'window': str(vals['welch.window'])}
     doc = A.analysis_json(results, tr, config, welch=welch, exposure_s=exposure)
+    doc['sensors'] = sensors
     if args.json:
         write_json(args.json, doc)
     if args.report:
@@ -174,6 +195,8 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     if not args.quiet:
         _print_channels(doc)
         _print_comfort(doc)
+        if mounting_note(mount_opts):
+            print(mounting_note(mount_opts))
     return 0
 
 
