@@ -112,7 +112,7 @@ class Rig:
         return v
 
     def node_status(self) -> Any:
-        name = f'{self.node.get_fully_qualified_name()}: node'
+        name = f'{self.node.get_name()}: node'  # diagnostic_updater naming
         n0 = len(self.diags)
         assert self.wait(lambda: len(self.diags) > n0)
         for msg in reversed(self.diags):
@@ -147,10 +147,11 @@ def test_one_imu_node_meters_the_platform_and_marks_overload(ros: Any) -> None:
         assert v['overload'] == 'z' and v['overload_z'] == 'True'
         assert v['overload_x'] == 'False' and 'overload z (ISO 8041-1)' in v['_message']
         assert rig.node._reset_srv is None  # reset_enabled defaults to false
-        assert rig.wait(lambda: '/wbv_comfort/get_parameters' in
+        me = rig.node.get_fully_qualified_name()
+        assert rig.wait(lambda: f'{me}/get_parameters' in
                         {n for n, _ in rig.peer.get_service_names_and_types()})
         names = {n for n, _ in rig.peer.get_service_names_and_types()}
-        assert '/wbv_comfort/reset' not in names
+        assert f'{me}/reset' not in names
     finally:
         rig.close()
 
