@@ -49,6 +49,16 @@ def claim_domains(n: int = 1) -> int:
     raise RuntimeError('no free ROS_DOMAIN_ID for this test process')
 
 
+@pytest.fixture(autouse=True)
+def _own_ros_home(tmp_path_factory: pytest.TempPathFactory,
+                  monkeypatch: pytest.MonkeyPatch) -> None:
+    """
+    Each test gets its own ROS_HOME: nodes keep state there (the comfort node's exposure
+    record), which must neither leak between tests nor land in the user's ~/.ros.
+    """
+    monkeypatch.setenv('ROS_HOME', str(tmp_path_factory.mktemp('ros_home')))
+
+
 @pytest.fixture
 def realdata() -> Path:
     """../shared/realdata beside the checkout (the test is skipped when it is absent)."""

@@ -91,9 +91,10 @@ def test_every_node_defaults_to_wbv_and_ros_args_move_it(contexts, ros_args, ns)
         names = _names(nodes)
         for rel in ('platform/imu', 'body/head/imu', 'body/pelvis/imu', 'predicted/head/imu',
                     'transmissibility/h1', 'transmissibility/summary', 'comfort',
-                    'comfort/alarms', 'diagnosis', 'wbv_comfort/reset',
+                    'comfort/alarms', 'diagnosis', 'wbv_comfort/set_parameters',
                     'wbv_transmissibility/set_parameters'):
             assert f'{ns}/{rel}' in names, (rel, sorted(names))
+        assert f'{ns}/wbv_comfort/reset' not in names  # only with reset_enabled: true
         # Absolute, as ROS tools expect; nothing else escapes the namespace.
         assert {n for n in names if not n.startswith(ns + '/')} == \
             {'/diagnostics', '/parameter_events'}

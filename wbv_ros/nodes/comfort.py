@@ -370,8 +370,11 @@ class ComfortNode(Node):
             vals['exposure_parts'] = m.parts
             level, why = alarm(m, exposure, cfg.comfort_warn_mps2, cfg.comfort_error_mps2)
             if level > loc.level:
-                log = self.get_logger().error if level == ERROR else self.get_logger().warning
-                log(f'{name}: ' + '; '.join(why))
+                # one call site per severity: rclpy refuses a site whose severity changes
+                if level == ERROR:
+                    self.get_logger().error(f'{name}: ' + '; '.join(why))
+                else:
+                    self.get_logger().warning(f'{name}: ' + '; '.join(why))
             loc.values, loc.level, loc.reasons = vals, level, why
 
     def publish_metrics(self) -> None:
