@@ -112,6 +112,7 @@ def _check_outputs(args: argparse.Namespace) -> None:
 
 def main(argv: Sequence[str] | None = None) -> None:
     """Entry point of ``wbv-ros``."""
+    from wbv_ros.offline import progress, report
     parser = build_parser()
     argv = list(sys.argv[1:] if argv is None else argv)
     # ROS arguments after --ros-args go to rclpy (wbv-ros play BAG --ros-args -r __ns:=/x).
@@ -120,6 +121,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     if ros_args and args.command != 'play':
         parser.error(f'{args.command} takes no --ros-args')
     args.ros_args = ros_args
+    report.set_command_line(argv)
+    progress.set_quiet(bool(getattr(args, 'quiet', False)))
     if str(getattr(args, 'json', '')) == '-':
         # JSON goes to stdout (write_json uses sys.__stdout__); human text to stderr.
         sys.stdout = sys.stderr

@@ -137,6 +137,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     from wbv_ros.core.params import comfort_config
     from wbv_ros.offline import analyze as A
     from wbv_ros.offline.bag import parse_topic_overrides
+    from wbv_ros.offline.progress import bar, print_written
     from wbv_ros.offline.recording import mounting_note, mounting_options, read_recording
     from wbv_ros.offline.report import write_json, write_report
     overrides = parse_topic_overrides(args.topic)
@@ -155,7 +156,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
         mvals['mounting'] = comfort_vals['mounting']  # a comfort-only parameter file
     mount_opts = mounting_options(args, mvals)
     sensors = {}
-    for item in args.bags:
+    for item in bar(args.bags, 'recordings', unit='rec'):
         path = Path(item)
         # The one place where samples enter: read, gravity check, mounting (ISO axes).
         rec = read_recording(path, overrides, columns, file_fs, mount_opts,
@@ -187,6 +188,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
              'noverlap': int(round(float(vals['welch.overlap']) * int(vals['welch.nperseg']))),
              'window': str(vals['welch.window'])}
     doc = A.analysis_json(results, tr, config, welch=welch, exposure_s=exposure)
+    _iso5982(doc, results, settings.posture, args.mass)
     doc['sensors'] = sensors
     if args.json:
         write_json(args.json, doc)
@@ -197,6 +199,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
         _print_comfort(doc)
         if mounting_note(mount_opts):
             print(mounting_note(mount_opts))
+    print_written([args.json, args.report], args.quiet)
     return 0
 
 
@@ -216,6 +219,17 @@ def _hours(seconds: float | None) -> str:
     if seconds >= 3600.0:
         return f'{seconds / 3600.0:.3g} h'
     return f'{seconds / 60.0:.3g} min' if seconds >= 60.0 else f'{seconds:.3g} s'
+
+
+def _iso5982(doc: dict[str, Any], results: Any, posture: str, mass_kg: float | None) -> None:
+    """ISO 5982 deviation on the seated head.z / platform.z channel (``channels[].iso5982``)."""
+    from wbv_ros.core.iso5982 import annotate_channels, recording_level
+    if not doc['channels']:
+        return
+    level = recording_level([(r.streams['platform'].t_ns, r.streams['platform'].acc[:, 2])
+                             for r in results if 'platform' in r.streams])
+    annotate_channels(doc['channels'], posture, level, mass_kg,
+                      (doc.get('config') or {}).get('band_hz', (0.5, 20.0)))
 
 
 def _print_comfort(doc: dict[str, Any]) -> None:
@@ -301,6 +315,8 @@ def register(sub: Any) -> None:
                         'the total the recordings stand for (shared in proportion to their '
                         'durations), or one value per recording; default: the recordings\' '
                         'own durations')
+    p.add_argument('--mass', type=float, metavar='KG',
+                   help='subject body mass [kg] (checked against the ISO 5982 domain)')
     p.add_argument('--json', type=Path, help='write wbv_ros.analysis/1 JSON here')
     p.add_argument('--report', type=Path, help='write PNG plots and index.html here')
     p.add_argument('--quiet', action='store_true', help='print nothing on success')
