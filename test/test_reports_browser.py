@@ -129,7 +129,9 @@ def test_analyze_report(reports: dict, page: Any) -> None:
         assert _value(page, f'comfort.{loc}.label')[0] == d['label']
     # the head's MTVV/a_w ratios in x and y exceed 1.5: the additional-methods flag says so
     flag = _value(page, 'comfort.head.additional_methods')[0]
-    assert flag.startswith('advised') and 'MTVV / a_w > 1.5' in flag
+    reasons = doc['comfort']['head']['additional_methods']['reasons']  # the meter's own words
+    assert flag.startswith('advised') and reasons and all(r in flag for r in reasons)
+    assert any(r.startswith('MTVV/a_w x') for r in reasons)
     _check_provenance(text, inputs, 'analyze')
     assert 'exposure time' in text and '10 s' in text
 
