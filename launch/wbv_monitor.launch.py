@@ -39,7 +39,13 @@ SWITCHES = (
 
 
 def generate_launch_description():
-    """Every wbv_ros node in ``namespace``; switches and parameter files as arguments."""
+    """
+    Every wbv_ros node in ``namespace``; switches and parameter files as arguments.
+
+    One ``model`` argument (default 'rig', the simulated rig's seated chain) goes to the rig
+    and to the prediction node, so that with the defaults the prediction is the rig's own
+    body on every axis; give a catalog name or model file for a real subject.
+    """
     share = get_package_share_directory('wbv_ros')
     namespace = LaunchConfiguration('namespace')
     use_sim_time = LaunchConfiguration('use_sim_time')
@@ -51,6 +57,9 @@ def generate_launch_description():
                               description='follow /clock (wbv-ros play publishes it)'),
         DeclareLaunchArgument('dashboard_port', default_value='8765',
                               description='dashboard TCP port (one per graph on a machine)'),
+        DeclareLaunchArgument('model', default_value='rig',
+                              description="body model of the rig and the prediction: 'rig' "
+                                          '(seated chain), a catalog name or a model file'),
     ]
     actions += [DeclareLaunchArgument(name, default_value=default, description=text)
                 for name, default, text in SWITCHES]
@@ -62,6 +71,8 @@ def generate_launch_description():
         parameters = [LaunchConfiguration(arg), {'use_sim_time': use_sim_time}]
         if executable == 'dashboard_node':
             parameters.append({'port': LaunchConfiguration('dashboard_port')})
+        if executable in ('prediction_node', 'simulated_rig_node'):  # the same body
+            parameters.append({'model': LaunchConfiguration('model')})
         actions.append(Node(
             package='wbv_ros', executable=executable, name=name, namespace=namespace,
             parameters=parameters, output='screen',
