@@ -285,3 +285,27 @@ def test_lifted_blocks_equal_dlsim_on_the_34_state_model(block):
     assert y.shape == ref.shape
     assert_allclose(y, ref, rtol=0, atol=1e-10 * np.ptp(ref))
     assert p.counters.predicted == t.size and p.counters.resets == 1
+
+
+def test_clipped_platform_samples_are_dropped_like_every_consumer(supine):
+    """ISO 8041-1 overload: a clipped input sample is not fed to the model (bridged)."""
+    from wbv_ros.core.align import SATURATION_MPS2
+    t, acc = _platform(2000, seed=9)
+    bad = acc.copy()
+    idx = [500, 900, 1500]
+    bad[idx, 2] = SATURATION_MPS2  # an IMU at its full scale
+    p = Predictor(supine)
+    out = p.predict(t, bad)
+    assert p.counters.saturated == 3 and p.counters.bridged == 3
+    clean = Predictor(supine).predict(t, acc)
+    keep = np.setdiff1d(np.arange(t.size), idx)
+    for seg in out:
+        np.testing.assert_array_equal(out[seg].t_ns, t[keep])
+        z, ref = out[seg].acc[:, 2], clean[seg].acc[keep, 2]
+        # the bridged input differs from the true one at 3 samples only: a small transient
+        assert np.max(np.abs(z - ref)) < 0.05 * np.ptp(ref)
+    off = Predictor(supine, PredictorConfig(saturation_mps2=0.0))
+    off.predict(t, bad)
+    assert off.counters.saturated == 0
+    with pytest.raises(ConfigError, match='saturation_mps2'):
+        PredictorConfig(saturation_mps2=-1.0)

@@ -43,6 +43,8 @@ first samples            **held** until ``rate_window`` intervals measure the ra
                          ``rate_hz`` is given), then predicted at once
 duplicate / older stamp  **drop** (``duplicates``, ``out_of_order``)
 NaN / inf value          **drop** (``non_finite``); the hole is handled as below
+clipped (any axis at or  **drop** (``saturated``), as every other consumer's sample screen
+beyond saturation_mps2)  does (``wbv_ros.core.align.SATURATION_MPS2``); the hole as below
 hole < gap_factor        **bridge** (``bridged``): the model steps over the missing samples
 periods                  with the input interpolated (foh) or held (zoh), so model time stays
                          on the stamps
@@ -66,6 +68,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 import scipy.signal
 
+from wbv_ros.core.align import SATURATION_MPS2
 from wbv_ros.core.errors import ConfigError, DataError, ModelError
 from wbv_ros.core.models import BiodynamicModel, build_model, list_models, StateSpace
 from wbv_ros.core.params import MOUNTING_PARAMS, Param
@@ -233,6 +236,9 @@ class PredictorConfig:
         shorter holes are bridged.
     rate_hz : float
         Known input rate [Hz] to start with (no hold at start-up); 0 measures it.
+    saturation_mps2 : float
+        A sample with any axis at or beyond this magnitude is clipped and dropped [m/s²];
+        0 disables the check (the same level as the aligner and the comfort meters).
     """
 
     method: str = 'foh'
@@ -240,6 +246,7 @@ class PredictorConfig:
     rate_tolerance: float = 0.05
     gap_factor: float = 2.5
     rate_hz: float = 0.0
+    saturation_mps2: float = SATURATION_MPS2
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -252,6 +259,10 @@ class PredictorConfig:
             if isinstance(val, bool) or not isinstance(val, (int, float)) \
                     or not math.isfinite(val) or not val > lo:
                 raise ConfigError(f'{name}={val!r} must be a number > {max(lo, 0.0):g}')
+        sat = self.saturation_mps2
+        if isinstance(sat, bool) or not isinstance(sat, (int, float)) \
+                or not math.isfinite(sat) or sat < 0:
+            raise ConfigError(f'saturation_mps2={sat!r} must be a number >= 0')
 
 
 @dataclass
@@ -264,6 +275,7 @@ class PredictorCounters:
     duplicates: int = 0
     out_of_order: int = 0
     non_finite: int = 0
+    saturated: int = 0
     bridged: int = 0
     gaps: int = 0
     resets: int = 0
@@ -507,6 +519,12 @@ class Predictor:
         c.received += t.size
         ok = np.all(np.isfinite(v), axis=1)
         c.non_finite += int(np.count_nonzero(~ok))
+        sat = self.config.saturation_mps2
+        if sat > 0:
+            clipped = ok & np.any(np.abs(v) >= sat, axis=1)
+            if clipped.any():
+                c.saturated += int(np.count_nonzero(clipped))
+                ok &= ~clipped
         u_all = v[:, self.input_columns]
         out_t: list[int] = []
         out_y: list[FloatArray] = []
@@ -833,6 +851,8 @@ PREDICTION_PARAMS: tuple[Param, ...] = (
           1e-4, 10.0),
     Param('gap_factor', 2.5, 'Interval/period ratio that is a gap (state reset)', 1.01,
           1000.0),
+    Param('saturation_mps2', SATURATION_MPS2, 'Clipping level of the platform input (0 = '
+          'off) [m/s^2]: clipped samples are dropped, as by every consumer', 0.0, 1e5),
     Param('platform_topic', 'platform/imu', 'Platform IMU topic', read_only=True),
     Param('predicted_topic', 'predicted/{segment}/imu',
           'Predicted IMU topic pattern', read_only=True),
@@ -877,6 +897,7 @@ def predictor_from_params(vals: Mapping[str, Any], rate_hz: float = 0.0) -> Pred
         cfg = PredictorConfig(method=str(vals['method']), rate_window=int(vals['rate_window']),
                               rate_tolerance=float(vals['rate_tolerance']),
                               gap_factor=float(vals['gap_factor']),
+                              saturation_mps2=float(vals['saturation_mps2']),
                               rate_hz=float(rate_hz) if rate_hz and math.isfinite(rate_hz)
                               else 0.0)
         system = prediction_system(str(vals['model']), float(vals['mass_kg']) or None,

@@ -49,7 +49,8 @@ from wbv_ros.nodes.transmissibility import IMU_QOS, spin_node
 OK, WARN = 0, 1
 MODEL_KEYS = ('model', 'mass_kg', 'height_m', 'posture', 'set', 'method', 'rate_window',
               'rate_tolerance', 'gap_factor')
-COUNTERS_WARN = ('duplicates', 'out_of_order', 'non_finite', 'gaps', 'rate_changes')
+COUNTERS_WARN = ('duplicates', 'out_of_order', 'non_finite', 'saturated', 'gaps',
+                 'rate_changes')
 # Bytes of an Imu between the (aligned) end of the header and linear_acceleration.
 
 
