@@ -221,7 +221,9 @@ def test_dashboard_page_shows_the_live_topics(ros, page, tmp_path):
             "() => document.querySelector('#peak-frequency')"
             " && document.querySelector('#comfort-table td[data-key=a8]')"
             " && document.querySelector('#comfort-table td[data-key=a8]').dataset.value"
-            " && window.wbv.state.trace.ready && window.wbv.state.diagnosis",
+            " && window.wbv.state.trace.ready && window.wbv.state.diagnosis"
+            # the model curve: the prediction node's parameters are fetched asynchronously
+            " && window.wbv.plots.h1 && window.wbv.plots.h1.data[4].some(Number.isFinite)",
             timeout=25_000)
         shot = os.environ.get('WBV_SCREENSHOT')
         if shot:  # the README picture: a few seconds of r.m.s. history first

@@ -84,7 +84,8 @@ def test_predicted_samples_over_dds_match_the_core_predictor(ros):
         for seg, rows in got.items():
             arr = np.array([r[1:] for r in rows])
             np.testing.assert_array_equal(np.array([r[0] for r in rows]), t)  # input's stamps
-            np.testing.assert_array_equal(arr[:, 2], ref[seg].acc[:, 2])
+            # batches of 3 vs one call: the lifted recursion sums in another order
+            np.testing.assert_allclose(arr[:, 2], ref[seg].acc[:, 2], rtol=1e-12)
             assert np.all(np.isnan(arr[:, :2]))  # x, y: not predicted by this model
         m = msgs[0]
         assert m.orientation_covariance[0] == -1.0 and m.header.frame_id.endswith('_imu')
