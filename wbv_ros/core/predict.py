@@ -435,6 +435,7 @@ class Predictor:
         self._last_t: int | None = None
         self._last_u: FloatArray | None = None
         self._group: list[int] = []
+        self._group_steady = True  # every interval in _group within the rate tolerance
         self._held_t: list[int] = []
         self._held_u: list[FloatArray] = []
         self._x = np.zeros(self.system.nstates)
@@ -589,25 +590,34 @@ class Predictor:
             lo, hi = 0.5 * self._nominal, 1.5 * self._nominal
             if not all(lo <= di < hi for di in d):
                 return False
+            tol = self.config.rate_tolerance * self._nominal
+            steady = all(abs(di - self._nominal) <= tol for di in d)
             group = self._group + d
         else:
             if not ok.all():
                 t, u_all = t[ok], u_all[ok]
             if t.size == 0:
                 return True
-            dd = np.diff(t, prepend=np.int64(self._dyn_t))
-            q = dd / self._nominal
-            if not (np.all(q >= 0.5) and np.all(q < 1.5)):
+            dd = np.empty(t.size, dtype=np.int64)
+            dd[0] = t[0] - self._dyn_t
+            np.subtract(t[1:], t[:-1], out=dd[1:])
+            dev = np.abs(dd / self._nominal - 1.0)
+            if not dev.max() < 0.5:
                 return False
+            steady = bool(dev.max() <= self.config.rate_tolerance)
             group = self._group + dd.tolist()
             ts = None
         w = self.config.rate_window
         full = len(group) // w * w
-        if full:
+        # Every interval within the rate tolerance (and the carried ones were): no group
+        # median can leave it, so the medians need not be taken.
+        steady = steady and self._group_steady
+        if full and not steady:
             med = np.median(np.asarray(group[:full], dtype=np.int64).reshape(-1, w), axis=1)
             if np.any(np.abs(med / self._nominal - 1.0) > self.config.rate_tolerance):
                 return False
         self._group = group[full:]
+        self._group_steady = steady or not self._group
         self._lifted(self._disc, u_all, out_y)
         out_t.extend(t.tolist() if ts is None else ts)
         self.counters.predicted += t.size
@@ -637,10 +647,13 @@ class Predictor:
     def _rate_step(self, d: int) -> bool:
         """Count one interval; True when it completes a group that changes the rate."""
         self._group.append(d)
+        if abs(d / self._nominal - 1.0) > self.config.rate_tolerance if self._nominal else True:
+            self._group_steady = False
         if len(self._group) < self.config.rate_window:
             return False
         group = np.asarray(self._group, dtype=np.int64)
         self._group = []
+        self._group_steady = True
         if self._nominal is None:
             self._set_nominal(group)
             return False
