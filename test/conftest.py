@@ -154,3 +154,10 @@ def page(browser):
     pg.errors = errors  # type: ignore[attr-defined]
     yield pg
     pg.close()
+
+
+def pytest_terminal_summary(terminalreporter) -> None:  # type: ignore[no-untyped-def]
+    """One visible line at the end (also under -q) when the browser tests could not run."""
+    missing = _browser_missing()
+    if missing:
+        terminalreporter.write_line(f'browser tests: SKIPPED -- {missing}')
