@@ -1217,6 +1217,22 @@ def _div(num: float, den: float) -> float:
     return num / den if den > 0.0 else math.nan
 
 
+def _additional_methods(peak: Sequence[float], mtvv_: Sequence[float], vdv_: Sequence[float],
+                        a_w: Sequence[float], duration_s: float
+                        ) -> tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...],
+                                   AdditionalMethodFlags]:
+    """Crest factors, MTVV/a_w and VDV/(a_w T^1/4) per axis, and the ISO 2631-1 6.3 flags."""
+    t4 = duration_s ** 0.25
+    crest = tuple(_div(x, a) for x, a in zip(peak, a_w))
+    mtvv_ratio = tuple(_div(x, a) for x, a in zip(mtvv_, a_w))
+    vdv_ratio = tuple(_div(x, a * t4) for x, a in zip(vdv_, a_w))
+    flags = AdditionalMethodFlags(
+        tuple(v > CREST_FACTOR_LIMIT for v in crest),  # type: ignore[arg-type]
+        tuple(v > MTVV_RATIO_LIMIT for v in mtvv_ratio),  # type: ignore[arg-type]
+        tuple(v > VDV_RATIO_LIMIT for v in vdv_ratio))  # type: ignore[arg-type]
+    return crest, mtvv_ratio, vdv_ratio, flags
+
+
 def _snapshot(p: LocationPreset, fs: float, n: int, sum2: Sequence[float],
               sum4: Sequence[float], peak: Sequence[float], mtvv_: Sequence[float],
               current: Sequence[float], sum2_f: float | None, method: str, tau: float,
@@ -1232,14 +1248,7 @@ def _snapshot(p: LocationPreset, fs: float, n: int, sum2: Sequence[float],
     a_w = tuple(math.sqrt(v / n) for v in sum2) if n else (0.0, 0.0, 0.0)
     vdv_ = tuple((v / fs) ** 0.25 for v in sum4)
     pk, mt = tuple(peak), tuple(mtvv_)
-    t4 = t ** 0.25
-    crest = tuple(_div(x, a) for x, a in zip(pk, a_w))
-    mtvv_ratio = tuple(_div(x, a) for x, a in zip(mt, a_w))
-    vdv_ratio = tuple(_div(x, a * t4) for x, a in zip(vdv_, a_w))
-    flags = AdditionalMethodFlags(
-        tuple(v > CREST_FACTOR_LIMIT for v in crest),  # type: ignore[arg-type]
-        tuple(v > MTVV_RATIO_LIMIT for v in mtvv_ratio),  # type: ignore[arg-type]
-        tuple(v > VDV_RATIO_LIMIT for v in vdv_ratio))  # type: ignore[arg-type]
+    crest, mtvv_ratio, vdv_ratio, flags = _additional_methods(pk, mt, vdv_, a_w, t)
     ka = [k * a for k, a in zip(p.k_comfort, a_w)]
     a_v = math.sqrt(ka[0] * ka[0] + ka[1] * ka[1] + ka[2] * ka[2])
     msdv_ = None
@@ -1352,14 +1361,8 @@ def metrics_from_values(p: LocationPreset, fs: float, duration_s: float, a_w: Se
     """
     a_w, vdv_ = tuple(float(v) for v in a_w), tuple(float(v) for v in vdv_)
     pk, mt = tuple(float(v) for v in peak), tuple(float(v) for v in mtvv_)
-    t4 = duration_s ** 0.25
-    crest = tuple(_div(x, a) for x, a in zip(pk, a_w))
-    mtvv_ratio = tuple(_div(x, a) for x, a in zip(mt, a_w))
-    vdv_ratio = tuple(_div(x, a * t4) for x, a in zip(vdv_, a_w))
-    flags = AdditionalMethodFlags(
-        tuple(v > CREST_FACTOR_LIMIT for v in crest),  # type: ignore[arg-type]
-        tuple(v > MTVV_RATIO_LIMIT for v in mtvv_ratio),  # type: ignore[arg-type]
-        tuple(v > VDV_RATIO_LIMIT for v in vdv_ratio))  # type: ignore[arg-type]
+    crest, mtvv_ratio, vdv_ratio, flags = _additional_methods(pk, mt, vdv_, a_w,
+                                                              duration_s)
     a_v = vector_sum(a_w, p.k_comfort)
     if health is None:
         health = _health(p, a_w, vdv_, duration_s, exposure_duration_s)
