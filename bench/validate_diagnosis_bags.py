@@ -37,20 +37,10 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 from truthgen import cases as C  # noqa: E402
+from validate_diagnosis import wilson  # noqa: E402  (one Wilson interval for both suites)
 
 KAPPA = 1.0 + 2.0 * ((4 / 9) ** 2 + (1 / 36) ** 2)      # Hann, 50 % overlap bin correlation
 CONTROL_OK = {'none': ('none',), 'unexplained': ('unexplained',)}
-
-
-def wilson(k: int, n: int, z: float = 1.959964) -> tuple[float, float]:
-    """Wilson score interval of a proportion k/n."""
-    if n == 0:
-        return (0.0, 1.0)
-    p = k / n
-    den = 1.0 + z * z / n
-    mid = (p + z * z / (2 * n)) / den
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return (max(0.0, mid - half), min(1.0, mid + half))
 
 
 def diagnose_cli(truth: dict[str, Any], case: C.Case, out_json: Path,
