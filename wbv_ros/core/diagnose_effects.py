@@ -40,6 +40,11 @@ from wbv_ros.core.errors import ModelError
 from wbv_ros.core.models.model import BiodynamicModel, Parameter
 
 
+def _one_more_dof(a: np.ndarray) -> np.ndarray:
+    """``a`` (n, n) bordered by a zero row and column: the matrix of one added coordinate."""
+    return np.pad(np.asarray(a, dtype=float), ((0, 1), (0, 1)))
+
+
 def body_mass_on_axis(model: BiodynamicModel, axis: str = 'platform.z') -> float:
     """
     Mass of the modelled body that translates with the support along ``axis`` [kg].
@@ -97,15 +102,12 @@ def add_support_compliance(model: BiodynamicModel, m_b: float, k_s: float, c_s: 
     n = model.ndof
     be = model.b_input[:, j]
     m_t = float(m_b) + body_mass_on_axis(model, axis)
-    mass = np.zeros((n + 1, n + 1))
-    mass[:n, :n] = model.mass
+    mass = _one_more_dof(model.mass)
     mass[:n, n] = mass[n, :n] = -be
     mass[n, n] = m_t
-    damp = np.zeros((n + 1, n + 1))
-    damp[:n, :n] = model.damping
+    damp = _one_more_dof(model.damping)
     damp[n, n] = c_s
-    stiff = np.zeros((n + 1, n + 1))
-    stiff[:n, :n] = model.stiffness
+    stiff = _one_more_dof(model.stiffness)
     stiff[n, n] = k_s
     b_in = np.vstack([model.b_input, np.zeros((1, model.b_input.shape[1]))])
     b_in[n, j] = -m_t
@@ -160,14 +162,11 @@ def add_wobbling_mass(model: BiodynamicModel, output: str, m_w: float, k_w: floa
     o = model.output_labels.index(output)
     n = model.ndof
     g = np.concatenate([-model.s_q[o], [1.0]])
-    mass = np.zeros((n + 1, n + 1))
-    mass[:n, :n] = model.mass
+    mass = _one_more_dof(model.mass)
     mass[n, n] = m_w
-    damp = np.zeros((n + 1, n + 1))
-    damp[:n, :n] = model.damping
+    damp = _one_more_dof(model.damping)
     damp += c_w * np.outer(g, g)
-    stiff = np.zeros((n + 1, n + 1))
-    stiff[:n, :n] = model.stiffness
+    stiff = _one_more_dof(model.stiffness)
     stiff += k_w * np.outer(g, g)
     b_in = np.vstack([model.b_input, -m_w * model.s_u[o:o + 1]])
     s_q = np.hstack([model.s_q, np.zeros((model.s_q.shape[0], 1))])
@@ -225,14 +224,11 @@ def add_hill_muscle(model: BiodynamicModel, joint: int, k_se: float, c_ce: float
     g = np.zeros(n + 1)
     g[joint] = 1.0
     g[n] = -1.0
-    mass = np.zeros((n + 1, n + 1))
-    mass[:n, :n] = model.mass
+    mass = _one_more_dof(model.mass)
     mass[n, n] = i_m
-    damp = np.zeros((n + 1, n + 1))
-    damp[:n, :n] = model.damping
+    damp = _one_more_dof(model.damping)
     damp[n, n] = c_ce
-    stiff = np.zeros((n + 1, n + 1))
-    stiff[:n, :n] = model.stiffness
+    stiff = _one_more_dof(model.stiffness)
     stiff += k_se * np.outer(g, g)
     stiff[n, n] += k_pe
     b_in = np.vstack([model.b_input, np.zeros((1, model.b_input.shape[1]))])
