@@ -57,7 +57,7 @@ setup(
     python_requires='>=3.10',
     entry_points={
         'console_scripts': [
-            'wbv-ros = wbv_ros.offline.cli:main',
+            'wbv-ros = wbv_ros.cli:main',
             'transmissibility_node = wbv_ros.nodes.transmissibility:main',
             'simulated_rig_node = wbv_ros.nodes.rig:main',
             'prediction_node = wbv_ros.nodes.prediction:main',

@@ -37,7 +37,7 @@ TARGET_DESER = 4.0
 
 
 def make_bag(out: Path, duration: float, storage: str) -> None:
-    from wbv_ros.offline.cli import build_parser
+    from wbv_ros.cli import build_parser
     args = build_parser().parse_args(['simulate', '--out', str(out), '--duration',
                                       str(duration), '--storage', storage])
     args.func(args)
@@ -75,7 +75,7 @@ def full_deser(path: Path) -> int:
 
 
 def analyze(path: Path, extra: list[str]) -> int:
-    from wbv_ros.offline.cli import build_parser
+    from wbv_ros.cli import build_parser
     args = build_parser().parse_args(['analyze', str(path), '--quiet', *extra])
     return int(args.func(args))
 

@@ -38,7 +38,7 @@ LEVELS = ('0.5', '1.0', '2.0')
 
 def _cli(*argv: str) -> subprocess.CompletedProcess[str]:
     exe = Path(sys.executable).with_name('wbv-ros')
-    cmd = [str(exe)] if exe.exists() else [sys.executable, '-m', 'wbv_ros.offline.cli']
+    cmd = [str(exe)] if exe.exists() else [sys.executable, '-m', 'wbv_ros.cli']
     return subprocess.run(cmd + list(argv), capture_output=True, text=True, check=False)
 
 

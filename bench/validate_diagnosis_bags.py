@@ -7,7 +7,7 @@ Successor of ``validate_diagnosis.py`` (which realizes its truths with the produ
 catalog models and skips bags): every case is simulated by ``bench/truthgen`` (its own
 Lagrangian mechanics, each effect a physical element, the sensor realities of a lab
 recording), written as rosbag2 bags, and diagnosed by the command line exactly as a user runs
-it (``python -m wbv_ros.offline.cli diagnose BAG... --model M --mass --height --json``, one
+it (``python -m wbv_ros.cli diagnose BAG... --model M --mass --height --json``, one
 subprocess per case). Printed: every case (verdict, concealment = the non-centrality left
 after the passive re-fit, estimated from the re-fit's chi-square excess
 ``(chi2 - n) / kappa``; held-out chi2 before/after; wall time), the confusion matrix with
@@ -53,13 +53,13 @@ def diagnose_cli(truth: dict[str, Any], case: C.Case, out_json: Path,
     """
     model = truth['model_file'] or case.model
     nper = ['--nperseg', str(_nperseg(truth))] if '--nperseg' not in extra else []
-    argv = [sys.executable, '-m', 'wbv_ros.offline.cli', 'diagnose', *truth['bags'],
+    argv = [sys.executable, '-m', 'wbv_ros.cli', 'diagnose', *truth['bags'],
             '--model', model, '--mass', f"{truth['mass_kg']:.3f}",
             '--height', f"{truth['height_m']:.4f}", '--json', str(out_json), '--quiet',
             '--fs', 'auto', *nper, *extra]
     t0 = time.perf_counter()
     if in_process:
-        from wbv_ros.offline.cli import main as cli_main
+        from wbv_ros.cli import main as cli_main
         try:
             cli_main(argv[3:])
             code = 0
@@ -99,7 +99,7 @@ def concealment(case: C.Case, side: dict[str, Any]) -> dict[str, float]:
     from wbv_ros.core.errors import WbvError
     from wbv_ros.core.identify import identify
     from wbv_ros.core.models import build_model, load_model_file
-    from wbv_ros.offline.cmd_diagnose import recording_frf_halves
+    from wbv_ros.cli.diagnose import recording_frf_halves
     out = {'lambda': math.nan, 'lambda_coupled': math.nan, 'lambda_cross': math.nan}
     try:
         template = load_model_file(side['model_file']) if side['model_file'] else \
@@ -153,7 +153,7 @@ def _cli_values(side: dict[str, Any]) -> dict[str, Any]:
     """Pipeline values of the suite's diagnose command line (all axes, auto rate)."""
     ns = argparse.Namespace(params_file=None, fs='auto', nperseg=_nperseg(side), overlap=None,
                             window=None, inputs=None, outputs=None, band=None)
-    from wbv_ros.offline.cmd_identify import _pipeline_values
+    from wbv_ros.cli.identify import _pipeline_values
     vals = _pipeline_values(ns)
     vals['input_axes'] = ['x', 'y', 'z']
     vals['output_axes'] = ['x', 'y', 'z']

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from wbv_ros.core.comfort import comfort_metrics
-from wbv_ros.offline.cli import main
+from wbv_ros.cli import main
 
 REALDATA = Path(__file__).resolve().parents[1].parent / 'shared' / 'realdata'
 TRANSIT = REALDATA / 'bratislava_transit_500hz'

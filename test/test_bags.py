@@ -24,7 +24,7 @@ PHIDGETS = 'imu_tools_phidgets'
 
 
 def _cli(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, '-m', 'wbv_ros.offline.cli', *args],
+    return subprocess.run([sys.executable, '-m', 'wbv_ros.cli', *args],
                           capture_output=True, text=True, timeout=300, cwd=cwd)
 
 

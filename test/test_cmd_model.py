@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from wbv_ros.core.models import build_model, save_model_file
-from wbv_ros.offline.cli import main
+from wbv_ros.cli import main
 
 
 def _run(capsys, *argv: str) -> tuple[int, str, str]:

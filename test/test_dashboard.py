@@ -389,8 +389,7 @@ def test_dashboard_follows_wbv_ros_play_of_a_bag_on_sim_time(ros, tmp_path):
             ex.spin_once(timeout_sec=0.05)
         assert urls, err.read_text()[-2000:]
         player = subprocess.Popen(
-            [sys.executable, '-m', 'wbv_ros.offline.cli', 'play', str(REPO / 'bags' /
-                                                                      'rig_head_mcap'),
+            [sys.executable, '-m', 'wbv_ros.cli', 'play', str(REPO / 'bags' / 'rig_head_mcap'),
              '--wait-subscribers', '20', '--clock-hz', '50'], env=env,
             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         state: dict = {}

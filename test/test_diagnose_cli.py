@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from wbv_ros.offline.cli import main
+from wbv_ros.cli import main
 
 NAME = 'supine_planar_rigid'
 

@@ -30,7 +30,7 @@ DOMAIN = claim_domains()
 
 
 def _cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, '-m', 'wbv_ros.offline.cli', *args],
+    return subprocess.run([sys.executable, '-m', 'wbv_ros.cli', *args],
                           capture_output=True, text=True, timeout=300)
 
 

@@ -14,7 +14,7 @@ import pytest
 from wbv_ros.core.identify_synthetic import synthetic_recording
 from wbv_ros.core.models import build_model, load_model_file
 from wbv_ros.offline.bag import default_topics, ImuSeries, write_imu_bag
-from wbv_ros.offline.cli import main
+from wbv_ros.cli import main
 
 FAMILY = 'seated_headneck_2dof_passive'
 AX = {'x': 0, 'y': 1, 'z': 2}

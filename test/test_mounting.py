@@ -23,7 +23,7 @@ from wbv_ros.core.mounting import (gravity_estimate, GravityTracker, level_mount
                                    parse_mountings, parse_window, STANDARD_GRAVITY)
 from wbv_ros.core.rig import record, RigConfig
 from wbv_ros.offline.bag import default_topics, ImuSeries, read_imu_streams, write_imu_bag
-from wbv_ros.offline.cli import main
+from wbv_ros.cli import main
 
 RPY = [(0.0, 0.0, 0.0), (20.0, -30.0, 40.0), (180.0, 0.0, 90.0), (-75.0, 89.0, 170.0),
        (5.0, 12.0, -135.0), (0.0, 90.0, 0.0)]
@@ -259,7 +259,7 @@ def test_params_file_mounting_is_the_nodes_parameter(rig_bags: dict[str, Path], 
 
 
 def test_diagnose_gravity_evidence_names_the_tilted_sensors(rig_bags: dict[str, Path]) -> None:
-    from wbv_ros.offline.cmd_diagnose import gravity_evidence
+    from wbv_ros.cli.diagnose import gravity_evidence
     from wbv_ros.offline.recording import MountingOptions, read_recording
     rec = read_recording(rig_bags['tilted'], {})
     ev = gravity_evidence({rec.path: rec.sensors})

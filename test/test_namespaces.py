@@ -232,7 +232,7 @@ def test_every_node_follows_play_clock_with_use_sim_time(contexts, tmp_path) -> 
     for n in (*nodes.values(), obs):
         ex.add_node(n)
     player = subprocess.Popen(
-        [sys.executable, '-m', 'wbv_ros.offline.cli', 'play', str(bag), '--namespace', '/rig1',
+        [sys.executable, '-m', 'wbv_ros.cli', 'play', str(bag), '--namespace', '/rig1',
          '--wait-subscribers', '20', '--reliable', '--ros-args', '-r', '__ns:=/lab'],
         env=dds_env(domain), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
         cwd=REPO)
@@ -276,7 +276,7 @@ def test_every_node_follows_play_clock_with_use_sim_time(contexts, tmp_path) -> 
 def test_analyze_reads_a_bag_recorded_under_another_namespace(tmp_path, capsys) -> None:
     import json
 
-    from wbv_ros.offline.cli import main
+    from wbv_ros.cli import main
     bag = _bag_under(tmp_path, '/rig1', 8.0)
     with pytest.raises(SystemExit) as exc:
         main(['analyze', str(bag), '--quiet'])

@@ -202,7 +202,7 @@ def test_live_node_fed_by_play_equals_offline_analysis(tmp_path):
         assert spin_until(ex, lambda: node.count_publishers('/wbv/transmissibility/h1') > 0,
                           30.0), _stop(proc)
         player = subprocess.Popen(
-            [sys.executable, '-m', 'wbv_ros.offline.cli', 'play', str(bag), '--rate', '2',
+            [sys.executable, '-m', 'wbv_ros.cli', 'play', str(bag), '--rate', '2',
              '--reliable', '--wait-subscribers', '20'], env=dds_env(domain),
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         ref = TransmissibilityPipeline(PipelineConfig(fs=200.0, nperseg=512, noverlap=256))

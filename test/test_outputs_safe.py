@@ -21,7 +21,7 @@ BAG = REPO / 'bags' / 'rig_head_mcap'
 
 
 def wbv(*args: str, timeout: float = 120) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, '-m', 'wbv_ros.offline.cli', *args],
+    return subprocess.run([sys.executable, '-m', 'wbv_ros.cli', *args],
                           capture_output=True, text=True, timeout=timeout)
 
 

@@ -90,7 +90,7 @@ def test_every_import_is_a_declared_dependency():
 
 def test_setup_installs_entry_points_config_and_launch():
     text = (REPO / 'setup.py').read_text()
-    assert "'wbv-ros = wbv_ros.offline.cli:main'" in text
+    assert "'wbv-ros = wbv_ros.cli:main'" in text
     for script in re.findall(r"'(\w+) = (wbv_ros[\w.]+):main'", text):
         module = script[1]
         assert (REPO / (module.replace('.', '/') + '.py')).exists(), module

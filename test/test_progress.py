@@ -26,7 +26,7 @@ BAG = REPO / 'bags' / 'rig_head_mcap'
 def _analyze(tmp: Path, *extra: str, tty: bool) -> tuple[int, str, str]:
     """Run ``wbv-ros analyze`` on the sample bag; stderr on a pty when ``tty``."""
     env = dict(os.environ, PYTHONPATH=str(REPO), MPLBACKEND='Agg', COLUMNS='100')
-    argv = [sys.executable, '-m', 'wbv_ros.offline.cli', 'analyze', str(BAG), '--nperseg',
+    argv = [sys.executable, '-m', 'wbv_ros.cli', 'analyze', str(BAG), '--nperseg',
             '256', '--json', str(tmp / 'a.json'), *extra]
     if not tty:
         r = subprocess.run(argv, env=env, capture_output=True, text=True, timeout=120)

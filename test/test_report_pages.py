@@ -14,7 +14,7 @@ import re
 
 import pytest
 
-from wbv_ros.offline.cli import main
+from wbv_ros.cli import main
 from wbv_ros.offline.report import additional_methods, AXIS_ROWS, format_duration, render_page
 
 REPO = Path(__file__).resolve().parents[1]

@@ -19,7 +19,7 @@ from typing import Any
 
 import pytest
 
-from wbv_ros.offline.cli import main
+from wbv_ros.cli import main
 
 REPO = Path(__file__).resolve().parents[1]
 

@@ -32,7 +32,7 @@ def test_topics_and_counts(name):
 
 def test_fault_bag_counters(tmp_path):
     out = tmp_path / 'f.json'
-    r = subprocess.run([sys.executable, '-m', 'wbv_ros.offline.cli', 'analyze',
+    r = subprocess.run([sys.executable, '-m', 'wbv_ros.cli', 'analyze',
                         str(BAGS / 'rig_head_faults_mcap'), '--json', str(out), '--quiet',
                         '--nperseg', '256'], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr

@@ -92,6 +92,6 @@ def test_a_large_matrix_model_file_loads_with_libyaml(tmp_path):
 def test_cli_with_hostile_params_file_exits_2_with_one_line(tmp_path):
     f = tmp_path / 'p.yaml'
     f.write_bytes(b'[' * 100_000 + b']' * 100_000)
-    r = subprocess.run([sys.executable, '-m', 'wbv_ros.offline.cli', 'model',
+    r = subprocess.run([sys.executable, '-m', 'wbv_ros.cli', 'model',
                         str(f)], capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr

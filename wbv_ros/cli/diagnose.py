@@ -16,7 +16,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from wbv_ros.offline.cmd_analyze import _add_pipeline_options, _float
+from wbv_ros.cli.options import _add_pipeline_options, _float
 
 
 def recording_frf_halves(bag: str, overrides: Any, vals: dict[str, Any]
@@ -88,7 +88,7 @@ def cmd_diagnose(args: argparse.Namespace) -> int:
     """Diagnose model mismatch in recordings (JSON and report)."""
     from wbv_ros.core.diagnose import diagnose, EFFECTS
     from wbv_ros.core.errors import ConfigError
-    from wbv_ros.offline.cmd_identify import fit_setup
+    from wbv_ros.cli.identify import fit_setup
     from wbv_ros.offline.progress import bar, print_written, Steps
     from wbv_ros.offline.report import write_json
     template, overrides, vals, band = fit_setup(args)

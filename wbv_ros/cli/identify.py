@@ -19,7 +19,7 @@ from pathlib import Path
 import sys
 from typing import Any, Sequence
 
-from wbv_ros.offline.cmd_analyze import _add_pipeline_options, _float, _pipeline_values
+from wbv_ros.cli.options import _add_pipeline_options, _float, _pipeline_values
 
 SCHEMA = 'wbv_ros.identification/1'
 

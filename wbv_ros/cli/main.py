@@ -24,49 +24,11 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f'{self.prog}: error: {message}\n')
 
 
-def cmd_play(args: argparse.Namespace) -> int:
-    """Publish a bag into the live graph."""
-    from wbv_ros.nodes.player import play
-    return play(args)
-
-
-def cmd_demo(args: argparse.Namespace) -> int:
-    """Run the live graph on the simulated rig and print what a user would look at."""
-    from wbv_ros.nodes.demo import run_demo
-    return run_demo(args)
-
-
 def build_parser() -> argparse.ArgumentParser:
     """The ``wbv-ros`` argument parser."""
     parser = _Parser(prog='wbv-ros', description='Whole-body-vibration monitoring: live '
                      'nodes, bag replay and analysis.')
     sub = parser.add_subparsers(dest='command', required=True, parser_class=_Parser)
-
-    p = sub.add_parser('demo', help='live node graph on a simulated rig, with a summary')
-    p.add_argument('--duration', type=float, default=40.0, help='run time [s] (default 40)')
-    p.add_argument('--speed', type=float, default=3.0,
-                   help='rig time per wall time (default 3: 120 s of data in 40 s)')
-    p.add_argument('--domain-id', type=int, default=None, help='ROS_DOMAIN_ID to use')
-    p.add_argument('--json', type=Path, help='write the summary as JSON')
-    p.set_defaults(func=cmd_demo)
-
-    p = sub.add_parser('play', help='publish a bag into the live graph (with /clock)')
-    p.add_argument('bag', metavar='BAG')
-    p.add_argument('--rate', type=float, default=1.0, help='speed factor (default 1)')
-    p.add_argument('--loop', action='store_true', help='play again and again')
-    p.add_argument('--remap', action='append', default=[], metavar='FROM=TO',
-                   help='publish bag topic FROM on TO; repeatable')
-    p.add_argument('--wait-subscribers', type=float, default=0.0, metavar='S',
-                   help='wait up to S seconds for every topic to have a subscriber')
-    p.add_argument('--clock-hz', type=float, default=100.0, help='/clock rate (0: none)')
-    p.add_argument('--reliable', action='store_true',
-                   help='reliable QoS (default best effort, like sensor drivers)')
-    from wbv_ros.offline.cmd_analyze import namespace_arg
-    p.add_argument('--namespace', default='/wbv', type=namespace_arg, metavar='NS',
-                   help='namespace the bag was recorded under (default /wbv): its topics '
-                        "are published relative to the player's namespace, /wbv unless "
-                        'moved by a trailing --ros-args -r __ns:=/rig2')
-    p.set_defaults(func=cmd_play)
 
     for module in _command_modules():
         module.register(sub)
@@ -75,18 +37,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _command_modules() -> list[Any]:
     """
-    Further subcommands: every ``wbv_ros.offline.cmd_*`` module with a ``register(sub)``.
+    The subcommand modules, in the order ``wbv-ros --help`` lists them.
 
-    ``register`` adds its parser(s) to ``sub`` and sets ``func``; a module may also replace a
-    parser registered above by the same name (``simulate`` of catalog models, say).
+    Each has a ``register(sub)`` that adds its parser(s) to ``sub`` and sets ``func``.
     """
-    import importlib
-    import pkgutil
-
-    import wbv_ros.offline as pkg
-    names = sorted(m.name for m in pkgutil.iter_modules(pkg.__path__)
-                   if m.name.startswith('cmd_'))
-    return [importlib.import_module(f'wbv_ros.offline.{n}') for n in names]
+    from wbv_ros.cli import analyze, demo, diagnose, identify, model, play, simulate
+    return [demo, play, analyze, diagnose, identify, model, simulate]
 
 
 # Output options per command beyond --json (a file) and --report (a directory).

@@ -106,8 +106,15 @@ def mounting_options(args: argparse.Namespace, vals: Mapping[str, Any] | None = 
 
 def plain_file_fs(fs: Any) -> float | None:
     """The sample rate of plain files from ``--fs`` (None for unset or 'auto')."""
-    from wbv_ros.offline.cmd_analyze import _float
-    return None if fs in (None, 'auto') else _float(str(fs), '--fs')
+    return None if fs in (None, 'auto') else parse_float(str(fs), '--fs')
+
+
+def parse_float(text: str, name: str) -> float:
+    """``float(text)``, or a ConfigError naming the option ``name``."""
+    try:
+        return float(text)
+    except ValueError:
+        raise ConfigError(f'{name} {text!r} is not a number') from None
 
 
 def read_recording(path: Path, overrides: Mapping[str, str], columns: list[str] | None = None,
