@@ -25,7 +25,8 @@ import sys
 from typing import Any
 
 from wbv_ros.cli.options import (_add_pipeline_options, _float, _node_values,  # noqa: F401
-                                 COMFORT_NODE, namespace_arg, TRANSMISSIBILITY_NODE)
+                                 COMFORT_NODE, namespace_arg, output_path,
+                                 TRANSMISSIBILITY_NODE)
 
 
 def _exposure_s(args: argparse.Namespace, comfort: dict[str, Any]) -> float | list[float] | None:
@@ -101,13 +102,18 @@ def cmd_analyze(args: argparse.Namespace) -> int:
                                           settings.saturation_mps2).v
                     sources.append((tag, loc, kept, float(meter.fs or 0.0), settings,
                                     axes.get(loc, ('x', 'y', 'z'))))
-    tr = A.combine(results)
+    notes = A.few_averages(results)
+    tr = A.combine(results, notes)
     welch = {'fs_hz': file_fs, 'nperseg': int(vals['welch.nperseg']),
              'noverlap': int(round(float(vals['welch.overlap']) * int(vals['welch.nperseg']))),
              'window': str(vals['welch.window'])}
     doc = A.analysis_json(results, tr, config, welch=welch, exposure_s=exposure)
     _iso5982(doc, results, settings.posture, args.mass)
     doc['sensors'] = sensors
+    doc['warnings'] = notes
+    if not args.quiet:
+        for line in notes:
+            print(f'warning: {line}', file=sys.stderr)
     if args.json:
         write_json(args.json, doc)
     if args.report:
@@ -205,11 +211,14 @@ def _print_channels(doc: dict[str, Any]) -> None:
         if ch['output'].split('.')[1] != ch['input'].split('.')[1] and \
                 len(doc['channels']) > 9:
             continue
-        pk = ch['peaks'][0] if ch['peaks'] else {'frequency_hz': math.nan,
-                                                 'magnitude': math.nan}
-        coh = ch['mean_coherence'] if ch['mean_coherence'] is not None else math.nan
-        print(f"{ch['output']:<12}{ch['input']:<13}{pk['frequency_hz']:>9.2f}"
-              f"{pk['magnitude']:>8.2f}{coh:>7.3f}")
+        pk = ch['peaks'][0] if ch['peaks'] else {'frequency_hz': None, 'magnitude': None}
+
+        def num(v: float | None, width: int, digits: int) -> str:
+            # '-' where there is no estimate (the warnings say why), never 'nan'
+            ok = v is not None and math.isfinite(v)
+            return f'{v:>{width}.{digits}f}' if ok else f"{'-':>{width}}"
+        print(f"{ch['output']:<12}{ch['input']:<13}{num(pk['frequency_hz'], 9, 2)}"
+              f"{num(pk['magnitude'], 8, 2)}{num(ch['mean_coherence'], 7, 3)}")
 
 
 def register(sub: Any) -> None:
@@ -235,8 +244,8 @@ def register(sub: Any) -> None:
                         'own durations')
     p.add_argument('--mass', type=float, metavar='KG',
                    help='subject body mass [kg] (checked against the ISO 5982 domain)')
-    p.add_argument('--json', type=Path, help='write wbv_ros.analysis/1 JSON here')
-    p.add_argument('--report', type=Path, help='write PNG plots and index.html here')
+    p.add_argument('--json', type=output_path, help='write wbv_ros.analysis/1 JSON here')
+    p.add_argument('--report', type=output_path, help='write PNG plots and index.html here')
     p.add_argument('--quiet', action='store_true', help='print nothing on success')
     _add_pipeline_options(p)
     p.set_defaults(func=cmd_analyze)

@@ -5,8 +5,9 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 from typing import Any
+
+from wbv_ros.cli.options import output_path
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
@@ -22,5 +23,5 @@ def register(sub: Any) -> None:
     p.add_argument('--speed', type=float, default=3.0,
                    help='rig time per wall time (default 3: 120 s of data in 40 s)')
     p.add_argument('--domain-id', type=int, default=None, help='ROS_DOMAIN_ID to use')
-    p.add_argument('--json', type=Path, help='write the summary as JSON')
+    p.add_argument('--json', type=output_path, help='write the summary as JSON')
     p.set_defaults(func=cmd_demo)

@@ -12,8 +12,9 @@ from __future__ import annotations
 
 import argparse
 import math
-from pathlib import Path
 from typing import Any
+
+from wbv_ros.cli.options import output_path
 
 
 def model_report(model: Any) -> dict[str, Any]:
@@ -110,6 +111,6 @@ def register(sub: Any) -> None:
                    'rotation')
     p.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
                    help='override a model parameter or option; repeatable')
-    p.add_argument('--json', type=Path, help='write the result as JSON here')
+    p.add_argument('--json', type=output_path, help='write the result as JSON here')
     p.add_argument('--quiet', action='store_true', help='print nothing on success')
     p.set_defaults(func=cmd_model)

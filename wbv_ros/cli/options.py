@@ -83,6 +83,20 @@ def _pipeline_values(args: argparse.Namespace, vals: dict[str, Any] | None = Non
         vals['input_axes'] = args.inputs.split(',')
     if args.outputs:
         vals['output_axes'] = args.outputs.split(',')
-    if args.band:
-        vals['band_hz'] = [_float(b, '--band') for b in args.band.split(',')]
+    from wbv_ros.core.params import check_band
+    if args.band is not None:
+        parts = args.band.split(',')
+        nums = [_float(b, '--band') for b in parts] if len(parts) == 2 else parts
+        vals['band_hz'] = list(check_band(nums, f'--band {args.band}'))
+    else:  # from a params file (or the default): refused here even when no pipeline runs
+        src = f'{args.params_file}: ' if getattr(args, 'params_file', None) else ''
+        check_band(vals['band_hz'], f"{src}band_hz={vals['band_hz']!r}")
     return vals
+
+
+def output_path(text: str) -> Path:
+    """An output path option (``--json``, ``--report``, ``--out``): refused when empty."""
+    if not text.strip():
+        # argparse prints it as one line with exit 2 (Path('') would mean '.')
+        raise argparse.ArgumentTypeError('empty output path')
+    return Path(text)

@@ -12,8 +12,9 @@ from __future__ import annotations
 
 import argparse
 import math
-from pathlib import Path
 from typing import Any
+
+from wbv_ros.cli.options import output_path
 
 MAX_DURATION_S = 3600.0
 
@@ -78,7 +79,7 @@ def register(sub: Any) -> None:
     p.add_argument('name', nargs='?', default='rig', metavar='NAME',
                    help="body model: 'rig' (the simulated rig's seated chain, default), a "
                         'catalog name or a model file')
-    p.add_argument('--out', type=Path, required=True, help='bag directory to create')
+    p.add_argument('--out', type=output_path, required=True, help='bag directory to create')
     p.add_argument('--mass', type=float, help='subject body mass [kg]')
     p.add_argument('--height', type=float, help='subject stature [m]')
     p.add_argument('--posture', help='seated posture: neutral, flexion, lateral_flexion, '

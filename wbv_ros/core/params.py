@@ -210,6 +210,29 @@ def check_ranges(table: Sequence[Param], vals: Mapping[str, Any]) -> None:
                 raise ConfigError(f'{p.name}={v!r} must be within [{p.lo}, {p.hi}]')
 
 
+def check_band(band: Any, name: str | None = None) -> tuple[float, float]:
+    """
+    A band ``[lo, hi]`` [Hz]: two finite numbers with ``0 <= lo < hi``.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``name`` (default ``band_hz=<value>``): not two numbers (``[a, b]``, one
+        value, three values), not finite, or not ``0 <= lo < hi``.
+    """
+    import math
+    from numbers import Real
+    ok = (isinstance(band, Sequence) and not isinstance(band, str) and len(band) == 2
+          and all(isinstance(b, Real) and not isinstance(b, bool) for b in band))
+    lo = hi = math.nan
+    if ok:
+        lo, hi = float(band[0]), float(band[1])
+    if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 <= lo < hi):
+        what = name or f'band_hz={list(band) if isinstance(band, Sequence) else band!r}'
+        raise ConfigError(f'{what} must be [lo, hi] [Hz]: two numbers with 0 <= lo < hi')
+    return lo, hi
+
+
 def pipeline_config(vals: Mapping[str, Any]) -> PipelineConfig:
     """
     Build and validate the pipeline configuration from parameter values.
@@ -223,9 +246,7 @@ def pipeline_config(vals: Mapping[str, Any]) -> PipelineConfig:
     plot_settings(vals)  # the plotting topics' parameters are refused like the others
     nperseg = int(vals['welch.nperseg'])
     noverlap = int(round(float(vals['welch.overlap']) * nperseg))
-    band = list(vals['band_hz'])
-    if len(band) != 2:
-        raise ConfigError(f'band_hz={band!r} must be [lo, hi]')
+    band = check_band(vals['band_hz'])
     return PipelineConfig(
         fs=float(vals['fs_hz']), segments=tuple(vals['segments']),
         input_axes=tuple(vals['input_axes']), output_axes=tuple(vals['output_axes']),

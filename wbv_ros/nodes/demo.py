@@ -26,8 +26,33 @@ import numpy as np
 from wbv_ros.core.pipeline import analytic_peaks
 
 
+def check_demo_options(args: argparse.Namespace) -> None:
+    """
+    Refuse a speed or duration the graph cannot run, before any node starts.
+
+    The speed range is the rig node's own ``speed`` parameter range (rclpy would refuse
+    it with a traceback from inside the node's constructor).
+
+    Raises
+    ------
+    ConfigError
+        ``--speed`` outside the rig's range, ``--duration`` not finite or not in (0, 1 day].
+    """
+    from wbv_ros.core.errors import ConfigError
+    from wbv_ros.nodes.rig import RIG_PARAMS
+    speed = next(p for p in RIG_PARAMS if p.name == 'speed')
+    if not (math.isfinite(args.speed) and speed.lo <= args.speed <= speed.hi):
+        raise ConfigError(f'--speed {args.speed:g} must be within [{speed.lo:g}, '
+                          f'{speed.hi:g}] (rig time per wall time)')
+    if not (math.isfinite(args.duration) and 0.0 < args.duration <= 86400.0):
+        raise ConfigError(f'--duration {args.duration:g} must be within (0, 86400] s')
+    if args.domain_id is not None and not 0 <= args.domain_id <= 232:
+        raise ConfigError(f'--domain-id {args.domain_id} must be within [0, 232]')
+
+
 def run_demo(args: argparse.Namespace) -> int:
     """Run the demo; returns the exit code."""
+    check_demo_options(args)
     if args.domain_id is not None:
         os.environ['ROS_DOMAIN_ID'] = str(args.domain_id)
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')

@@ -52,8 +52,35 @@ def _remaps(items: list[str]) -> dict[str, str]:
     return out
 
 
+RATE_RANGE = (1e-3, 1e3)
+"""Speed factors ``--rate`` accepts: beyond them the wall-clock schedule of a bag overflows
+(1e-300 made its first due time 1e290 s) or every message is late."""
+
+
+def check_play_options(args: argparse.Namespace) -> None:
+    """
+    Refuse player options that would hang or overflow, before any node starts.
+
+    Raises
+    ------
+    ConfigError
+        ``--rate`` outside :data:`RATE_RANGE`, a negative or non-finite ``--clock-hz`` or
+        ``--wait-subscribers``.
+    """
+    import math
+    lo, hi = RATE_RANGE
+    if not (math.isfinite(args.rate) and lo <= args.rate <= hi):
+        raise ConfigError(f'--rate {args.rate:g} must be within [{lo:g}, {hi:g}]')
+    if not (math.isfinite(args.clock_hz) and 0.0 <= args.clock_hz <= 10000.0):
+        raise ConfigError(f'--clock-hz {args.clock_hz:g} must be within [0, 10000] (0: none)')
+    if not (math.isfinite(args.wait_subscribers) and 0.0 <= args.wait_subscribers <= 3600.0):
+        raise ConfigError(f'--wait-subscribers {args.wait_subscribers:g} must be within '
+                          '[0, 3600] s')
+
+
 def play(args: argparse.Namespace) -> int:
     """Run the player; returns the exit code."""
+    check_play_options(args)
     from rosbags.highlevel import AnyReader
     from rosbags.typesys import get_typestore, Stores
     import rclpy
@@ -64,8 +91,6 @@ def play(args: argparse.Namespace) -> int:
     from wbv_ros.nodes.runtime import DEFAULT_NAMESPACE
     from wbv_ros.offline.bag import _anyreader
 
-    if not args.rate > 0:
-        raise ConfigError(f'--rate {args.rate} must be > 0')
     remap = _remaps(args.remap)
     path = Path(args.bag)
     reader: AnyReader = _anyreader([path])

@@ -43,23 +43,31 @@ relative): kept at 1 s so that the JSON stays bit-identical."""
 
 def feed(pipeline: TransmissibilityPipeline, streams: Mapping[str, ImuSeries],
          chunk_s: float = FEED_CHUNK_S) -> None:
-    """Push whole recordings into ``pipeline`` in stamp order, ``chunk_s`` at a time."""
+    """
+    Push whole recordings into ``pipeline`` in stamp order, ``chunk_s`` at a time.
+
+    Only the chunks that hold samples are visited: the work is bounded by the number of
+    samples, not by the stamp range (a stamp at 0 or 1e8 s ahead among 2023 stamps would
+    otherwise mean 1e9 empty chunks).
+    """
     starts = [int(s.t_ns.min()) for s in streams.values() if s.t_ns.size]
-    ends = [int(s.t_ns.max()) for s in streams.values() if s.t_ns.size]
     if not starts:
         return
-    step = int(chunk_s * 1e9)
-    edges = np.arange(min(starts), max(ends) + step + 1, step, dtype=np.int64)
+    t0 = min(starts)
+    step = max(int(chunk_s * 1e9), 1)
     # Bag order may hold stamps out of order: cut by position in the bag, not by sorting,
-    # so the aligner sees the disorder and counts it.
-    cuts = {}
-    for name, s in streams.items():
-        run_max = np.maximum.accumulate(s.t_ns) if s.t_ns.size else s.t_ns
-        cuts[name] = np.searchsorted(run_max, edges, side='left')
-    for k in range(edges.size - 1):
-        for name, s in streams.items():
+    # so the aligner sees the disorder and counts it. Chunk index of each sample (by the
+    # running maximum of its stream's stamps, so that the cuts are monotonic).
+    chunk = {name: (np.maximum.accumulate(s.t_ns) - t0) // step
+             for name, s in streams.items() if s.t_ns.size}
+    occupied = np.unique(np.concatenate([np.unique(c) for c in chunk.values()]))
+    cuts = {name: np.searchsorted(c, np.append(occupied, occupied[-1] + 1), side='left')
+            for name, c in chunk.items()}
+    for k in range(occupied.size):
+        for name in chunk:
             a, b = cuts[name][k], cuts[name][k + 1]
             if b > a:
+                s = streams[name]
                 pipeline.push(name, s.t_ns[a:b], s.acc[a:b])
 
 
@@ -148,13 +156,24 @@ def read_bag(path: Path, overrides: Mapping[str, str], namespace: str = '/wbv'
 
 
 def auto_fs(streams: Mapping[str, ImuSeries]) -> float:
-    """Grid rate for ``--fs auto``: the slowest stream's median rate, to whole Hz."""
+    """
+    Grid rate for ``--fs auto``: the slowest stream's median rate, to whole Hz.
+
+    Raises
+    ------
+    BagError
+        A stream too short, or whose stamps never increase (all equal, e.g. all zero).
+    """
     rates = []
     for name, s in streams.items():
         if s.t_ns.size < 3:
             raise BagError(f'stream {name} has {s.t_ns.size} samples: too short to analyse')
         dt = np.diff(np.sort(s.t_ns))
         dt = dt[dt > 0]
+        if dt.size < 2:
+            raise BagError(f'stream {name}: its {s.t_ns.size} stamps hold {dt.size + 1} '
+                           f'distinct value(s) (all {int(s.t_ns[0])} ns?): no sample rate; '
+                           'the driver does not fill header.stamp')
         rates.append(1e9 / float(np.median(dt)))
     return float(round(min(rates)))
 
@@ -167,8 +186,9 @@ def recording_config(vals: Mapping[str, Any], segments: Sequence[str],
     ``fs_hz: 'auto'`` becomes the slowest stream's rate (:func:`auto_fs` over the platform and
     the segments) and the band's upper edge is clipped to 0.45 of it.
     """
-    from wbv_ros.core.params import pipeline_config
+    from wbv_ros.core.params import check_band, pipeline_config
     v = dict(vals, segments=list(segments))
+    check_band(v['band_hz'])
     if v['fs_hz'] == 'auto':
         v['fs_hz'] = auto_fs({k: streams[k] for k in ('platform', *segments)})
         v['band_hz'] = [float(v['band_hz'][0]), min(float(v['band_hz'][1]), 0.45 * v['fs_hz'])]
@@ -236,10 +256,85 @@ class AccelFile:
     time_column: bool
 
 
+MAX_LINE_BYTES = 1 << 16
+"""Longest line of a plain accelerometer file [bytes] (a line holds a few numbers)."""
+MAX_STAMP_S = 9.2e9
+"""Largest time [s] an int64 nanosecond stamp holds (2**63 ns = 9.22e9 s, year 2262)."""
+_PARSE_ROWS = 1 << 16  # lines converted to numbers at a time (bounded temporary lists)
+
+
+def _text_lines(path: Path):  # type: ignore[no-untyped-def]
+    """
+    (line number, text without comment) of the non-empty lines of a text file, streamed.
+
+    Raises
+    ------
+    BagError
+        Unreadable, a NUL byte (binary data, a sparse or truncated file) or a line longer
+        than :data:`MAX_LINE_BYTES` -- found on the way, before the file is read whole.
+    """
+    try:
+        fh = open(path, 'rb')
+    except OSError as err:
+        raise BagError(f'cannot read {path}: {err.strerror or err}') from None
+    with fh:
+        k = 0
+        while True:
+            try:
+                raw = fh.readline(MAX_LINE_BYTES + 1)
+            except OSError as err:
+                raise BagError(f'cannot read {path}: {err.strerror or err}') from None
+            if not raw:
+                return
+            k += 1
+            if b'\0' in raw:
+                raise BagError(f'{path}: line {k}: NUL byte (binary data, not a text '
+                               'accelerometer file)')
+            if len(raw) > MAX_LINE_BYTES and not raw.endswith(b'\n'):
+                raise BagError(f'{path}: line {k} is longer than {MAX_LINE_BYTES // 1024} kB: '
+                               'not a text accelerometer file')
+            line = raw.decode('utf-8', errors='replace').split('#', 1)[0].strip()
+            if line:
+                yield k, line
+
+
+def _time_stamps(path: Path, t: np.ndarray, line_of: np.ndarray) -> np.ndarray:
+    """
+    Stamps [ns] of a time column in seconds: finite, within int64, strictly increasing at 1 ns.
+
+    Raises
+    ------
+    BagError
+        Naming the line: non-increasing times, times beyond int64 nanoseconds (epoch
+        nanoseconds written as seconds), or steps finer than the 1 ns stamp resolution.
+    """
+    dt = np.diff(t)
+    if np.any(dt <= 0):
+        r = int(np.nonzero(dt <= 0)[0][0]) + 1
+        raise BagError(f'{path}: line {line_of[r]}: time column not increasing '
+                       f'({t[r - 1]!r} then {t[r]!r})')
+    big = np.abs(t) > MAX_STAMP_S
+    if np.any(big):
+        r = int(np.nonzero(big)[0][0])
+        hint = ' (nanoseconds? divide by 1e9)' if abs(t[r]) > 1e15 else ''
+        raise BagError(f'{path}: line {line_of[r]}: time {t[r]:.6g} is beyond int64 '
+                       f'nanosecond stamps: the t column is in seconds{hint}')
+    t_ns = np.round(t * 1e9).astype(np.int64)
+    same = np.diff(t_ns) <= 0
+    if np.any(same):
+        r = int(np.nonzero(same)[0][0]) + 1
+        raise BagError(f'{path}: line {line_of[r]}: time step {t[r] - t[r - 1]:.3g} s is '
+                       'finer than the 1 ns stamp resolution (the t column is in seconds)')
+    return t_ns
+
+
 def read_accel_file(path: Path, columns: str | Sequence[str] | None,
                     fs: float | None) -> AccelFile:
     """
     Read a plain accelerometer file (CSV or text) into one stream per location.
+
+    The file is streamed line by line (memory bounded by its numbers, not by its size; a
+    binary or sparse file is refused at its first NUL byte).
 
     Parameters
     ----------
@@ -249,7 +344,8 @@ def read_accel_file(path: Path, columns: str | Sequence[str] | None,
         Column map (:func:`parse_columns`); None takes it from a header line that holds
         such names.
     fs : float, optional
-        Sample rate [Hz] when there is no ``t`` column (stamps ``i / fs``).
+        Sample rate [Hz] when there is no ``t`` column (stamps ``i / fs``), in
+        (0, 1e9] Hz (stamps are whole nanoseconds).
 
     Returns
     -------
@@ -264,15 +360,14 @@ def read_accel_file(path: Path, columns: str | Sequence[str] | None,
         Bad column map or rate.
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding='utf-8', errors='replace')
-    except OSError as err:
-        raise BagError(f'cannot read {path}: {err.strerror or err}') from None
-    lines = [(k + 1, ln.split('#', 1)[0].strip()) for k, ln in enumerate(text.splitlines())]
-    lines = [(k, ln) for k, ln in lines if ln]
-    if not lines:
+    if fs is not None and not (math.isfinite(fs) and 0.0 < fs <= 1e9):
+        raise ConfigError(f'--fs {fs!r} must be a sample rate in (0, 1e9] Hz (stamps are '
+                          'whole nanoseconds)')
+    lines = _text_lines(path)
+    first_item = next(lines, None)
+    if first_item is None:
         raise BagError(f'{path}: no data lines')
-    first = lines[0][1]
+    first = first_item[1]
     delim = ',' if ',' in first else ('\t' if '\t' in first else ' ')
 
     def split(line: str) -> list[str]:
@@ -281,7 +376,6 @@ def read_accel_file(path: Path, columns: str | Sequence[str] | None,
     header = not all(_is_number(x) for x in split(first))
     if header:
         head_names = split(first)
-        lines = lines[1:]
         if columns is None:
             try:
                 columns = parse_columns(head_names)
@@ -293,10 +387,18 @@ def read_accel_file(path: Path, columns: str | Sequence[str] | None,
         raise ConfigError(f'{path}: no header naming the columns: give --columns (e.g. '
                           't,platform.x,platform.y,platform.z)')
     names = parse_columns(columns)
-    if not lines:
-        raise BagError(f'{path}: header only, no samples')
-    rows = []
-    for k, ln in lines:
+    if 't' not in names and fs is None:
+        raise ConfigError(f'{path}: no time column (t): give the sample rate with --fs')
+    blocks: list[np.ndarray] = []
+    numbers: list[int] = []
+    rows: list[list[float]] = []
+
+    def flush() -> None:
+        if rows:
+            blocks.append(np.array(rows, dtype=np.float64))
+            rows.clear()
+    body = lines if header else _chain_first(first_item, lines)
+    for k, ln in body:
         tokens = split(ln)
         if len(tokens) != len(names):
             raise BagError(f'{path}: line {k} has {len(tokens)} columns, --columns names '
@@ -306,26 +408,27 @@ def read_accel_file(path: Path, columns: str | Sequence[str] | None,
         except ValueError:
             bad = next(x for x in tokens if not _is_number(x))
             raise BagError(f'{path}: line {k}: {bad!r} is not a number') from None
-    data = np.array(rows, dtype=np.float64)
+        numbers.append(k)
+        if len(rows) >= _PARSE_ROWS:
+            flush()
+    flush()
+    if not blocks:
+        raise BagError(f'{path}: header only, no samples')
+    data = np.concatenate(blocks) if len(blocks) > 1 else blocks[0]
+    line_of = np.asarray(numbers, dtype=np.int64)
     used = [i for i, n in enumerate(names) if n != '-']
     if not np.all(np.isfinite(data[:, used])):
         r = int(np.nonzero(~np.all(np.isfinite(data[:, used]), axis=1))[0][0])
-        raise BagError(f'{path}: line {lines[r][0]}: non-finite value')
+        raise BagError(f'{path}: line {line_of[r]}: non-finite value')
     if data.shape[0] < 2:
         raise BagError(f'{path}: {data.shape[0]} sample: too short')
     if 't' in names:
-        t = data[:, names.index('t')]
-        dt = np.diff(t)
-        if np.any(dt <= 0):
-            r = int(np.nonzero(dt <= 0)[0][0]) + 1
-            raise BagError(f'{path}: line {lines[r][0]}: time column not increasing '
-                           f'({t[r - 1]!r} then {t[r]!r})')
-        t_ns = np.round(t * 1e9).astype(np.int64)
+        t_ns = _time_stamps(path, data[:, names.index('t')], line_of)
     else:
-        if fs is None:
-            raise ConfigError(f'{path}: no time column (t): give the sample rate with --fs')
-        if not (math.isfinite(fs) and fs > 0):
-            raise ConfigError(f'--fs {fs!r} must be a positive rate [Hz]')
+        assert fs is not None
+        if data.shape[0] / fs > MAX_STAMP_S:
+            raise ConfigError(f'--fs {fs!r}: {data.shape[0]} samples would last '
+                              f'{data.shape[0] / fs:.3g} s, beyond int64 nanosecond stamps')
         t_ns = np.round(np.arange(data.shape[0]) * (1e9 / fs)).astype(np.int64)
     locations = list(dict.fromkeys(n.rpartition('.')[0] for n in names if n not in ('-', 't')))
     streams, axes = {}, {}
@@ -340,6 +443,12 @@ def read_accel_file(path: Path, columns: str | Sequence[str] | None,
         axes[loc] = tuple(present)
     return AccelFile(streams, axes, names, {',': 'comma', '\t': 'tab', ' ': 'blank'}[delim],
                      header, 't' in names)
+
+
+def _chain_first(first: tuple[int, str], rest: Any) -> Any:
+    """``first`` then the items of ``rest``."""
+    yield first
+    yield from rest
 
 
 @dataclass
@@ -412,8 +521,21 @@ def analyze_recording(path: Path, topics: Mapping[str, str], config: PipelineCon
                            settings)
 
 
-def combine(results: Sequence[RecordingResult]) -> Transmissibility | None:
-    """One transmissibility over recordings: the geometric mean (thesis Eq. 2.3)."""
+def combine(results: Sequence[RecordingResult], notes: list[str] | None = None
+            ) -> Transmissibility | None:
+    """
+    One transmissibility over recordings: the geometric mean (thesis Eq. 2.3).
+
+    Recordings with different body channels (a head recording and a trunk one) are combined
+    over the output channels they all share; the others are left out and said so in
+    ``notes``.
+
+    Raises
+    ------
+    ConfigError
+        Some recordings without body streams, different frequency grids or inputs, or no
+        output channel in common (one line).
+    """
     with_tr = [r for r in results if r.transmissibility is not None]
     if not with_tr:
         return None
@@ -426,14 +548,56 @@ def combine(results: Sequence[RecordingResult]) -> Transmissibility | None:
     f0 = trs[0].f
     if any(t.f.shape != f0.shape or not np.allclose(t.f, f0) for t in trs):
         raise ConfigError('recordings give different frequency grids: use one --fs for all')
-    h1 = geometric_mean(np.stack([t.h1.transpose(1, 2, 0) for t in trs])).transpose(2, 0, 1)
-    h2 = geometric_mean(np.stack([t.h2.transpose(1, 2, 0) for t in trs])).transpose(2, 0, 1)
+    if any(t.input_labels != trs[0].input_labels for t in trs):
+        raise ConfigError('recordings have different inputs: analyse them separately')
+    common = [o for o in trs[0].output_labels if all(o in t.output_labels for t in trs)]
+    if not common:
+        have = '; '.join(f'{Path(r.path).name}: {_locations(r.transmissibility)}'
+                         for r in results)
+        raise ConfigError(f'the recordings have no body channel in common ({have}): analyse '
+                          'them separately')
+    left = sorted({o for t in trs for o in t.output_labels} - set(common))
+    if left and notes is not None:
+        notes.append(f'combined the body channels all {len(trs)} recordings share '
+                     f'({", ".join(common)}); left out: {", ".join(left)}')
+    pick = [[t.output_labels.index(o) for o in common] for t in trs]
+
+    def stack(name: str) -> np.ndarray:
+        return np.stack([getattr(t, name)[:, k] for t, k in zip(trs, pick)])
+    h1 = geometric_mean(stack('h1').transpose(0, 2, 3, 1)).transpose(2, 0, 1)
+    h2 = geometric_mean(stack('h2').transpose(0, 2, 3, 1)).transpose(2, 0, 1)
     return Transmissibility(
-        f=f0, h1=h1, h2=h2, coherence=np.mean([t.coherence for t in trs], axis=0),
-        multiple_coherence=np.mean([t.multiple_coherence for t in trs], axis=0),
+        f=f0, h1=h1, h2=h2, coherence=np.mean(stack('coherence'), axis=0),
+        multiple_coherence=np.mean(stack('multiple_coherence'), axis=0),
         n_averages=float(sum(t.n_averages for t in trs)),
-        input_labels=trs[0].input_labels, output_labels=trs[0].output_labels,
+        input_labels=trs[0].input_labels, output_labels=tuple(common),
         extra={'combined': 'geometric_mean', 'records': len(trs)})
+
+
+def _locations(tr: Transmissibility | None) -> str:
+    """The body locations of an estimate's outputs ('head', 'sternum, pelvis')."""
+    labels = tr.output_labels if tr is not None else ()
+    return ', '.join(dict.fromkeys(o.rpartition('.')[0] for o in labels)) or 'none'
+
+
+def few_averages(results: Sequence[RecordingResult]) -> list[str]:
+    """
+    One line per recording whose estimate has fewer averages than inputs.
+
+    The multi-input H1 solves the inputs' cross-spectral matrix, singular with fewer
+    segments than inputs: |H1| and the peaks are then not estimated (None in the JSON),
+    and the user must be told so instead of reading NaN.
+    """
+    out = []
+    for r in results:
+        tr = r.transmissibility
+        if tr is None or tr.n_averages >= len(tr.input_labels):
+            continue
+        n, p = tr.n_averages, len(tr.input_labels)
+        out.append(f'{r.path}: {n:.0f} averages for {p} inputs: the {p}-input H1 needs at '
+                   f'least {p} Welch segments, so |H1| and its peaks are not estimated '
+                   '(record longer, lower --nperseg or use fewer --inputs)')
+    return out
 
 
 def _finite(x: float | None) -> float | None:

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
+from wbv_ros.core.align import SATURATION_MPS2, screen_samples
 from wbv_ros.core.errors import BagError, ConfigError
 from wbv_ros.core.mounting import (describe, gravity_estimate, level_mounting, Mounting,
                                    parse_mountings, parse_window)
@@ -170,9 +171,14 @@ def read_recording(path: Path, overrides: Mapping[str, str], columns: list[str] 
     sensors: dict[str, dict[str, Any]] = {}
     warnings: list[str] = []
     out: dict[str, ImuSeries] = {}
+    # Gravity is estimated over the samples every consumer keeps (the same screen: a 1e300
+    # or clipped sample would make |g| inf and the JSON unwritable).
+    level = options.keep_level_mps2 or SATURATION_MPS2
     for name, s in streams.items():
         mount = options.mountings.get(name)
-        est = gravity_estimate(s.t_ns, s.acc, options.level_window_s, mount, name)
+        kept = screen_samples(name, s.t_ns, s.acc, None, level)
+        g_t, g_acc = kept.t, kept.v
+        est = gravity_estimate(g_t, g_acc, options.level_window_s, mount, name)
         if options.level_window_s is not None and est is None:
             a, b = options.level_window_s
             raise ConfigError(f'--level-from-rest {a:g},{b:g}: no sample of {name} in that '
@@ -180,11 +186,11 @@ def read_recording(path: Path, overrides: Mapping[str, str], columns: list[str] 
         if options.level_window_s is not None and est is not None:
             # Level what the mounting left: the residual gravity goes onto +z.
             first = mount or Mounting()
-            resid = gravity_estimate(s.t_ns, first.apply(s.acc), options.level_window_s,
+            resid = gravity_estimate(g_t, first.apply(g_acc), options.level_window_s,
                                      None, name)
             assert resid is not None
             mount = first.then(level_mounting(resid))
-            est = gravity_estimate(s.t_ns, s.acc, options.level_window_s, mount, name)
+            est = gravity_estimate(g_t, g_acc, options.level_window_s, mount, name)
         sensors[name] = {'frame_id': s.frame_id,
                          'mounting': None if mount is None else mount.as_dict(),
                          'gravity': None if est is None else est.as_dict()}
