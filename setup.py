@@ -45,8 +45,9 @@ setup(
         ],
         # dask: the test suite also runs identification on a local dask.distributed cluster.
         # playwright: the browser tests drive Debian's /usr/bin/chromium (never its own download).
+        # atheris: bench/fuzz.py, the bounded coverage-guided run of the input readers.
         'test': ['pytest>=7', 'hypothesis>=6', 'colcon-core', 'colcon-ros', 'flake8>=6',
-                 'dask[distributed]>=2024.1', 'playwright>=1.40'],
+                 'dask[distributed]>=2024.1', 'playwright>=1.40', 'atheris>=2.3'],
         'dask': ['dask[distributed]>=2024.1'],
     },
     zip_safe=True,

@@ -109,8 +109,8 @@ def load_params_file(path: Path, table: Sequence[Param],
         if node not in ('/**', *node_names) and not any(str(node).endswith('/' + n)
                                                         for n in node_names):
             continue
-        if not isinstance(body, dict) or 'ros__parameters' not in body:
-            raise ConfigError(f'{path}: {node} has no ros__parameters')
+        if not isinstance(body, dict) or not isinstance(body.get('ros__parameters'), dict):
+            raise ConfigError(f'{path}: {node} has no ros__parameters mapping')
         for key, value in _flatten(body['ros__parameters']).items():
             if key in known:
                 out[key] = value
@@ -165,8 +165,8 @@ def load_node_params(path: Path, tables: Mapping[str, Sequence[Param]]
             notes.append(f'{path}: section {section!r} ignored (not one of '
                          f'{", ".join(tables)})')
             continue
-        if not isinstance(body, dict) or 'ros__parameters' not in body:
-            raise ConfigError(f'{path}: {section} has no ros__parameters')
+        if not isinstance(body, dict) or not isinstance(body.get('ros__parameters'), dict):
+            raise ConfigError(f'{path}: {section} has no ros__parameters mapping')
         items = {k: v for k, v in _flatten(body['ros__parameters']).items()
                  if not k.startswith('qos_overrides.') and k not in _IGNORED_KEYS}
         if section == '/**':
