@@ -198,9 +198,14 @@ def assert_estimate_kept(doc: dict[str, Any], ref: dict[str, Any], rtol: float =
 
 
 def assert_estimate_close(doc: dict[str, Any], ref: dict[str, Any]) -> None:
-    """The head.z / platform.z |H1| near that of the clean recording (one sample bridged)."""
-    np.testing.assert_allclose(np.array(z_channel(doc)['h1_magnitude'], float),
-                               np.array(z_channel(ref)['h1_magnitude'], float),
+    """
+    The head.z / platform.z |H1| in the 0.5-20 Hz band near that of the clean recording (a
+    sample or a message dropped and bridged).
+    """
+    f = np.array(z_channel(ref)['frequency_hz'])
+    band = (f >= 0.5) & (f <= 20.0)
+    np.testing.assert_allclose(np.array(z_channel(doc)['h1_magnitude'], float)[band],
+                               np.array(z_channel(ref)['h1_magnitude'], float)[band],
                                rtol=0.02, atol=0.02)
 
 
@@ -485,11 +490,15 @@ def test_a_bad_band_is_refused(capsys, tmp_path, small_csv, band, word):
     assert not (tmp_path / 'x.json').exists()
 
 
-def test_band_of_strings_in_a_params_file_is_refused(capsys, tmp_path, small_csv):
+@pytest.mark.parametrize('band', ['[a, b]', '[5]', '[1, 2, 3]', '[.nan, 5]', 'x'])
+@pytest.mark.parametrize('recording', ['csv', 'bag'])
+def test_a_bad_band_in_a_params_file_is_refused(capsys, tmp_path, small_csv, band, recording):
+    # a platform-only file computes no transmissibility: the band is checked all the same
     p = tmp_path / 'p.yaml'
-    p.write_text('/**:\n  ros__parameters:\n    band_hz: [a, b]\n')
-    code, _, err = wbv(capsys, 'analyze', small_csv, '--params-file', p)
-    one_line_exit_2(code, err, 'band_hz')
+    p.write_text(f'/**:\n  ros__parameters:\n    band_hz: {band}\n')
+    rec = small_csv if recording == 'csv' else REPO / 'bags' / 'rig_head_mcap'
+    code, _, err = wbv(capsys, 'analyze', rec, '--params-file', p)
+    one_line_exit_2(code, err, 'band_hz', str(p))
 
 
 @pytest.mark.parametrize('content, word', [
@@ -557,19 +566,23 @@ def test_demo_with_a_bad_speed_is_refused(capsys, args, word):
     one_line_exit_2(*wbv(capsys, 'demo', *args)[::2], word)
 
 
-def test_one_1e300_sample_is_screened_and_counted(capsys, tmp_path, clean, reference):
-    acc = clean['head'][1].copy()
-    acc[acc.shape[0] // 2, 2] = 1e300
-    bag = write_bag(tmp_path / 'bag', with_head(clean, acc=acc))
+@pytest.mark.parametrize('where, value', [('head', 1e300), ('platform', 1e9)])
+def test_one_huge_sample_is_screened_and_counted(capsys, tmp_path, clean, reference, where,
+                                                 value):
+    # 1e300 refused the whole recording; 1e9 on the platform gave a_w z 7.19e6 m/s², exit 0
+    s = {k: (t.copy(), a.copy()) for k, (t, a) in clean.items()}
+    s[where][1][s[where][1].shape[0] // 2, 2] = value
+    bag = write_bag(tmp_path / 'bag', s)
     code, _, err = wbv(capsys, *_analyze(bag, tmp_path))
     assert code == 0, err
     doc = json.loads((tmp_path / 'out.json').read_text())
-    assert doc['health'][str(bag)]['streams']['head']['saturated'] == 1
+    assert doc['health'][str(bag)]['streams'][where]['saturated'] == 1
     assert_estimate_close(doc, reference())
-    head = doc['comfort']['head']
-    assert head['overload_samples']['z'] == 1
-    ref = reference()['comfort']['head']['aw']['z']
-    assert head['aw']['z'] == pytest.approx(ref, rel=0.05)
+    got = doc['comfort'][where]
+    assert got['overload_samples']['z'] == 1
+    ref = reference()['comfort'][where]['aw']['z']
+    assert got['aw']['z'] == pytest.approx(ref, rel=0.05)
+    assert doc['sensors'][str(bag)][where]['gravity'] is not None  # |g| finite
 
 
 @pytest.mark.parametrize('seed', [10, 11, pytest.param(13, marks=BAG_DECODER_PENDING)])
