@@ -638,3 +638,50 @@ def test_recordings_sharing_some_channels_combine_those(capsys, tmp_path, clean)
     assert {c['output'].split('.')[0] for c in doc['channels']} == {'head'}
     assert 'pelvis' in err  # said which channels were left out of the combination
     assert all(math.isfinite(v) for v in z_channel(doc)['h1_magnitude'] if v is not None)
+
+
+# The aligner's robust rate estimator (core/align.py) is being built separately: until it is
+# merged, a wandering rate restarts the averages at every step and no estimate is left.
+@pytest.mark.xfail(reason='robust rate estimator with hysteresis in core/align.py, built '
+                   'separately', raises=AssertionError, strict=False)
+def test_a_rate_wandering_30_percent_per_second_keeps_an_estimate(capsys, tmp_path):
+    # Sampled exactly at wandering instants: each second its own rate, 200 Hz +-30 %, picked
+    # from a 4 kHz truth (no interpolation error of the input itself).
+    body = RigConfig().body
+    fast = dataclasses_replace_rates(RigConfig(seed=4, segments=('head',), body=body[:1]))
+    rec = record(fast, 24.0, start_ns=START_NS)
+    rng = np.random.default_rng(4)
+    streams = {}
+    for role, ch in rec.items():
+        t = ch.t_ns - ch.t_ns[0]
+        picks, now = [], 0.0
+        while now < 23.5:
+            rate = 200.0 * (1.0 + rng.uniform(-0.3, 0.3))
+            second_end = math.floor(now) + 1.0
+            while now < second_end:
+                picks.append(int(round(now * 4000.0)))
+                now += 1.0 / rate
+        idx = np.unique(np.clip(picks, 0, t.size - 1))
+        streams[role] = (ch.t_ns[idx], ch.acc[idx])
+    bag = write_bag(tmp_path / 'bag', streams)
+    code, _, err = wbv(capsys, *_analyze(bag, tmp_path, '--fs', '200'))
+    assert code == 0, err
+    doc = json.loads((tmp_path / 'out.json').read_text())
+    health = doc['health'][str(bag)]
+    assert health['restarts'] <= 2 and doc['welch']['n_averages'] >= 10, health
+    # against the rig's closed form (0.78 Hz bins: the resonance peak is 18 % low even at a
+    # steady 200 Hz, hence the tolerance)
+    ch = z_channel(doc)
+    f = np.array(ch['frequency_hz'])
+    truth = np.abs(fast.transmissibility(f)[('head.z', 'platform.z')])
+    band = (f > 2.0) & (f < 15.0)
+    np.testing.assert_allclose(np.array(ch['h1_magnitude'], float)[band], truth[band],
+                               rtol=0.25)
+
+
+def dataclasses_replace_rates(cfg: RigConfig) -> RigConfig:
+    """``cfg`` with every IMU at 4 kHz and no jitter (the truth the wander picks from)."""
+    import dataclasses
+    spec = lambda s: dataclasses.replace(s, rate_hz=4000.0, jitter_s=0.0)  # noqa: E731
+    return dataclasses.replace(cfg, platform=spec(cfg.platform),
+                               body=tuple(spec(b) for b in cfg.body))
