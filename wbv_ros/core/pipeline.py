@@ -75,7 +75,8 @@ class PipelineConfig:
         object.__setattr__(self, 'averaging', parse_averaging(self.averaging))
         if not self.segments:
             raise ConfigError('segments must name at least one body segment')
-        bad = [s for s in self.segments if not s or not s.replace('_', '').isalnum()]
+        bad = [s for s in self.segments
+               if not isinstance(s, str) or not s or not s.replace('_', '').isalnum()]
         if bad or PLATFORM in self.segments or len(set(self.segments)) != len(self.segments):
             raise ConfigError(f'segments={list(self.segments)!r}: names must be distinct, '
                               f"alphanumeric and not '{PLATFORM}'")
