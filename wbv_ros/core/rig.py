@@ -28,6 +28,7 @@ import scipy.linalg
 import scipy.signal
 
 from wbv_ros.core.errors import ConfigError
+from wbv_ros.core.imu import ImuSeries
 from wbv_ros.core.models.statespace import BlockSimulator, StateSpace
 
 GRAVITY = 9.80665
@@ -266,14 +267,6 @@ class RigConfig:
         return out
 
 
-@dataclass
-class ImuChunk:
-    """Samples of one IMU: stamps [ns] and specific force [m/s²] (n, 3)."""
-
-    t_ns: NDArray[np.int64]
-    acc: NDArray[np.float64]
-
-
 class SimulatedRig:
     """
     Generate the rig's IMU streams chunk by chunk.
@@ -354,7 +347,7 @@ class SimulatedRig:
                 out[:, 3 * (1 + si) + ai] = y[:, CHAIN.index(seg)]
         return out
 
-    def step(self, duration_s: float) -> dict[str, ImuChunk]:
+    def step(self, duration_s: float) -> dict[str, ImuSeries]:
         """
         Advance the rig and return the IMU samples taken in that time.
 
@@ -366,7 +359,7 @@ class SimulatedRig:
         Returns
         -------
         dict
-            ``{stream name: ImuChunk}``.
+            ``{stream name: ImuSeries}``.
         """
         cfg = self.config
         fi = cfg.internal_rate_hz
@@ -398,7 +391,7 @@ class SimulatedRig:
                 + spec.noise_mps2 * self._noise_rng[name].standard_normal(acc.shape)
             acc[:, 2] += GRAVITY
             t_ns = self.start_ns + np.round(ts * 1e9).astype(np.int64)
-            chunks[name] = ImuChunk(t_ns, acc)
+            chunks[name] = ImuSeries(t_ns, acc)
         return chunks
 
 
@@ -500,13 +493,13 @@ class _LiftedSim:
 
 
 def record(config: RigConfig | None = None, duration_s: float = 60.0, start_ns: int = 0,
-           chunk_s: float = 1.0) -> dict[str, ImuChunk]:
+           chunk_s: float = 1.0) -> dict[str, ImuSeries]:
     """Run the rig for ``duration_s`` and return every stream in one chunk each."""
     rig = SimulatedRig(config, start_ns=start_ns)
-    parts: dict[str, list[ImuChunk]] = {n: [] for n in rig.names}
+    parts: dict[str, list[ImuSeries]] = {n: [] for n in rig.names}
     steps = int(math.ceil(duration_s / chunk_s))
     for _ in range(steps):
         for name, ch in rig.step(chunk_s).items():
             parts[name].append(ch)
-    return {n: ImuChunk(np.concatenate([c.t_ns for c in p]),
+    return {n: ImuSeries(np.concatenate([c.t_ns for c in p]),
                         np.concatenate([c.acc for c in p])) for n, p in parts.items()}

@@ -9,24 +9,18 @@ Layouts are documented in README.md ("Topics and message layouts").
 from __future__ import annotations
 
 from array import array
-import struct
 from typing import Any, Iterable, Mapping
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 import numpy as np
 from numpy.typing import NDArray
-from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import Imu
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from wbv_ros.core.pipeline import ChannelSummary
 from wbv_ros.core.spectral import Transmissibility
-
-
-# Bytes of an Imu between the aligned end of the header and linear_acceleration: orientation,
-# its covariance, angular velocity and its covariance (as in wbv_ros/offline/bag.py).
-ACC_AFTER_HEADER = 32 + 72 + 24 + 72
+from wbv_ros.offline.imucodec import imu_sample as codec_imu_sample
 
 
 def stamp_ns(stamp: Any) -> int:
@@ -38,18 +32,16 @@ def imu_sample(raw: bytes) -> tuple[int, float, float, float]:
     """
     Stamp [ns] and linear acceleration [m/s²] of a serialized ``sensor_msgs/Imu``.
 
-    Reads the little-endian CDR layout directly (header stamp, frame_id, then the
-    acceleration after orientation, angular velocity and their covariances); other
-    encodings are deserialized by rclpy.
+    Decoded by the one Imu codec (:func:`wbv_ros.offline.imucodec.imu_sample`: CDR of either
+    byte order, layout checked).
+
+    Raises
+    ------
+    wbv_ros.offline.imucodec.ImuCodecError
+        The bytes are not an Imu (a :class:`~wbv_ros.core.errors.DataError`); callbacks
+        drop and count such a message.
     """
-    if raw[1] == 1:
-        sec, nsec, slen = struct.unpack_from('<iII', raw, 4)
-        off = 4 + (12 + slen + 7) // 8 * 8 + ACC_AFTER_HEADER
-        x, y, z = struct.unpack_from('<3d', raw, off)
-        return sec * 1_000_000_000 + nsec, x, y, z
-    msg = deserialize_message(raw, Imu)
-    a = msg.linear_acceleration
-    return stamp_ns(msg.header.stamp), a.x, a.y, a.z
+    return codec_imu_sample(raw)
 
 
 def time_msg(t_ns: int) -> Time:

@@ -18,7 +18,8 @@ from sensor_msgs.msg import Imu
 
 from wbv_ros.core.errors import ConfigError, ModelError
 from wbv_ros.core.predict import parse_overrides, prediction_system, RIG_MODEL
-from wbv_ros.core.rig import ImuChunk, model_segments, RigConfig, SimulatedRig
+from wbv_ros.core.imu import ImuSeries
+from wbv_ros.core.rig import model_segments, RigConfig, SimulatedRig
 from wbv_ros.nodes.messages import imu_msg
 from wbv_ros.core.params import Param
 from wbv_ros.nodes.params import declare, values
@@ -73,8 +74,8 @@ class SimulatedRigNode(Node):
         self._speed = float(v['speed'])
         self._t0 = self.get_clock().now().nanoseconds
         self.published = 0
-        # In-process observers of every chunk published: callables (stream name, ImuChunk).
-        self.taps: list[Callable[[str, ImuChunk], None]] = []
+        # In-process observers of every chunk published: callables (stream name, ImuSeries).
+        self.taps: list[Callable[[str, ImuSeries], None]] = []
         self._timer = self.create_timer(self._step, self._tick)
 
     def _tick(self) -> None:
