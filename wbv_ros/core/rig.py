@@ -502,4 +502,4 @@ def record(config: RigConfig | None = None, duration_s: float = 60.0, start_ns: 
         for name, ch in rig.step(chunk_s).items():
             parts[name].append(ch)
     return {n: ImuSeries(np.concatenate([c.t_ns for c in p]),
-                        np.concatenate([c.acc for c in p])) for n, p in parts.items()}
+                         np.concatenate([c.acc for c in p])) for n, p in parts.items()}
