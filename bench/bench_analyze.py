@@ -9,11 +9,14 @@ this process with a warm page cache:
 
 * **analyze**: the ``wbv-ros analyze BAG --quiet`` command run in-process (argument parsing,
   topic discovery, ``--fs auto``, bag reading, alignment, Welch, transmissibility, summary);
+* **read**: ``wbv_ros.offline.bag.read_imu_streams`` of every Imu topic (opening the bag, the
+  bulk read and the vectorized decode: the part of analyze that is bag reading);
 * **iterate**: ``for _ in reader.messages(): pass`` with ``rosbags.highlevel.AnyReader``;
 * **full deser**: the same loop calling ``reader.deserialize(raw, conn.msgtype)``.
 
 Throughput = Imu messages in the bag / wall time. Targets: analyze / iterate >= 0.5 and
-analyze / full deser >= 4.
+analyze / full deser >= 4 (issue 14); read / iterate is printed to show what is left of
+analyze's time once the bag is read (alignment, Welch, the comfort meters).
 
     python bench/bench_analyze.py [--quick] [--json OUT]
 """
@@ -74,6 +77,12 @@ def full_deser(path: Path) -> int:
         reader.close()
 
 
+def read(path: Path) -> int:
+    from wbv_ros.offline.bag import bag_topics, IMU_TYPE, read_imu_streams
+    imus = {t: t for t, kind in bag_topics(path).items() if kind == IMU_TYPE}
+    return sum(s.t_ns.size for s in read_imu_streams(path, imus).values())
+
+
 def analyze(path: Path, extra: list[str]) -> int:
     from wbv_ros.cli import build_parser
     args = build_parser().parse_args(['analyze', str(path), '--quiet', *extra])
@@ -108,25 +117,32 @@ def main(argv: list[str] | None = None) -> int:
                 t_it, _ = best_of(lambda: iterate(bag), repeats)
                 t_an, code = best_of(lambda: analyze(bag, extra), repeats)
                 assert code == 0
+                t_rd, n_rd = best_of(lambda: read(bag), repeats)
+                assert n_rd == n
                 t_fd, n_fd = best_of(lambda: full_deser(bag), args.full_deser_repeats)
                 assert n_fd == n
                 med = {k: sorted(v)[len(v) // 2] for k, v in
-                       (('iterate', t_it), ('analyze', t_an), ('deser', t_fd))}
+                       (('iterate', t_it), ('analyze', t_an), ('deser', t_fd), ('read', t_rd))}
                 r_it = med['iterate'] / med['analyze']
+                r_rd = med['iterate'] / med['read']
                 r_fd = med['deser'] / med['analyze']
                 res = {'storage': storage, 'messages': n, 'bytes': size, 'duration_s': duration,
                        't_iterate_s': t_it, 't_analyze_s': t_an, 't_full_deser_s': t_fd,
-                       'ratio_analyze_over_iterate': r_it, 'ratio_analyze_over_deser': r_fd}
+                       't_read_s': t_rd, 'ratio_analyze_over_iterate': r_it,
+                       'ratio_read_over_iterate': r_rd, 'ratio_analyze_over_deser': r_fd}
                 results.append(res)
                 rows.append([
                     storage, n, f'{size / 1e6:.1f}',
                     fmt_mr([n / t / 1e3 for t in t_an], '.1f'),
+                    fmt_mr([n / t / 1e3 for t in t_rd], '.1f'),
                     fmt_mr([n / t / 1e3 for t in t_it], '.1f'),
                     fmt_mr([n / t / 1e3 for t in t_fd], '.1f'),
-                    f'{med["analyze"]:.2f} / {med["iterate"]:.2f} / {med["deser"]:.2f}',
-                    f'{r_it:.2f} ({verdict(r_it >= TARGET_ITER)})',
+                    f'{med["analyze"]:.2f} / {med["read"]:.2f} / {med["iterate"]:.2f} / '
+                    f'{med["deser"]:.2f}',
+                    f'{r_it:.2f} ({verdict(r_it >= TARGET_ITER)})', f'{r_rd:.2f}',
                     f'{r_fd:.1f} ({verdict(r_fd >= TARGET_DESER)})'])
-                print(f'  {storage}: analyze {n / med["analyze"] / 1e3:.1f} k msg/s, iterate '
+                print(f'  {storage}: analyze {n / med["analyze"] / 1e3:.1f} k msg/s, read '
+                      f'{n / med["read"] / 1e3:.1f}, iterate '
                       f'{n / med["iterate"] / 1e3:.1f}, full deser {n / med["deser"] / 1e3:.1f}',
                       flush=True)
                 shutil.rmtree(bag)
@@ -137,9 +153,9 @@ def main(argv: list[str] | None = None) -> int:
           f'{repeats} repeats ({args.full_deser_repeats} for full deser); ratios are throughput '
           f'ratios, analyze/iterate (target >= {TARGET_ITER:g}) and analyze/full deser (target '
           f'>= {TARGET_DESER:g}); analyze options: {" ".join(extra) or "(defaults, --fs auto)"}')
-    print(table(['storage', 'messages', 'MB', 'analyze k msg/s', 'iterate k msg/s',
-                 'full deser k msg/s', 'seconds an / it / deser', 'analyze/iterate',
-                 'analyze/full deser'], rows))
+    print(table(['storage', 'messages', 'MB', 'analyze k msg/s', 'read k msg/s',
+                 'iterate k msg/s', 'full deser k msg/s', 'seconds an / rd / it / deser',
+                 'analyze/iterate', 'read/iterate', 'analyze/full deser'], rows))
     run.doc['results'] = results
     run.write(args.json)
     return 0

@@ -14,10 +14,15 @@ import pytest
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import get_typestore, Stores
 
-from wbv_ros.core.errors import BagError
+from wbv_ros.core.errors import BagError, ConfigError
+from wbv_ros.core.imu import ImuSeries as CoreImuSeries
 from wbv_ros.core.rig import record, RigConfig
-from wbv_ros.offline.bag import (default_topics, imu_cdr, ImuSeries, read_imu_streams,
-                                 write_imu_bag)
+import wbv_ros.offline.bag as bagmod
+from wbv_ros.offline.bag import (bag_topics, default_topics, imu_cdr, IMU_TYPE, ImuSeries,
+                                 read_imu_streams, write_imu_bag)
+from wbv_ros.offline.imucodec import encode, ImuMessage
+
+REPO = Path(__file__).resolve().parents[1]
 
 STORE = get_typestore(Stores.ROS2_JAZZY)
 PHIDGETS = 'imu_tools_phidgets'
@@ -183,3 +188,107 @@ def test_bad_option_is_one_line_exit_2(tmp_path, rig_streams):
         r = _cli('analyze', str(bag), *args)
         assert r.returncode == 2, (args, r.stderr)
         assert r.stderr.count('\n') == 1, (args, r.stderr)
+
+
+def test_one_imu_series_type_for_rig_bags_and_pipeline():
+    rec = record(RigConfig(seed=1), 1.0)
+    assert ImuSeries is CoreImuSeries
+    assert all(type(c) is CoreImuSeries for c in rec.values())
+
+
+def _read_both(path: Path, monkeypatch: pytest.MonkeyPatch) -> tuple[dict, dict]:
+    """The bulk read and rosbags' message iterator (the fallback) on the same bag."""
+    topics = {t: t for t, kind in bag_topics(path).items() if kind == IMU_TYPE}
+    fast = read_imu_streams(path, topics)
+    with monkeypatch.context() as m:
+        m.setattr(bagmod, '_read_storages', lambda reader, conns: None)
+        slow = read_imu_streams(path, topics)
+    return fast, slow
+
+
+def _assert_same(fast: dict, slow: dict) -> None:
+    assert fast.keys() == slow.keys()
+    for t in fast:
+        assert np.array_equal(fast[t].t_ns, slow[t].t_ns), t
+        assert np.array_equal(fast[t].acc, slow[t].acc, equal_nan=True), t
+        assert fast[t].frame_id == slow[t].frame_id, t
+
+
+@pytest.mark.parametrize('name', ['rig_head_faults_mcap', 'rig_head_mcap', 'rig_trunk_sqlite3'])
+def test_bulk_read_equals_rosbags_iteration_on_the_sample_bags(name, monkeypatch):
+    """Same samples, same order (the faults bag has swaps, duplicates and late messages)."""
+    fast, slow = _read_both(REPO / 'bags' / name, monkeypatch)
+    _assert_same(fast, slow)
+    assert sum(s.t_ns.size for s in fast.values()) > 4000
+
+
+def test_bulk_read_equals_rosbags_iteration_on_the_real_bags(realdata, monkeypatch):
+    for path in _phidgets(realdata).values():
+        _assert_same(*_read_both(path, monkeypatch))
+
+
+def _write_raw_bag(path: Path, messages: list[tuple[str, int, bytes]], storage: str = 'sqlite3',
+                   compression: str | None = None) -> Path:
+    """A bag written by rosbags from raw payloads (which may be anything)."""
+    from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
+    plugin = {'sqlite3': StoragePlugin.SQLITE3, 'mcap': StoragePlugin.MCAP}[storage]
+    writer = Writer(path, version=9, storage_plugin=plugin)
+    if compression:
+        writer.set_compression(CompressionMode[compression.upper()], CompressionFormat.ZSTD)
+    with writer:
+        conns = {}
+        for topic, t, raw in messages:
+            if topic not in conns:
+                conns[topic] = writer.add_connection(topic, IMU_TYPE, typestore=STORE)
+            writer.write(conns[topic], t, raw)
+    return path
+
+
+def _mixed_messages(n: int = 60) -> list[tuple[str, int, bytes]]:
+    """Two topics, interleaved, equal receive times across topics, both CDR byte orders."""
+    out = []
+    for i in range(n):
+        for k, topic in enumerate(('/a/imu', '/b/imu')):
+            m = ImuMessage(10 ** 18 + i * 10 ** 7, ('a' * (i % 9)) if k else 'b_imu',
+                           linear_acceleration=(i, k, -i))
+            out.append((topic, 10 ** 18 + (i // 2) * 10 ** 7, encode(m, little_endian=i % 3 > 0)))
+    return out
+
+
+@pytest.mark.parametrize('storage, compression', [('sqlite3', None), ('mcap', None),
+                                                  ('sqlite3', 'message'), ('mcap', 'file')])
+def test_bulk_read_mixed_lengths_byte_orders_and_compression(tmp_path, monkeypatch, storage,
+                                                             compression):
+    bag = _write_raw_bag(tmp_path / 'b', _mixed_messages(), storage, compression)
+    fast, slow = _read_both(bag, monkeypatch)
+    _assert_same(fast, slow)
+    assert fast['/b/imu'].acc[:, 0].tolist() == list(range(60))
+    assert fast['/a/imu'].frame_id == 'b_imu' and fast['/b/imu'].frame_id == ''
+
+
+@pytest.mark.parametrize('storage', ['sqlite3', 'mcap'])
+def test_malformed_message_is_a_bag_error_naming_topic_and_index(tmp_path, storage):
+    msgs = _mixed_messages(10)
+    # After the 4th /b/imu message, received at the same time: the 5th in bag order.
+    msgs.insert(8, ('/b/imu', 10 ** 18 + 10 ** 7, b'\0\1\0\0\7'))
+    bag = _write_raw_bag(tmp_path / 'b', msgs, storage)
+    with pytest.raises(BagError) as err:
+        read_imu_streams(bag, {'platform': '/a/imu', 'head': '/b/imu'})
+    text = str(err.value)
+    assert '/b/imu message 4 ' in text and '5 bytes' in text and '\n' not in text
+    got = read_imu_streams(bag, {'platform': '/a/imu', 'head': '/b/imu'}, on_malformed='drop')
+    assert got['head'].malformed == 1 and got['head'].t_ns.size == 10
+    assert got['platform'].malformed == 0 and got['platform'].t_ns.size == 10
+    with pytest.raises(ConfigError):
+        read_imu_streams(bag, {'platform': '/a/imu'}, on_malformed='ignore')
+
+
+def test_garbage_payload_bag_is_one_line_exit_2(tmp_path):
+    rng = np.random.default_rng(0)
+    msgs = [(topic, 10 ** 18 + i * 10 ** 7, encode(ImuMessage(10 ** 18 + i * 10 ** 7, 'imu')))
+            for i in range(400) for topic in ('/wbv/platform/imu', '/wbv/body/head/imu')]
+    msgs[501] = (msgs[501][0], msgs[501][1], rng.bytes(300))
+    bag = _write_raw_bag(tmp_path / 'g', msgs, 'mcap')
+    r = _cli('analyze', str(bag), '--quiet')
+    assert r.returncode == 2, r.stderr
+    assert r.stderr.count('\n') == 1 and '/wbv/body/head/imu message 250' in r.stderr

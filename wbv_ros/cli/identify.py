@@ -21,8 +21,6 @@ from typing import Any, Sequence
 
 from wbv_ros.cli.options import _add_pipeline_options, _float, _pipeline_values
 
-SCHEMA = 'wbv_ros.identification/1'
-
 
 def recording_frf(bag: str, overrides: Any, vals: dict[str, Any]) -> Any:
     """
@@ -130,6 +128,7 @@ def cmd_identify(args: argparse.Namespace) -> int:
     from wbv_ros.core.identify import identify, prediction_error
     from wbv_ros.core.models import save_model_file
     from wbv_ros.offline.progress import print_written, Steps
+    from wbv_ros.core.files import json_safe
     from wbv_ros.offline.report import atomic_write, write_json
     template, overrides, vals, band = fit_setup(args)
     free = [p.strip() for p in args.free.split(',') if p.strip()] if args.free else None
@@ -166,7 +165,7 @@ def cmd_identify(args: argparse.Namespace) -> int:
     if args.report:
         _write_report(Path(args.report), result, records, holdout, doc)
     if args.json:
-        write_json(Path(args.json), _json_safe(doc))
+        write_json(Path(args.json), json_safe(doc))
     if text_model is not None:
         atomic_write(Path(args.out), lambda p: p.write_text(text_model, encoding='utf-8'))
     if not args.quiet:
@@ -200,18 +199,6 @@ def _int(text: str, name: str) -> int:
         return int(text)
     except ValueError:
         raise ConfigError(f"{name} {text!r} must be an integer or 'auto'") from None
-
-
-def _json_safe(obj: Any) -> Any:
-    if isinstance(obj, dict):
-        return {str(k): _json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_json_safe(v) for v in obj]
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if hasattr(obj, 'item') and not isinstance(obj, (str, bytes)):
-        return _json_safe(obj.item())
-    return obj
 
 
 def _print(result: Any, doc: dict[str, Any]) -> None:

@@ -11,7 +11,6 @@ NAME is a catalog name or a model file. ``--json`` writes the DESIGN.md layout
 from __future__ import annotations
 
 import argparse
-import math
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +26,7 @@ def model_report(model: Any) -> dict[str, Any]:
         damping ratio, damped frequency [Hz]) and ``stability`` (JSON-safe part of
         ``stability_report()``).
     """
+    from wbv_ros.core.files import json_safe
     from wbv_ros.core.models import model_summary
     doc = model_summary(model)
     rep = model.stability_report()
@@ -43,19 +43,8 @@ def model_report(model: Any) -> dict[str, Any]:
                                                  'max_complex_rel_error')}
     if rep.get('delay'):
         stab['delay'] = rep['delay']
-    doc['stability'] = _finite(stab)
+    doc['stability'] = json_safe(stab)
     return doc
-
-
-def _finite(obj: Any) -> Any:
-    """NaN/inf → None recursively (JSON has no NaN)."""
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_finite(v) for v in obj]
-    return obj
 
 
 def cmd_model(args: argparse.Namespace) -> int:

@@ -23,6 +23,7 @@ import scipy.stats
 
 from wbv_ros.core.comfort import EAV_A8, ELV_A8
 from wbv_ros.core.errors import DataError
+from wbv_ros.core.files import json_safe  # noqa: F401 - served by the dashboard node
 from wbv_ros.core.params import Param
 
 FloatArray = NDArray[np.float64]
@@ -84,17 +85,6 @@ def finite(v: Any, digits: int | None = None) -> Any:
     obj = arr.astype(object)
     obj[~np.isfinite(arr)] = None
     return obj.tolist()
-
-
-def json_safe(obj: Any) -> Any:
-    """``obj`` (dicts, lists, numbers) with every non-finite float replaced by ``None``."""
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [json_safe(v) for v in obj]
-    return obj
 
 
 # -- spectra -----------------------------------------------------------------------------------

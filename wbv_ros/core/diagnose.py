@@ -60,6 +60,7 @@ from wbv_ros.core.diagnose_cross import cross_evidence
 from wbv_ros.core.diagnose_effects import add_hill_muscle, add_support_compliance, \
     add_wobbling_mass, body_mass_on_axis
 from wbv_ros.core.errors import ConfigError, DataError, FitError, ModelError
+from wbv_ros.core.files import json_safe as _json
 from wbv_ros.core.identify import _kernel_grid, _template_overrides, FrfData, identify, \
     parameter_bounds
 from wbv_ros.core.models import build_model, list_models
@@ -879,21 +880,6 @@ class Diagnosis:
             'mismatches': self.mismatches, 'candidates': self.candidates, 'fit': self.fit,
             'notes': self.notes,
         })
-
-
-def _json(obj: Any) -> Any:
-    if isinstance(obj, dict):
-        return {str(k): _json(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_json(v) for v in obj]
-    if isinstance(obj, (bool, np.bool_)):
-        return bool(obj)
-    if isinstance(obj, (int, np.integer)):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        x = float(obj)
-        return x if math.isfinite(x) else None
-    return obj
 
 
 # ---------------------------------------------------------------------------------- candidates

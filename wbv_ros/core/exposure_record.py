@@ -30,13 +30,12 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from pathlib import Path
-import tempfile
 from typing import Any, Callable, Mapping, Sequence
 
 from wbv_ros.core.comfort import ComfortMetrics, LocationPreset, metrics_from_values
 from wbv_ros.core.errors import DataError
+from wbv_ros.core.files import atomic_write
 
 SCHEMA = 'wbv_ros.exposure_record/1'
 
@@ -103,21 +102,9 @@ def write_record(path: Path, doc: Mapping[str, Any]) -> None:
     OSError
         The file cannot be written (the old record stays).
     """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f'.{path.name}.', dir=path.parent)
-    try:
-        with os.fdopen(fd, 'w', encoding='utf-8') as f:
-            json.dump(doc, f, allow_nan=False)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+    text = json.dumps(doc, allow_nan=False)
+    # The shared atomic write: the user's umask (not mkstemp's 0600), flushed to the disk.
+    atomic_write(path, lambda p: p.write_text(text, encoding='utf-8'), durable=True)
 
 
 def _num(v: Any, what: str, minimum: float = 0.0) -> float:

@@ -8,21 +8,24 @@ An output path may be a new path or an existing regular file. A device (``/dev/n
 refused: ``os.replace`` would put a regular file in its place (as root, destroying the device).
 Files are written to a temporary file beside the target and renamed into place, with the
 mode a plain ``open()`` would give (0666 minus the umask), so a failed write leaves what was
-there before.
+there before. :func:`json_safe` is the one NaN → ``null`` conversion of the JSON outputs.
 """
 
 from __future__ import annotations
 
+import math
 import os
 from pathlib import Path
 import stat
 import tempfile
-from typing import Callable, Iterable
+from typing import Any, Callable, Iterable
+
+import numpy as np
 
 from wbv_ros.core.errors import ConfigError, OutputError
 
 __all__ = ['atomic_write', 'atomic_write_text', 'check_output_dir', 'check_output_file',
-           'check_outputs', 'read_yaml']
+           'check_outputs', 'json_safe', 'read_yaml']
 
 _KINDS = ((stat.S_ISCHR, 'a character device'), (stat.S_ISBLK, 'a block device'),
           (stat.S_ISFIFO, 'a FIFO'), (stat.S_ISSOCK, 'a socket'), (stat.S_ISDIR, 'a directory'))
@@ -101,9 +104,41 @@ def check_outputs(files: Iterable[str | os.PathLike[str] | None] = (),
             check_output_dir(d)
 
 
-def atomic_write(path: str | os.PathLike[str], write: Callable[[Path], None]) -> Path:
+def json_safe(obj: Any) -> Any:
+    """
+    ``obj`` as plain JSON values: every NaN or infinity becomes None (JSON has no NaN).
+
+    Dicts (keys as ``str``), lists, tuples and numpy arrays recursively; numpy scalars become
+    the Python bool, int or float of the same value; anything else is returned as it is.
+    """
+    if isinstance(obj, dict):
+        return {str(k): json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_safe(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        if obj.dtype.kind in 'biu' or (obj.dtype.kind == 'f' and np.all(np.isfinite(obj))):
+            return obj.tolist()  # the usual case: no element-wise Python
+        return json_safe(obj.tolist())
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        x = float(obj)
+        return x if math.isfinite(x) else None
+    if isinstance(obj, np.generic):
+        return json_safe(obj.item())
+    return obj
+
+
+def atomic_write(path: str | os.PathLike[str], write: Callable[[Path], None],
+                 durable: bool = False) -> Path:
     """
     Call ``write(tmp)`` on a temporary file beside ``path``, then rename it onto ``path``.
+
+    The file gets the mode a plain ``open()`` would give (0666 minus the umask), not
+    ``mkstemp``'s 0600. ``durable`` also flushes the file to the disk before the rename (a
+    record that must survive a power cut, e.g. the comfort node's exposure state).
 
     Raises
     ------
@@ -123,6 +158,12 @@ def atomic_write(path: str | os.PathLike[str], write: Callable[[Path], None]) ->
     try:
         os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; outputs are ordinary files
         write(Path(tmp))
+        if durable:
+            fd = os.open(tmp, os.O_RDONLY)
+            try:
+                os.fsync(fd)
+            finally:
+                os.close(fd)
         os.replace(tmp, p)
     except OSError as err:
         raise OutputError(f'{p}: {err.strerror or err}') from None

@@ -24,6 +24,7 @@ import numpy as np
 
 from wbv_ros.core.comfort import combine_metrics, ComfortMetrics, split_exposure
 from wbv_ros.core.errors import BagError, ConfigError
+from wbv_ros.core.files import json_safe as _finite
 from wbv_ros.core.pipeline import AXES, PipelineConfig, summarize, TransmissibilityPipeline
 from wbv_ros.core.seat import (InputSpectrum, LocationMeter, MeterSettings, metrics_dict,
                                seat_values, weighted_transmissibilities)
@@ -434,10 +435,6 @@ def combine(results: Sequence[RecordingResult]) -> Transmissibility | None:
         n_averages=float(sum(t.n_averages for t in trs)),
         input_labels=trs[0].input_labels, output_labels=trs[0].output_labels,
         extra={'combined': 'geometric_mean', 'records': len(trs)})
-
-
-def _finite(x: float | None) -> float | None:
-    return float(x) if x is not None and math.isfinite(x) else None
 
 
 def _floats(a: np.ndarray) -> list[float | None]:

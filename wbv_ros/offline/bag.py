@@ -3,34 +3,38 @@
 """
 Read and write IMU recordings with rosbags: rosbag2 (sqlite3, mcap) and ROS 1 bags.
 
-Reading picks only the header stamp and the linear acceleration out of the serialized bytes
-(ROS 2 CDR or ROS 1), grouped by message length and decoded with one numpy view per group,
-instead of deserializing whole messages: that is what keeps ``analyze`` close to the rate at
-which rosbags can iterate a bag. Messages that do not fit the fast path (big-endian CDR) are
-deserialized by rosbags.
+Reading takes the serialized bytes of the wanted topics in bulk and decodes only the header
+stamp and the linear acceleration with the one Imu codec (:mod:`wbv_ros.offline.imucodec`,
+vectorized: no per-message Python objects), instead of deserializing whole messages. For
+the two rosbag2 storages the bytes come without rosbags' per-message generators: sqlite3 in
+one query (the one rosbags runs), mcap straight from the chunks through their message indexes.
+Anything else (ROS 1 bags, several bags, per-message compression, an mcap without indexes)
+goes through rosbags' message iterator; the result is the same, in the same order.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 import gc
 from operator import itemgetter
 from pathlib import Path
 import shutil
 import tempfile
-from typing import Callable, Iterable, Mapping, Sequence
+from typing import Any, Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
 
 from wbv_ros.core.errors import BagError, ConfigError
 from wbv_ros.core.files import check_output_dir
+from wbv_ros.core.imu import ImuSeries
+from wbv_ros.offline.imucodec import decode_packed, encode_many, IMU_TYPE, ImuCodecError
 
-IMU_TYPE = 'sensor_msgs/msg/Imu'
+__all__ = ['bag_topics', 'body_topic', 'check_replaceable_bag', 'default_topics', 'imu_cdr',
+           'IMU_TYPE', 'ImuSeries', 'parse_topic_overrides', 'PLATFORM_TOPIC',
+           'read_imu_streams', 'write_imu_bag']
+
 PLATFORM_TOPIC = '/wbv/platform/imu'
-# Bytes of an Imu after the header's frame_id (aligned): orientation, its covariance, angular
-# velocity and its covariance come before linear_acceleration.
-_ACC_AFTER_HEADER = 32 + 72 + 24 + 72
+ON_MALFORMED = ('raise', 'drop')
 
 TopicChooser = Callable[[dict[str, str]], Mapping[str, str]]
 """Bag topic → message type, to role → topic (see :func:`read_imu_streams`)."""
@@ -67,21 +71,6 @@ def parse_topic_overrides(items: Iterable[str]) -> dict[str, str]:
     return out
 
 
-@dataclass(frozen=True)
-class ImuSeries:
-    """
-    One IMU stream: stamps [ns] (header.stamp) and linear acceleration [m/s²] (n, 3).
-
-    ``record_ns`` is the bag's receive time of each message when it differs from the stamp
-    (a driver that delivers late or out of order); None means "received at the stamp".
-    """
-
-    t_ns: NDArray[np.int64]
-    acc: NDArray[np.float64]
-    frame_id: str = ''
-    record_ns: NDArray[np.int64] | None = None
-
-
 def _anyreader(paths: Sequence[Path]):  # type: ignore[no-untyped-def]
     from rosbags.highlevel import AnyReader, AnyReaderError
     from rosbags.typesys import get_typestore, Stores
@@ -109,8 +98,8 @@ def bag_topics(path: Path) -> dict[str, str]:
         reader.close()
 
 
-def read_imu_streams(path: Path, topics: Mapping[str, str] | TopicChooser
-                     ) -> dict[str, ImuSeries]:
+def read_imu_streams(path: Path, topics: Mapping[str, str] | TopicChooser,
+                     on_malformed: str = 'raise') -> dict[str, ImuSeries]:
     """
     Read the IMU streams of one bag (opened once).
 
@@ -123,6 +112,10 @@ def read_imu_streams(path: Path, topics: Mapping[str, str] | TopicChooser
         Role → topic (several roles may share a topic), or a function that receives the
         bag's topic → message type and returns that mapping (so that choosing the topics
         needs no second opening of the bag).
+    on_malformed : {'raise', 'drop'}
+        What a message that is not an Imu does: stop the read with a :class:`BagError` naming
+        the topic and the message (what the commands do: a bad recording is exit 2), or be
+        dropped and counted in :attr:`ImuSeries.malformed`.
 
     Returns
     -------
@@ -132,9 +125,11 @@ def read_imu_streams(path: Path, topics: Mapping[str, str] | TopicChooser
     Raises
     ------
     BagError
-        If the bag cannot be read, a topic is missing or is not ``sensor_msgs/msg/Imu``.
+        If the bag cannot be read, a topic is missing or is not ``sensor_msgs/msg/Imu``, or
+        (``on_malformed='raise'``) a message is not an Imu.
     """
-    from wbv_ros.offline import progress
+    if on_malformed not in ON_MALFORMED:
+        raise ConfigError(f'on_malformed={on_malformed!r} must be one of {ON_MALFORMED}')
     path = Path(path)
     reader = _anyreader([path])
     try:
@@ -152,136 +147,230 @@ def read_imu_streams(path: Path, topics: Mapping[str, str] | TopicChooser
                 raise BagError(f'{path}: topic {topic} ({role}) is {by_topic[topic].msgtype}, '
                                f'not {IMU_TYPE}')
         conns = [c for c in reader.connections if c.topic in wanted]
-        # One pass over every wanted connection; the per-message work stays in C (list(),
-        # map, itemgetter): the grouping by topic and the decoding are numpy operations.
-        readers = getattr(reader, 'readers', [])
-        # The cyclic garbage collector would scan the growing list of message tuples again
-        # and again (none of them is garbage): paused while they are collected.
-        collect = gc.isenabled()
-        gc.disable()
-        try:
-            if len(readers) == 1:  # skip AnyReader's merge of several bags (same order)
-                it = readers[0].messages(connections=conns)
-            else:
-                it = reader.messages(connections=conns)
-            if progress.enabled():  # per-message bar only on a terminal (it costs a loop)
-                it = progress.bar(it, f'reading {path.name}', unit='msg',
-                                  total=sum(int(getattr(c, 'msgcount', 0)) for c in conns)
-                                  or None)
-            msgs = list(it)
-            datas = list(map(itemgetter(2), msgs))
-            conn_ids = np.fromiter(map(id, map(itemgetter(0), msgs)), dtype=np.int64,
-                                   count=len(msgs))
-            del msgs
-        except Exception as err:  # a truncated or corrupt bag fails mid-iteration
-            raise BagError(f'{path}: cannot read messages: {type(err).__name__}: {err}') \
-                from err
-        finally:
-            if collect:
-                gc.enable()
-        lengths = np.fromiter(map(len, datas), dtype=np.int64, count=len(datas))
-        ros1 = not reader.is2
+        packed = _read_packed(reader, conns, path)
         series = {}
         for topic in wanted:
-            ids = [id(c) for c in conns if c.topic == topic]
-            sel = np.flatnonzero(np.isin(conn_ids, ids)) if len(ids) > 1 else \
-                np.flatnonzero(conn_ids == ids[0])
-            series[topic] = _decode(datas, sel, lengths[sel], ros1, reader)
+            blob, starts, lengths = packed[topic]
+            try:
+                b = decode_packed(blob, starts, lengths, ros1=not reader.is2,
+                                  strict=on_malformed == 'raise')
+            except ImuCodecError as err:
+                more = f' ({err.count} such messages)' if err.count > 1 else ''
+                raise BagError(f'{path}: {topic} message {err.index} (counted from 0 in bag '
+                               f'order) is not an Imu: {err.reason}{more}') from None
+            series[topic] = ImuSeries(b.t_ns, b.acc, b.frame_id, malformed=int(b.bad.size))
     finally:
         reader.close()
     return {role: series[topic] for role, topic in topics.items()}
 
 
-def _take(datas: list[bytes], idx: NDArray[np.intp]) -> Sequence[bytes]:
-    """``[datas[i] for i in idx]`` with the loop in C."""
-    if idx.size == 1:
-        return [datas[int(idx[0])]]
-    return itemgetter(*idx.tolist())(datas)  # type: ignore[no-any-return]
+Packed = tuple[NDArray[np.uint8], NDArray[np.int64], NDArray[np.int64]]
+"""Messages of one topic: a byte buffer, each message's start and length in it (bag order)."""
 
 
-def _decode(datas: list[bytes], sel: NDArray[np.intp], lengths: NDArray[np.int64],
-            ros1: bool, reader) -> ImuSeries:  # type: ignore[no-untyped-def]
-    """Decode the messages ``datas[sel]`` of lengths ``lengths`` (one topic, bag order)."""
-    n = sel.size
-    t_ns = np.empty(n, np.int64)
-    acc = np.empty((n, 3))
-    frame = ''
-    for length in np.unique(lengths):
-        idx = np.flatnonzero(lengths == length)
-        blob = np.frombuffer(b''.join(_take(datas, sel[idx])), dtype=np.uint8)
-        rows = blob.reshape(idx.size, int(length))
-        if ros1:
-            # seq u32, stamp (u32 sec, u32 nsec), frame_id (u32 len, no NUL), then packed f64.
-            sec = rows[:, 4:8].copy().view('<u4')[:, 0].astype(np.int64)
-            nsec = rows[:, 8:12].copy().view('<u4')[:, 0].astype(np.int64)
-            slen = rows[:, 12:16].copy().view('<u4')[:, 0].astype(np.int64)
-            start = 16 + slen
-            off = start + _ACC_AFTER_HEADER
-            ok = np.ones(idx.size, bool)
+def _read_packed(reader: Any, conns: Sequence[Any], path: Path) -> dict[str, Packed]:
+    """
+    The serialized messages of ``conns``, by topic, in the order rosbags would yield them.
+
+    Raises
+    ------
+    BagError
+        The bag cannot be read (truncated, corrupt).
+    """
+    # The cyclic garbage collector would scan the growing lists of message objects again and
+    # again (none of them is garbage): paused while they are collected.
+    collect = gc.isenabled()
+    gc.disable()
+    try:
+        try:
+            fast = _read_storages(reader, conns)
+        except Exception:  # noqa: BLE001 - anything odd: rosbags' own iterator decides
+            fast = None
+        if fast is not None:
+            return fast
+        return _read_iterated(reader, conns)
+    except BagError:
+        raise
+    except Exception as err:  # a truncated or corrupt bag fails mid-iteration
+        raise BagError(f'{path}: cannot read messages: {type(err).__name__}: {err}') from err
+    finally:
+        if collect:
+            gc.enable()
+
+
+def _pack(parts: Sequence[tuple[Sequence[bytes] | NDArray[np.uint8], NDArray[np.int64],
+                                NDArray[np.int64]]]) -> Packed:
+    """Join (buffer or list of messages, starts, lengths) parts into one :data:`Packed`."""
+    blobs, starts, lengths, base = [], [], [], 0
+    for data, st, ln in parts:
+        blob = data if isinstance(data, np.ndarray) else \
+            np.frombuffer(b''.join(data), dtype=np.uint8)
+        blobs.append(blob)
+        starts.append(np.asarray(st, np.int64) + base)
+        lengths.append(np.asarray(ln, np.int64))
+        base += blob.size
+    if not blobs:
+        return np.empty(0, np.uint8), np.empty(0, np.int64), np.empty(0, np.int64)
+    if len(blobs) == 1:
+        return blobs[0], starts[0], lengths[0]
+    return np.concatenate(blobs), np.concatenate(starts), np.concatenate(lengths)
+
+
+def _listed(datas: Sequence[bytes]) -> tuple[Sequence[bytes], NDArray[np.int64],
+                                             NDArray[np.int64]]:
+    lengths = np.fromiter(map(len, datas), dtype=np.int64, count=len(datas))
+    return datas, np.cumsum(lengths) - lengths, lengths
+
+
+def _split(topic_of: NDArray[np.int64], datas: list[bytes], topics: Mapping[int, str]
+           ) -> dict[str, Packed]:
+    """
+    Messages by topic (order kept): ``topic_of[i]`` is a key of ``topics`` for ``datas[i]``.
+
+    One join of every message; the topics share that buffer (only starts and lengths differ).
+    """
+    blob, starts, lengths = _pack([_listed(datas)])
+    keys: dict[str, list[int]] = {}
+    for key, topic in topics.items():
+        keys.setdefault(topic, []).append(key)
+    out = {}
+    for topic, ks in keys.items():
+        sel = np.flatnonzero(topic_of == ks[0]) if len(ks) == 1 else \
+            np.flatnonzero(np.isin(topic_of, ks))
+        out[topic] = (blob, starts[sel], lengths[sel])
+    return out
+
+
+def _read_iterated(reader: Any, conns: Sequence[Any]) -> dict[str, Packed]:
+    """Any bag rosbags reads: one pass of its message iterator, the rest in C and numpy."""
+    from wbv_ros.offline import progress
+    readers = getattr(reader, 'readers', [])
+    if len(readers) == 1:  # skip AnyReader's merge of several bags (same order)
+        it = readers[0].messages(connections=conns)
+    else:
+        it = reader.messages(connections=conns)
+    if progress.enabled():  # per-message bar only on a terminal (it costs a loop)
+        it = progress.bar(it, 'reading', unit='msg',
+                          total=sum(int(getattr(c, 'msgcount', 0)) for c in conns) or None)
+    msgs = list(it)
+    datas = list(map(itemgetter(2), msgs))
+    conn_ids = np.fromiter(map(id, map(itemgetter(0), msgs)), dtype=np.int64, count=len(msgs))
+    del msgs
+    return _split(conn_ids, datas, {id(c): c.topic for c in conns})
+
+
+def _read_storages(reader: Any, conns: Sequence[Any]) -> dict[str, Packed] | None:
+    """
+    Bulk reads from rosbag2 storage files (sqlite3, indexed mcap); None if not applicable.
+
+    Files of a split bag are read one after the other, as rosbags' ``Reader`` does.
+    """
+    from rosbags.rosbag2 import Reader
+    from rosbags.rosbag2.storage_mcap import McapReader
+    from rosbags.rosbag2.storage_sqlite3 import Sqlite3Reader
+    readers = getattr(reader, 'readers', [])
+    if len(readers) != 1 or not isinstance(readers[0], Reader):
+        return None
+    directory = readers[0].storage
+    storages = getattr(directory, 'storages', None)
+    if not storages or getattr(directory.metadata, 'compression_mode', '') == 'message':
+        return None
+    wanted = {c.topic for c in conns}
+    parts: dict[str, list[Packed]] = {t: [] for t in wanted}
+    for storage in storages:
+        mine = {c.id: c.topic for c in storage.connections
+                if c.topic in wanted and c.msgtype == IMU_TYPE}
+        if not mine:
+            continue
+        if isinstance(storage, Sqlite3Reader):
+            got = _read_sqlite3(storage, mine)
+        elif isinstance(storage, McapReader) and storage.chunks:
+            got = _read_mcap(storage, mine)
         else:
-            little = rows[:, 1] == 1
-            sec = rows[:, 4:8].copy().view('<i4')[:, 0].astype(np.int64)
-            nsec = rows[:, 8:12].copy().view('<u4')[:, 0].astype(np.int64)
-            slen = rows[:, 12:16].copy().view('<u4')[:, 0].astype(np.int64)
-            # CDR alignment counts from after the 4-byte encapsulation header.
-            body = 12 + slen
-            body = (body + 7) // 8 * 8
-            off = 4 + body + _ACC_AFTER_HEADER
-            ok = little
-        ok &= off + 24 <= length
-        every = bool(np.all(ok))
-        good = idx if every else idx[ok]
-        if good.size:
-            offs = off if every else off[ok]
-            r = rows if every else rows[ok]  # no copy of the whole group in the usual case
-            if np.all(offs == offs[0]):
-                vals = r[:, offs[0]:offs[0] + 24].copy().view('<f8')
-            else:
-                vals = np.stack([r[k, o:o + 24].copy().view('<f8') for k, o in enumerate(offs)])
-            acc[good] = vals
-            t_ns[good] = sec[ok] * 1_000_000_000 + nsec[ok]
-            if not frame:
-                # Both layouts put frame_id's characters at byte 16.
-                frame = bytes(r[0, 16:16 + int(slen[ok][0])]).rstrip(b'\0').decode(
-                    'utf-8', 'replace')
-        for i in idx[~ok]:
-            msg = reader.deserialize(datas[int(sel[i])], IMU_TYPE)
-            t_ns[i] = int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
-            a = msg.linear_acceleration
-            acc[i] = (a.x, a.y, a.z)
-            frame = frame or msg.header.frame_id
-    return ImuSeries(t_ns, acc, frame)
+            return None
+        for topic, part in got.items():
+            parts[topic].append(part)
+    return {t: _pack(p) for t, p in parts.items()}
+
+
+def _read_sqlite3(storage: Any, topics: Mapping[int, str]) -> dict[str, Packed]:
+    """One query for every wanted topic, in rosbags' order (by timestamp, index order)."""
+    ids = list(topics)
+    rows = storage.dbconn.execute(
+        'SELECT topic_id, data FROM messages WHERE topic_id IN '
+        f'({",".join("?" * len(ids))}) ORDER BY timestamp', ids).fetchall()
+    datas = list(map(itemgetter(1), rows))
+    topic_of = np.fromiter(map(itemgetter(0), rows), dtype=np.int64, count=len(rows))
+    del rows
+    return _split(topic_of, datas, topics)
+
+
+def _read_mcap(storage: Any, topics: Mapping[int, str]) -> dict[str, Packed]:
+    """
+    Messages of an indexed mcap file, from each chunk's message index: no record loop.
+
+    The order is rosbags': by log time, ties by chunk and then by place in the chunk.
+    """
+    from rosbags.rosbag2.storage_mcap import decompress
+    blobs, base = [], 0
+    starts: dict[int, list[NDArray[np.int64]]] = {c: [] for c in topics}
+    times: dict[int, list[NDArray[np.int64]]] = {c: [] for c in topics}
+    with open(storage.path, 'rb') as fh:
+        for chunk in sorted(storage.chunks, key=lambda c: c.chunk_start_offset):
+            here = [c for c in topics if chunk.channel_count.get(c, 0)]
+            if not here:
+                continue
+            fh.seek(chunk.chunk_start_offset + 9 + 24)
+            (crc,) = np.frombuffer(fh.read(4), '<u4')
+            fh.seek(chunk.chunk_start_offset + 9 + 40 + len(chunk.compression))
+            raw = decompress(fh.read(chunk.compressed_size), chunk.compression,
+                             chunk.uncompressed_size, int(crc))
+            blob = np.frombuffer(raw, dtype=np.uint8)
+            for cid in here:
+                fh.seek(chunk.message_index_offsets[cid])
+                head = fh.read(15)  # opcode 0x07, record length, channel id, array length
+                if head[0] != 0x07 or int.from_bytes(head[9:11], 'little') != cid:
+                    raise ValueError('message index record expected')
+                size = int.from_bytes(head[11:15], 'little')
+                index = np.frombuffer(fh.read(size), '<u8').reshape(-1, 2).astype(np.int64)
+                off = index[:, 1]
+                # A message record: opcode 0x05, u64 length, u16 channel, u32 sequence, u64
+                # log time, u64 publish time, then the data.
+                rec = _gather_u8(blob, off, 11)
+                if np.any(rec[:, 0] != 0x05) or np.any(
+                        rec[:, 9:11].copy().view('<u2')[:, 0] != cid):
+                    raise ValueError('message index does not point at its messages')
+                starts[cid].append(base + off + 31)
+                times[cid].append(index[:, 0])
+            blobs.append(blob)
+            base += blob.size
+    whole = np.concatenate(blobs) if len(blobs) > 1 else \
+        (blobs[0] if blobs else np.empty(0, np.uint8))
+    out: dict[str, Packed] = {}
+    by_topic: dict[str, list[int]] = {}
+    for cid, topic in topics.items():
+        by_topic.setdefault(topic, []).append(cid)
+    for topic, cids in by_topic.items():
+        st = np.concatenate([a for c in cids for a in starts[c]] or [np.empty(0, np.int64)])
+        lt = np.concatenate([a for c in cids for a in times[c]] or [np.empty(0, np.int64)])
+        order = np.lexsort((st, lt))  # log time, then chunk and place in it
+        st = st[order]
+        lengths = _gather_u8(whole, st - 30, 8).copy().view('<u8')[:, 0].astype(np.int64) - 22
+        out[topic] = (whole, st, lengths)
+    return out
+
+
+def _gather_u8(blob: NDArray[np.uint8], at: NDArray[np.int64], width: int) -> NDArray[np.uint8]:
+    """``blob[at[i]:at[i] + width]`` for every i as a (k, width) array."""
+    if at.size and (at.min() < 0 or at.max() + width > blob.size):
+        raise ValueError('offset outside the chunk')
+    return blob[at[:, None] + np.arange(width)]
 
 
 def imu_cdr(t_ns: NDArray[np.int64], acc: NDArray[np.float64], frame_id: str = 'imu',
             acc_covariance: float = 0.0) -> list[bytes]:
-    """
-    Serialize Imu messages to little-endian CDR with numpy (orientation unknown, REP-145).
-
-    Equal to ``typestore.serialize_cdr`` of the same messages (a test checks this): the
-    orientation covariance[0] is -1 ("orientation not provided"), angular velocity zero.
-    """
-    fid = frame_id.encode() + b'\0'
-    head = 12 + len(fid)
-    pad = (-head) % 8
-    n = len(t_ns)
-    size = 4 + head + pad + _ACC_AFTER_HEADER + 24 + 72
-    buf = np.zeros((n, size), np.uint8)
-    buf[:, 1] = 1  # CDR_LE
-    t = np.asarray(t_ns, np.int64)
-    buf[:, 4:8] = (t // 1_000_000_000).astype('<i4').view(np.uint8).reshape(n, 4)
-    buf[:, 8:12] = (t % 1_000_000_000).astype('<u4').view(np.uint8).reshape(n, 4)
-    buf[:, 12:16] = np.frombuffer(np.uint32(len(fid)).astype('<u4').tobytes(), np.uint8)
-    buf[:, 16:16 + len(fid)] = np.frombuffer(fid, np.uint8)
-    o = 4 + head + pad
-    doubles = np.zeros((n, (size - o) // 8))
-    doubles[:, 3] = 1.0  # orientation w
-    doubles[:, 4] = -1.0  # orientation_covariance[0] = -1: no orientation estimate
-    base = (_ACC_AFTER_HEADER) // 8
-    doubles[:, base:base + 3] = acc
-    doubles[:, base + 3] = doubles[:, base + 7] = doubles[:, base + 11] = acc_covariance
-    buf[:, o:] = doubles.astype('<f8').view(np.uint8).reshape(n, -1)
-    return [row.tobytes() for row in buf]
+    """Little-endian CDR Imu messages (:func:`wbv_ros.offline.imucodec.encode_many`)."""
+    return encode_many(t_ns, acc, frame_id, acc_covariance)
 
 
 # What a rosbag2 directory holds: its metadata and its storage files (sqlite3 with journal

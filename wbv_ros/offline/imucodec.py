@@ -26,7 +26,6 @@ Every reader here checks the layout and raises :class:`ImuCodecError` (a
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from operator import itemgetter
 import struct
 from typing import Sequence
 
@@ -35,8 +34,8 @@ from numpy.typing import NDArray
 
 from wbv_ros.core.errors import DataError
 
-__all__ = ['decode', 'decode_many', 'encode', 'encode_many', 'IMU_TYPE', 'ImuBatch',
-           'ImuCodecError', 'ImuMessage', 'imu_sample']
+__all__ = ['decode', 'decode_many', 'decode_packed', 'encode', 'encode_many', 'IMU_TYPE',
+           'ImuBatch', 'ImuCodecError', 'ImuMessage', 'imu_sample']
 
 IMU_TYPE = 'sensor_msgs/msg/Imu'
 N_DOUBLES = 4 + 9 + 3 + 9 + 3 + 9
@@ -306,65 +305,111 @@ def imu_sample(raw: bytes | memoryview) -> tuple[int, float, float, float]:
     return _stamp(raw, order, False), x, y, z
 
 
-def _take(datas: Sequence[bytes], idx: NDArray[np.intp]) -> list[bytes]:
-    """``[datas[i] for i in idx]`` with the loop in C."""
-    if idx.size == 1:
-        return [datas[int(idx[0])]]
-    return list(itemgetter(*idx.tolist())(datas))
+def _gather(blob: NDArray[np.uint8], at: NDArray[np.int64], width: int) -> NDArray[np.uint8]:
+    """``blob[at[i]:at[i] + width]`` for every i, as a (k, width) array (one fancy index)."""
+    if at.size == 0:
+        return np.empty((0, width), np.uint8)
+    # Rows of a sliding window view: one index per message, a short copy each.
+    return np.lib.stride_tricks.sliding_window_view(blob, width)[at]
 
 
-def _u32(rows: NDArray[np.uint8], at: int, order: str) -> NDArray[np.int64]:
-    return rows[:, at:at + 4].copy().view(f'{order}u4')[:, 0].astype(np.int64)
+def decode_packed(blob: NDArray[np.uint8], starts: NDArray[np.int64],
+                  lengths: NDArray[np.int64], ros1: bool = False,
+                  strict: bool = True) -> ImuBatch:
+    """
+    Stamps and accelerations of many serialized Imu messages held in one byte buffer.
 
+    Only the bytes needed are gathered (the 16-byte header, the frame_id's NUL and the 24
+    bytes of linear_acceleration), each as one numpy fancy index over all messages: no
+    per-message Python objects, whatever the mix of lengths and byte orders.
 
-def _group(rows: NDArray[np.uint8], length: int, ros1: bool
-           ) -> tuple[NDArray[np.bool_], NDArray[np.int64], NDArray[np.float64]]:
-    """Vectorized :func:`_layout` + decode of equal-length messages: (ok, t_ns, acc)."""
-    k = rows.shape[0]
-    t_ns = np.zeros(k, np.int64)
-    acc = np.zeros((k, 3))
-    ok = np.zeros(k, bool)
-    if length < 16 + BODY_BYTES:
-        return ok, t_ns, acc
+    Parameters
+    ----------
+    blob : ndarray of uint8
+        Buffer holding the messages (e.g. decompressed bag chunks or their concatenation).
+    starts, lengths : ndarray of int64 (n,)
+        Offset and length of each message in ``blob``, in the order wanted.
+    ros1 : bool
+        ROS 1 serialization instead of ROS 2 CDR.
+    strict : bool
+        Raise on the first malformed message; otherwise drop malformed messages and list
+        them in ``ImuBatch.bad``.
+
+    Returns
+    -------
+    ImuBatch
+
+    Raises
+    ------
+    ImuCodecError
+        ``strict`` and a message is not an Imu: ``index`` is its position, ``count`` how
+        many are bad, the message says what is wrong with the first.
+    """
+    starts = np.asarray(starts, np.int64)
+    lengths = np.asarray(lengths, np.int64)
+    n = starts.size
+    ok = lengths >= 16 + BODY_BYTES  # the shortest Imu: empty frame_id
+    if np.any(starts[ok] + lengths[ok] > blob.size):
+        raise ImuCodecError('a message extends past the end of its buffer')
+    cand = np.flatnonzero(ok)
+    head = _gather(blob, starts[cand], 16)
     if ros1:
-        orders = [('<', np.ones(k, bool))]
-        off = length - BODY_BYTES  # the only layout a ROS 1 Imu of this length can have
+        little = np.ones(cand.size, bool)
+        slen = head[:, 12:16].copy().view('<u4')[:, 0].astype(np.int64)
+        off = 16 + slen
+        good = lengths[cand] == off + BODY_BYTES
+        sec = head[:, 4:8].copy().view('<u4')[:, 0].astype(np.int64)
     else:
-        # A CDR Imu of this length has its doubles at the one offset ≡ 4 (mod 8) within
-        # _MAX_TRAILING bytes of the end: the same for every message of the group.
-        off = length - BODY_BYTES - (length - BODY_BYTES - 4) % 8
-        if length - BODY_BYTES - off > _MAX_TRAILING:
-            return ok, t_ns, acc
-        orders = [('<', (rows[:, 0] == 0) & (rows[:, 1] == 1)),
-                  ('>', (rows[:, 0] == 0) & (rows[:, 1] == 0))]
-    for order, sel in orders:
-        if not sel.any() or off < 16:
-            continue
-        r = rows if sel.all() else rows[sel]
-        slen = _u32(r, 12, order)
-        if ros1:
-            good = slen == off - 16
-        else:
-            good = (4 + (12 + slen + 7) // 8 * 8 == off) & (slen <= length - 16)
-            nul = np.ones(r.shape[0], bool)
-            has = good & (slen > 0)
-            nul[has] = r[np.flatnonzero(has), 15 + slen[has]] == 0
-            good &= nul
-        sec = r[:, 4:8].copy().view(f'{order}{"u4" if ros1 else "i4"}')[:, 0].astype(np.int64)
-        where = np.flatnonzero(sel)[good]
-        t_ns[where] = sec[good] * _NS + _u32(r, 8, order)[good]
-        a = r[good, off + ACC_AFTER_HEADER:off + ACC_AFTER_HEADER + 24]
-        acc[where] = a.copy().view(f'{order}f8').astype(np.float64)
-        ok[where] = True
-    return ok, t_ns, acc
+        little = head[:, 1] == 1
+        good = (head[:, 0] == 0) & (head[:, 1] <= 1)
+        words = head[:, 4:16].copy()
+        le, be = words.view('<u4'), words.view('>u4')
+        fields = np.where(little[:, None], le, be).astype(np.int64)
+        sec = np.where(little, words[:, 0:4].copy().view('<i4')[:, 0],
+                       words[:, 0:4].copy().view('>i4')[:, 0]).astype(np.int64)
+        slen = fields[:, 2]
+        off = 4 + (12 + slen + 7) // 8 * 8
+        spare = lengths[cand] - off - BODY_BYTES
+        good &= (slen <= lengths[cand] - 16) & (spare >= 0) & (spare <= _MAX_TRAILING)
+        has = np.flatnonzero(good & (slen > 0))
+        good[has] = blob[starts[cand[has]] + 15 + slen[has]] == 0
+        fields[:, 0] = sec
+    ok[cand] = good
+    t_ns = np.zeros(n, np.int64)
+    acc = np.zeros((n, 3))
+    keep = cand[good]
+    nsec = (head[:, 8:12].copy().view('<u4')[:, 0] if ros1 else fields[:, 1]).astype(np.int64)
+    t_ns[keep] = sec[good] * _NS + nsec[good]
+    raw_acc = _gather(blob, starts[keep] + off[good] + ACC_AFTER_HEADER, 24)
+    lit = little[good]
+    acc[keep[lit]] = raw_acc[lit].view('<f8')
+    acc[keep[~lit]] = raw_acc[~lit].view('>f8').astype(np.float64)
+    bad = np.flatnonzero(~ok)
+    reason = ''
+    if bad.size:
+        first = int(bad[0])
+        s0, n0 = int(starts[first]), int(lengths[first])
+        try:
+            _layout(blob[s0:s0 + n0].tobytes(), ros1)
+            reason = 'not an Imu'  # unreachable while this function and _layout agree
+        except ImuCodecError as err:
+            reason = str(err)
+        if strict:
+            raise ImuCodecError(reason, index=first, count=int(bad.size))
+        t_ns, acc = t_ns[ok], acc[ok]
+    frame = ''
+    if keep.size:
+        s0 = int(starts[keep[0]])
+        k0 = int(slen[good][0])
+        frame = _frame(blob[s0:s0 + 16 + k0].tobytes(), k0, ros1)
+    return ImuBatch(t_ns, acc, frame, bad, reason)
 
 
 def decode_many(datas: Sequence[bytes], ros1: bool = False, strict: bool = True) -> ImuBatch:
     """
     Stamps and accelerations of many serialized Imu messages, vectorized.
 
-    Messages are grouped by length; each group is one ``(k, length)`` byte array whose
-    header fields and acceleration are numpy views (no per-message Python objects).
+    The messages are joined into one buffer and read by :func:`decode_packed`.
 
     Parameters
     ----------
@@ -383,35 +428,9 @@ def decode_many(datas: Sequence[bytes], ros1: bool = False, strict: bool = True)
     Raises
     ------
     ImuCodecError
-        ``strict`` and a message is not an Imu: ``index`` is its position, ``count`` how
-        many are bad, the message says what is wrong with the first.
+        As :func:`decode_packed`.
     """
-    n = len(datas)
-    lengths = np.fromiter(map(len, datas), dtype=np.int64, count=n)
-    t_ns = np.zeros(n, np.int64)
-    acc = np.zeros((n, 3))
-    ok = np.zeros(n, bool)
-    for length in np.unique(lengths):
-        idx = np.flatnonzero(lengths == length)
-        rows = np.frombuffer(b''.join(_take(datas, idx)), dtype=np.uint8).reshape(
-            idx.size, int(length))
-        g_ok, g_t, g_acc = _group(rows, int(length), ros1)
-        ok[idx], t_ns[idx], acc[idx] = g_ok, g_t, g_acc
-    bad = np.flatnonzero(~ok)
-    reason = ''
-    if bad.size:
-        first = int(bad[0])
-        try:
-            _layout(datas[first], ros1)
-            reason = 'not an Imu'  # unreachable while _group and _layout agree
-        except ImuCodecError as err:
-            reason = str(err)
-        if strict:
-            raise ImuCodecError(reason, index=first, count=int(bad.size))
-        t_ns, acc = t_ns[ok], acc[ok]
-    frame = ''
-    if t_ns.size:
-        first_ok = datas[int(np.argmax(ok))]
-        _, slen, _ = _layout(first_ok, ros1)
-        frame = _frame(first_ok, slen, ros1)
-    return ImuBatch(t_ns, acc, frame, bad, reason)
+    lengths = np.fromiter(map(len, datas), dtype=np.int64, count=len(datas))
+    starts = np.cumsum(lengths) - lengths
+    blob = np.frombuffer(b''.join(datas), dtype=np.uint8)
+    return decode_packed(blob, starts, lengths, ros1, strict)
