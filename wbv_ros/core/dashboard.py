@@ -23,7 +23,7 @@ import scipy.stats
 
 from wbv_ros.core.comfort import EAV_A8, ELV_A8
 from wbv_ros.core.errors import DataError
-from wbv_ros.core.files import json_safe  # noqa: F401 - served by the dashboard node
+from wbv_ros.core.files import json_safe  # also served from here to the dashboard node
 from wbv_ros.core.params import Param
 
 FloatArray = NDArray[np.float64]
@@ -80,8 +80,7 @@ def finite(v: Any, digits: int | None = None) -> Any:
             scale = 10.0 ** (digits - 1 - np.floor(np.log10(mag)))
             arr = np.where(np.isfinite(arr), np.round(arr * scale) / scale, arr)
     if arr.ndim == 0:
-        x = float(arr)
-        return x if math.isfinite(x) else None
+        return json_safe(float(arr))
     obj = arr.astype(object)
     obj[~np.isfinite(arr)] = None
     return obj.tolist()

@@ -58,6 +58,7 @@ import scipy.signal
 import scipy.stats
 
 from wbv_ros.core.errors import ConfigError, DataError, FitError, ModelError
+from wbv_ros.core.files import json_safe as _f
 from wbv_ros.core.models import build_model
 from wbv_ros.core.models.model import BiodynamicModel, Parameter
 
@@ -868,11 +869,6 @@ class IdentificationResult:
             'stable': bool(self.model.stability_report()['stable']),
             'notes': list(self.notes),
         }
-
-
-def _f(x: float) -> float | None:
-    x = float(x)
-    return x if math.isfinite(x) else None
 
 
 # ---------------------------------------------------------------------------------- identify

@@ -52,6 +52,7 @@ from wbv_ros.core.comfort import (additional_methods_reasons, ComfortMeter, Comf
                                   LocationPreset, preset,
                                   RunningMethod, RunningRms, T0_S, Triple)
 from wbv_ros.core.errors import ConfigError, DataError
+from wbv_ros.core.files import json_safe
 from wbv_ros.core.pipeline import AXES, TransmissibilityPipeline
 from wbv_ros.core.spectral import CrossSpectralAccumulator, Transmissibility
 from wbv_ros.core.weighting import analog_response, WeightingFilter
@@ -540,8 +541,7 @@ def metrics_dict(m: ComfortMetrics | None, *, reason: str | None = None,
     dict
         Plain JSON values (no nan / inf: null instead).
     """
-    def fin(v: float | None) -> float | None:
-        return float(v) if v is not None and math.isfinite(v) else None
+    fin = json_safe  # NaN/inf → None
 
     def xyz(t: Sequence[float] | None) -> dict[str, float | None]:
         return {a: (fin(t[i]) if t is not None and a in axes else None)
