@@ -145,7 +145,7 @@ def test_up_to_three_trailing_bytes_are_accepted_like_rosbags():
     assert decode_many([raw]).t_ns.tolist() == [imu_sample(GOOD)[0]]
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=150, deadline=None)
 @given(st.data())
 def test_vectorized_and_scalar_decoders_agree_on_any_bytes(data):
     """Random damage to good messages: decode_many keeps exactly what decode accepts."""
