@@ -78,9 +78,10 @@ def full_deser(path: Path) -> int:
 
 
 def read(path: Path) -> int:
-    from wbv_ros.offline.bag import bag_topics, IMU_TYPE, read_imu_streams
-    imus = {t: t for t, kind in bag_topics(path).items() if kind == IMU_TYPE}
-    return sum(s.t_ns.size for s in read_imu_streams(path, imus).values())
+    from wbv_ros.offline.bag import IMU_TYPE, read_imu_streams
+    streams = read_imu_streams(path, lambda types: {t: t for t, kind in types.items()
+                                                    if kind == IMU_TYPE})
+    return sum(s.t_ns.size for s in streams.values())
 
 
 def analyze(path: Path, extra: list[str]) -> int:
