@@ -131,7 +131,7 @@ def json_safe(obj: Any) -> Any:
     return obj
 
 
-def atomic_write(path: str | os.PathLike[str], write: Callable[[Path], None],
+def atomic_write(path: str | os.PathLike[str], write: Callable[[Path], object],
                  durable: bool = False) -> Path:
     """
     Call ``write(tmp)`` on a temporary file beside ``path``, then rename it onto ``path``.

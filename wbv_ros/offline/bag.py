@@ -364,7 +364,8 @@ def _gather_u8(blob: NDArray[np.uint8], at: NDArray[np.int64], width: int) -> ND
     """``blob[at[i]:at[i] + width]`` for every i as a (k, width) array."""
     if at.size and (at.min() < 0 or at.max() + width > blob.size):
         raise ValueError('offset outside the chunk')
-    return blob[at[:, None] + np.arange(width)]
+    rows: NDArray[np.uint8] = np.lib.stride_tricks.sliding_window_view(blob, width)[at]
+    return rows
 
 
 def imu_cdr(t_ns: NDArray[np.int64], acc: NDArray[np.float64], frame_id: str = 'imu',
