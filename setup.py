@@ -21,7 +21,8 @@ setup(
         (os.path.join(share, 'config', 'models'), glob('config/models/*.yaml')),
         (os.path.join(share, 'launch'), glob('launch/*.launch.py')),
     ],
-    package_data={package_name: ['config/*.yaml', 'config/models/*.yaml',
+    package_data={package_name: ['py.typed',  # PEP 561: the annotations are for users too
+                                 'config/*.yaml', 'config/models/*.yaml',
                                  'offline/templates/*.html',
                                  # dashboard_node's page and its vendored uPlot (offline)
                                  'nodes/web/*.*', 'nodes/web/vendor/uplot/*']},
@@ -45,8 +46,9 @@ setup(
         ],
         # dask: the test suite also runs identification on a local dask.distributed cluster.
         # playwright: the browser tests drive Debian's /usr/bin/chromium (never its own download).
+        # ruff and mypy: test_tooling.py runs them (ruff.toml, mypy.ini).
         'test': ['pytest>=7', 'hypothesis>=6', 'colcon-core', 'colcon-ros', 'flake8>=6',
-                 'dask[distributed]>=2024.1', 'playwright>=1.40'],
+                 'dask[distributed]>=2024.1', 'playwright>=1.40', 'ruff>=0.6', 'mypy>=1.10'],
         'dask': ['dask[distributed]>=2024.1'],
     },
     zip_safe=True,

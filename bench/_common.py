@@ -58,7 +58,7 @@ class MachineLoad:
 
 
 def proc_cpu_s(pid: int) -> float:
-    """utime + stime of a process (all its threads) from /proc/<pid>/stat [s]."""
+    """Utime + stime of a process (all its threads) from /proc/<pid>/stat [s]."""
     with open(f'/proc/{pid}/stat') as f:
         text = f.read()
     fields = text[text.rindex(')') + 2:].split()
@@ -90,7 +90,7 @@ def best_of(fn: Callable[[], Any], repeats: int) -> tuple[list[float], Any]:
 
 
 def table(headers: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
-    """A Markdown table."""
+    """Format ``rows`` under ``headers`` as a Markdown table."""
     cells = [[str(c) for c in r] for r in rows]
     widths = [max(len(h), *(len(r[i]) for r in cells)) if cells else len(h)
               for i, h in enumerate(headers)]

@@ -59,7 +59,7 @@ DASHBOARD_PARAMS: tuple[Param, ...] = (
 
 def finite(v: Any, digits: int | None = None) -> Any:
     """
-    A number or array as JSON-safe values: NaN / ±inf → ``None``; others pass through.
+    Make a number or array JSON-safe: NaN / ±inf → ``None``; other values pass through.
 
     Parameters
     ----------
@@ -168,7 +168,7 @@ def spectrum_view(f: FloatArray, h1: FloatArray, coherence: FloatArray, n_averag
 def model_response(system: Any, f: FloatArray, channels: Sequence[str]
                    ) -> dict[str, NDArray[np.complex128]]:
     """
-    A model's transmissibility at ``f`` for the channels it has.
+    Evaluate a model's transmissibility at ``f`` for the channels it has.
 
     Parameters
     ----------
@@ -325,7 +325,7 @@ class TraceDecimator:
 
     def pop(self) -> FloatArray:
         """
-        The bins that are complete, as rows ``[t_s, <stream>.x, .y, .z, ...]``.
+        Take the bins that are complete, as rows ``[t_s, <stream>.x, .y, .z, ...]``.
 
         Returns
         -------

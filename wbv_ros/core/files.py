@@ -36,7 +36,7 @@ def _kind(mode: int) -> str:
 
 
 def _check_parent(path: Path) -> None:
-    """The nearest existing ancestor of ``path`` must be a writable directory."""
+    """Check that the nearest existing ancestor of ``path`` is a writable directory."""
     parent = path.parent
     while not parent.exists() and not parent.is_symlink():
         if parent == parent.parent:
@@ -101,7 +101,7 @@ def check_outputs(files: Iterable[str | os.PathLike[str] | None] = (),
             check_output_dir(d)
 
 
-def atomic_write(path: str | os.PathLike[str], write: Callable[[Path], None]) -> Path:
+def atomic_write(path: str | os.PathLike[str], write: Callable[[Path], object]) -> Path:
     """
     Call ``write(tmp)`` on a temporary file beside ``path``, then rename it onto ``path``.
 

@@ -1,8 +1,10 @@
 # Copyright 2026 wbv_ros contributors
 # SPDX-License-Identifier: Apache-2.0
 """
-ISO 5982:2001 idealized mean seated seat-to-head transmissibility (vertical), and how far a
-measured head.z / platform.z transmissibility lies from it.
+ISO 5982:2001 mean seated seat-to-head transmissibility and a measurement's distance from it.
+
+The curve is the idealized mean, vertical; the distance is that of a measured head.z /
+platform.z transmissibility.
 
 The mean curve is the rational function of the standard's Annex (secondary source, see
 /work/shared/research/peers.md)::
@@ -43,7 +45,7 @@ MIN_COHERENCE = 0.5
 
 def seat_to_head(f_hz: np.ndarray | Sequence[float] | float) -> np.ndarray:
     """
-    The ISO 5982:2001 idealized mean seat-to-head transmissibility (complex).
+    Evaluate the ISO 5982:2001 idealized mean seat-to-head transmissibility (complex).
 
     Parameters
     ----------
@@ -62,7 +64,7 @@ def seat_to_head(f_hz: np.ndarray | Sequence[float] | float) -> np.ndarray:
     den = np.ones_like(s)
     for c, d in zip(C, D):
         den = den * (s ** 2 + c * s + d)
-    return num / den  # type: ignore[no-any-return]
+    return num / den
 
 
 @dataclass
@@ -106,7 +108,7 @@ class Deviation:
     mass_kg: float | None = None
 
     def as_dict(self) -> dict[str, Any]:
-        """The JSON form (``channels[].iso5982`` of ``wbv_ros.analysis/1``)."""
+        """Return the JSON form (``channels[].iso5982`` of ``wbv_ros.analysis/1``)."""
         return {'reference': 'ISO 5982:2001 idealized mean seated seat-to-head (vertical)',
                 'rms_log_deviation': self.rms_log_deviation,
                 'max_deviation': self.max_deviation,
@@ -121,7 +123,7 @@ class Deviation:
 
 
 def applies(output: str, inp: str, posture: str) -> bool:
-    """True for the channel the curve describes: seated, ``head.z`` over ``platform.z``."""
+    """Tell whether the curve describes this channel: seated, ``head.z`` over ``platform.z``."""
     return posture == 'seated' and output == 'head.z' and inp == 'platform.z'
 
 
@@ -270,8 +272,9 @@ def annotate_channels(channels: Sequence[dict[str, Any]], posture: str,
                       level_rms: float | None, mass_kg: float | None = None,
                       band_hz: Sequence[float] = BAND_HZ) -> int:
     """
-    Add ``iso5982`` (:meth:`Deviation.as_dict`) to the seated head.z / platform.z channel(s)
-    of a ``wbv_ros.analysis/1`` channel list (``frequency_hz``, ``h1_magnitude``,
+    Add ``iso5982`` (:meth:`Deviation.as_dict`) to the seated head.z / platform.z channels.
+
+    ``channels`` is a ``wbv_ros.analysis/1`` channel list (``frequency_hz``, ``h1_magnitude``,
     ``coherence``); returns how many channels were annotated.
     """
     n = 0

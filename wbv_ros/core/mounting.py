@@ -81,6 +81,7 @@ class Mounting:
     source: str = 'identity'
 
     def __post_init__(self) -> None:
+        """Check that ``matrix`` is a proper rotation; store it as float64."""
         m = np.asarray(self.matrix, dtype=np.float64)
         if m.shape != (3, 3) or not np.all(np.isfinite(m)) \
                 or not np.allclose(m @ m.T, np.eye(3), atol=1e-9) or np.linalg.det(m) < 0:
@@ -100,7 +101,7 @@ class Mounting:
     @classmethod
     def from_quaternion(cls, x: float, y: float, z: float, w: float) -> 'Mounting':
         """
-        A unit quaternion in ROS order ``(x, y, z, w)``.
+        Make the rotation of a unit quaternion in ROS order ``(x, y, z, w)``.
 
         Raises
         ------
@@ -126,7 +127,7 @@ class Mounting:
         return bool(np.allclose(self.matrix, np.eye(3), atol=1e-12, rtol=0.0))
 
     def then(self, other: 'Mounting') -> 'Mounting':
-        """This rotation followed by ``other`` (``other.matrix @ self.matrix``)."""
+        """Compose: this rotation, then ``other`` (``other.matrix @ self.matrix``)."""
         return Mounting(other.matrix @ self.matrix, other.source if self.is_identity
                         else f'{self.source}+{other.source}')
 
@@ -170,7 +171,7 @@ class Mounting:
         return (math.degrees(roll), math.degrees(pitch), math.degrees(yaw))
 
     def quaternion(self) -> tuple[float, float, float, float]:
-        """The rotation as a unit quaternion ``(x, y, z, w)`` with w >= 0."""
+        """Return the rotation as a unit quaternion ``(x, y, z, w)`` with w >= 0."""
         m = self.matrix
         # Shepperd's method: the largest of the four diagonal combinations is the stable one.
         tr = float(np.trace(m))
@@ -283,7 +284,7 @@ def parse_mountings(items: str | Iterable[str],
 
 def parse_window(text: str | Sequence[float]) -> tuple[float, float]:
     """
-    A rest window ``start,end`` [s] from the first sample (``'0,5'``), or ``'N'`` for 0..N.
+    Parse a rest window ``start,end`` [s] from the first sample (``'0,5'``; ``'N'``: 0..N).
 
     Raises
     ------
@@ -486,7 +487,7 @@ def gravity_estimate(t_ns: ArrayLike, acc: ArrayLike,
 
 def level_mounting(est: GravityEstimate) -> Mounting:
     """
-    The rotation that brings the estimated gravity onto +z: roll and pitch, yaw 0.
+    Find the rotation that brings the estimated gravity onto +z: roll and pitch, yaw 0.
 
     Raises
     ------
@@ -542,7 +543,7 @@ class GravityTracker:
             self._t_last = int(t_ns[sel][-1])
 
     def estimate(self) -> GravityEstimate | None:
-        """The estimate so far (None before the first sample)."""
+        """Return the estimate so far (None before the first sample)."""
         if self._t0 is None:
             return None
         return gravity_from_sums(self._n, self._s1, self._s2,

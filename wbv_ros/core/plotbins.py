@@ -103,7 +103,7 @@ def plot_settings(vals: Mapping[str, Any]) -> PlotSettings:
 
 
 def band_index(f: FloatArray, band_hz: Sequence[float]) -> NDArray[np.intp]:
-    """Indices of the frequencies within ``band_hz`` (inclusive), in increasing order."""
+    """Return the indices of the frequencies within ``band_hz`` (inclusive), increasing."""
     lo, hi = float(band_hz[0]), float(band_hz[1])
     return np.flatnonzero((f >= lo) & (f <= hi))
 
@@ -209,7 +209,7 @@ def bin_spectrum(tr: Transmissibility, band_hz: Sequence[float],
 
 def bin_labels(f: FloatArray) -> list[str]:
     """
-    Unique names of bins such as ``'05.08Hz'`` that sort as strings in frequency order.
+    Name bins uniquely, such as ``'05.08Hz'``, so that the names sort in frequency order.
 
     The integer part is zero-padded to the widest one and the decimals are the fewest (≥ 2)
     that keep the names distinct, so PlotJuggler's tree lists them in frequency order.

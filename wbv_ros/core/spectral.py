@@ -87,6 +87,7 @@ class WelchConfig:
     tau_segments: float = 16.0
 
     def __post_init__(self) -> None:
+        """Check the settings (raises ConfigError naming the first bad one)."""
         if not (math.isfinite(self.fs) and self.fs > 0):
             raise ConfigError(f'fs={self.fs!r} must be a positive finite rate in Hz')
         if int(self.nperseg) != self.nperseg or self.nperseg < 8:
@@ -118,7 +119,7 @@ class WelchConfig:
     @property
     def frequencies(self) -> FloatArray:
         """One-sided frequency grid [Hz]."""
-        return np.fft.rfftfreq(self.nperseg, d=1.0 / self.fs)
+        return np.asarray(np.fft.rfftfreq(self.nperseg, d=1.0 / self.fs), dtype=np.float64)
 
     def scipy_kwargs(self) -> dict[str, Any]:
         """Every argument ``scipy.signal.csd`` needs to reproduce a cumulative estimate."""
@@ -317,7 +318,7 @@ class CrossSpectralAccumulator:
         else:
             self._buf[:rest] = self._buf[nseg * cfg.step:end]
         self._n = rest
-        return nseg
+        return int(nseg)
 
     _CHUNK = 64
     """Segments transformed together."""
@@ -495,7 +496,8 @@ def transmissibility(cs: CrossSpectra, input_labels: Sequence[str] = (),
             h1t = _solve_or_nan(gxx, gxy)
         h1 = h1t.transpose(0, 2, 1)
         coh = (np.abs(gxy) ** 2 / (dxx[:, :, None] * gyy[:, None, :])).transpose(0, 2, 1)
-        h2 = (gyy[:, None, :] / np.conj(gxy)).transpose(0, 2, 1)
+        # (complex already: the dtype only tells the type checker, no copy is made)
+        h2 = np.asarray(gyy[:, None, :] / np.conj(gxy), dtype=np.complex128).transpose(0, 2, 1)
         # gamma²_y:x = gxy^H gxx^-1 gxy / gyy = Re(sum_i conj(gxy_i) h1t_i) / gyy
         mcoh = np.real(np.einsum('kiq,kiq->kq', np.conj(gxy), h1t)) / gyy
     return Transmissibility(f=cs.f, h1=h1, h2=h2, coherence=np.real(coh),
@@ -542,7 +544,8 @@ def geometric_mean(h: ArrayLike, axis: int = 0) -> ComplexArray:
         raise DataError('geometric_mean needs at least one record')
     mag = np.exp(np.mean(np.log(np.abs(h)), axis=axis))
     phase = np.mean(np.unwrap(np.angle(h), axis=-1), axis=axis)
-    return mag * np.exp(1j * phase)
+    out: ComplexArray = mag * np.exp(1j * phase)
+    return out
 
 
 @dataclass(frozen=True)

@@ -28,7 +28,7 @@ def set_quiet(quiet: bool) -> None:
 
 
 def enabled() -> bool:
-    """True when a bar would be drawn: stderr a terminal, not quiet, main process."""
+    """Tell whether a bar would be drawn: stderr a terminal, not quiet, main process."""
     try:
         tty = sys.stderr.isatty()
     except (AttributeError, ValueError):  # closed or replaced stream
@@ -80,8 +80,10 @@ def bar(iterable: Iterable[T], desc: str, total: int | None = None,
 
 class Steps:
     """
-    A bar driven by a ``callback(done, total)`` (for core loops whose length changes, like
-    the multi-start fit); use as a context manager and pass :attr:`update` as the callback.
+    A bar driven by a ``callback(done, total)``.
+
+    For core loops whose length changes, like the multi-start fit; use as a context manager
+    and pass :attr:`update` as the callback.
     """
 
     def __init__(self, desc: str, unit: str = 'it') -> None:
@@ -100,9 +102,11 @@ class Steps:
         return self.update if self._bar is not None else None
 
     def __enter__(self) -> 'Steps':
+        """Return the bar itself."""
         return self
 
     def __exit__(self, *exc: Any) -> None:
+        """Close the bar (an exception passes through)."""
         if self._bar is not None:
             self._bar.close()
 

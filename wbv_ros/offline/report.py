@@ -1,8 +1,10 @@
 # Copyright 2026 wbv_ros contributors
 # SPDX-License-Identifier: Apache-2.0
 """
-Reports: PNG plots and an HTML page (Jinja2 templates in ``templates/``, shipped as package
-data) a person would rather look at than read, plus ``report.md`` with the same tables.
+Reports: PNG plots, an HTML page and ``report.md`` with the same tables.
+
+The HTML page (Jinja2 templates in ``templates/``, shipped as package data) is what a person
+would rather look at than read.
 
 Every page ends with its provenance: date, wbv_ros version, command line, input files with
 their SHA-256, exposure time and settings. Every file is written to a temporary name and
@@ -29,6 +31,15 @@ from wbv_ros.core.pipeline import AXES
 from wbv_ros.core.seat import comfort_history, MeterSettings
 from wbv_ros.core.spectral import Transmissibility
 
+__all__ = [
+    'additional_methods', 'analysis_settings', 'atomic_write', 'AXIS_COLOURS', 'AXIS_ROWS',
+    'band_edges', 'command_line', 'comfort_lines', 'exposure_text', 'format_duration',
+    'format_number', 'freq_axis', 'FREQ_TICKS_HZ', 'input_files', 'mounting_text', 'overloaded',
+    'plot_comfort', 'plot_segment', 'plot_third_octave', 'provenance', 'provenance_lines',
+    'pyplot', 'render_page', 'set_command_line', 'sha256_file', 'write_json', 'write_page',
+    'write_report',
+]
+
 AXIS_COLOURS = {'x': '#1f77b4', 'y': '#2ca02c', 'z': '#d62728'}
 
 
@@ -36,13 +47,16 @@ def write_json(path: Path, doc: Mapping[str, Any]) -> Path:
     """Write JSON atomically (NaN/inf are not JSON: callers pass None); ``-`` is stdout."""
     text = json.dumps(doc, indent=1, allow_nan=False)
     if str(path) == '-':
-        sys.__stdout__.write(text + '\n')
-        sys.__stdout__.flush()
+        # The real stdout, also while a progress bar or a test has replaced sys.stdout.
+        out = sys.__stdout__ if sys.__stdout__ is not None else sys.stdout
+        out.write(text + '\n')
+        out.flush()
         return Path('-')
     return atomic_write(path, lambda p: p.write_text(text + '\n'))
 
 
-def _figure() -> Any:
+def pyplot() -> Any:
+    """Return ``matplotlib.pyplot`` on the Agg backend (files only, no display needed)."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -53,10 +67,16 @@ FREQ_TICKS_HZ = (0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 20
 """Labelled ticks of logarithmic frequency axes (1-2-5 steps) [Hz]."""
 
 
+# The old private names, still imported by cli/diagnose.py and cli/identify.py: remove once they
+# import pyplot and format_number (test_layers.py's ALLOWED_PRIVATE lists them).
+_figure = pyplot
+
+
 def freq_axis(ax: Any, lo: float, hi: float) -> None:
     """
-    A logarithmic frequency axis from ``lo`` to ``hi`` [Hz] with ticks labelled 1, 2, 5, 10,
-    20 Hz (not 10^0, 10^1) and unlabelled minor ticks.
+    Make ``ax`` a logarithmic frequency axis from ``lo`` to ``hi`` [Hz].
+
+    Ticks are labelled 1, 2, 5, 10, 20 Hz (not 10^0, 10^1); minor ticks are unlabelled.
     """
     from matplotlib.ticker import FixedLocator, FuncFormatter, LogLocator, NullFormatter
     ax.set_xscale('log')
@@ -87,7 +107,7 @@ def set_command_line(argv: Sequence[str]) -> None:
 
 
 def command_line() -> str:
-    """The command line that produced this report (shell-quoted)."""
+    """Return the command line that produced this report (shell-quoted)."""
     argv = _COMMAND_LINE if _COMMAND_LINE is not None else [Path(sys.argv[0]).name,
                                                             *sys.argv[1:]]
     return shlex.join(str(a) for a in argv)
@@ -104,8 +124,10 @@ def sha256_file(path: Path, chunk: int = 1 << 20) -> str:
 
 def input_files(paths: Iterable[str | Path]) -> list[dict[str, Any]]:
     """
-    Path, size [bytes] and SHA-256 of every input: a file itself, a bag directory file by
-    file (``metadata.yaml``, ``*.mcap``, ``*.db3``), in name order.
+    List path, size [bytes] and SHA-256 of every input.
+
+    A file stands for itself, a bag directory is listed file by file (``metadata.yaml``,
+    ``*.mcap``, ``*.db3``), in name order.
     """
     out: list[dict[str, Any]] = []
     for item in paths:
@@ -148,7 +170,7 @@ def _setting_text(v: Any) -> str:
 def provenance(inputs: Iterable[str | Path], settings: Mapping[str, Any] | None = None,
                exposure: str | None = None) -> dict[str, Any]:
     """
-    What the provenance section of every report shows.
+    Collect what the provenance section of every report shows.
 
     Parameters
     ----------
@@ -177,7 +199,7 @@ def provenance(inputs: Iterable[str | Path], settings: Mapping[str, Any] | None 
 
 
 def provenance_lines(prov: Mapping[str, Any]) -> list[str]:
-    """The provenance as Markdown (for ``report.md``)."""
+    """Render the provenance as Markdown (for ``report.md``)."""
     lines = ['## Provenance', '', f"- date: {prov['date']}",
              f"- wbv_ros version: {prov['version']}", f"- command line: `{prov['command']}`"]
     if prov.get('exposure'):
@@ -191,7 +213,8 @@ def provenance_lines(prov: Mapping[str, Any]) -> list[str]:
 
 
 # -- HTML -----------------------------------------------------------------------------------------
-def _num(v: Any, fmt: str = '.3g') -> str:
+def format_number(v: Any, fmt: str = '.3g') -> str:
+    """Format a table cell: an en dash for None, yes/no for a bool, else ``format(v, fmt)``."""
     if v is None or isinstance(v, bool):
         return '–' if v is None else ('yes' if v else 'no')
     try:
@@ -200,15 +223,18 @@ def _num(v: Any, fmt: str = '.3g') -> str:
         return str(v)
 
 
+_num = format_number  # see _figure
+
+
 def additional_methods(d: Mapping[str, Any]) -> dict[str, Any]:
     """
-    The ISO 2631-1 (6.3) "additional methods advised" flag of a comfort entry and its reasons.
+    Read the ISO 2631-1 (6.3) "additional methods advised" flag of a comfort entry.
 
     Reads ``additional_methods`` (``{"advised": bool, "reasons": [str, ...]}``) when the entry
     has it, else ``additional_methods_advised``: the per-criterion booleans
     (``{"crest_factor": {x, y, z}, "mtvv_ratio": ..., "vdv_ratio": ...}``), a flag with a
     reason (``{"advised": bool, "reason": str}``) or a bool beside
-    ``additional_methods_reason``.
+    ``additional_methods_reason``. Returns ``{"advised": bool, "reasons": [str, ...]}``.
     """
     am = d.get('additional_methods')
     if not isinstance(am, Mapping) or 'advised' not in am:
@@ -234,7 +260,7 @@ def additional_methods(d: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def mounting_text(m: Any) -> str:
-    """A sensor's configured mounting in words (``none`` when nothing is rotated)."""
+    """Describe a sensor's configured mounting in words (``none`` when nothing is rotated)."""
     if not m:
         return 'none'
     if isinstance(m, Mapping):
@@ -254,7 +280,7 @@ def _environment() -> Any:
                              autoescape=jinja2.select_autoescape(['html']),
                              trim_blocks=True, lstrip_blocks=True,
                              undefined=jinja2.ChainableUndefined)
-    env.globals.update(num=_num, duration=format_duration,
+    env.globals.update(num=format_number, duration=format_duration,
                        additional_methods=additional_methods, overloaded=overloaded,
                        mounting_text=mounting_text)
     return env
@@ -285,7 +311,7 @@ def plot_segment(tr: Transmissibility, segment: str, path: Path,
     are dotted lines. Every curve style is in a legend.
     """
     from wbv_ros.core.iso5982 import BAND_HZ as ISO_BAND, seat_to_head
-    plt = _figure()
+    plt = pyplot()
     fig, axes = plt.subplots(3, 1, figsize=(8.0, 8.5), sharex=True,
                              gridspec_kw={'height_ratios': [2.2, 1.3, 1.0]})
     lo_b, hi_b = tr.magnitude_band()
@@ -353,7 +379,7 @@ def plot_segment(tr: Transmissibility, segment: str, path: Path,
 def plot_comfort(acc: np.ndarray, fs: float, settings: MeterSettings, path: Path,
                  title: str, axes: Sequence[str] = AXES) -> Path:
     """
-    Running r.m.s. time history (MTVV marked) and VDV growth of one location.
+    Plot the running r.m.s. time history (MTVV marked) and VDV growth of one location.
 
     Parameters
     ----------
@@ -370,7 +396,7 @@ def plot_comfort(acc: np.ndarray, fs: float, settings: MeterSettings, path: Path
     axes : sequence of str
         Axes to draw.
     """
-    plt = _figure()
+    plt = pyplot()
     h = comfort_history(acc, fs, settings)
     weightings = preset(settings.posture, settings.location).weightings
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8.0, 6.5), sharex=True)
@@ -409,7 +435,7 @@ def plot_third_octave(acc: np.ndarray, fs: float, settings: MeterSettings, path:
     acc, fs, settings, path, title, axes
         As :func:`plot_comfort`.
     """
-    plt = _figure()
+    plt = pyplot()
     weightings = preset(settings.posture, settings.location).weightings
     fig, ax = plt.subplots(figsize=(8.0, 4.8))
     for i, a in enumerate(AXES):
@@ -437,8 +463,10 @@ def plot_third_octave(acc: np.ndarray, fs: float, settings: MeterSettings, path:
 
 def comfort_lines(comfort: Mapping[str, Any]) -> list[str]:
     """
-    Markdown tables of the comfort block: per-axis a_w, VDV, MTVV, crest factors, label,
-    A(8) with its exposure time, the additional-methods flag, overloads; SEAT.
+    Render the comfort block as Markdown tables.
+
+    Per-axis a_w, VDV, MTVV, crest factors, label, A(8) with its exposure time, the
+    additional-methods flag, overloads; SEAT.
     """
     lines = ['## Comfort and exposure (ISO 2631-1)', '',
              '| location | weightings | a_w x | a_w y | a_w z [m/s²] | vector sum | '
@@ -456,11 +484,12 @@ def comfort_lines(comfort: Mapping[str, Any]) -> list[str]:
         flag = ('advised: ' + '; '.join(am['reasons']) if am['advised'] else 'no') \
             if am['known'] else '–'
         lines.append(
-            f"| {loc} | {w} | " + ' | '.join(_num(d['aw'][a]) for a in AXES)
-            + f" | {_num(d['vector_sum'])} | " + ' | '.join(_num(d['vdv'][a]) for a in AXES)
-            + ' | ' + ' | '.join(_num(d['mtvv'][a]) for a in AXES)
-            + ' | ' + ' | '.join(_num(cf.get(a)) for a in AXES)
-            + f" | {d['label']} | {_num(h.get('a8'))} | "
+            f"| {loc} | {w} | " + ' | '.join(format_number(d['aw'][a]) for a in AXES)
+            + f" | {format_number(d['vector_sum'])} | "
+            + ' | '.join(format_number(d['vdv'][a]) for a in AXES)
+            + ' | ' + ' | '.join(format_number(d['mtvv'][a]) for a in AXES)
+            + ' | ' + ' | '.join(format_number(cf.get(a)) for a in AXES)
+            + f" | {d['label']} | {format_number(h.get('a8'))} | "
             f"{format_duration(h.get('exposure_duration_s'))} | {flag} | "
             f"{', '.join(overloaded(d)) or ('no' if d.get('overload') is not None else '–')} |")
     body = [(loc, d) for loc, d in comfort.items() if 'seat' in d]
@@ -469,9 +498,10 @@ def comfort_lines(comfort: Mapping[str, Any]) -> list[str]:
                   'transmissibility x | y | z |', '|---|---|---|---|---|---|---|---|---|---|']
         for loc, d in body:
             wt = d.get('weighted_transmissibility') or {}
-            lines.append(f'| {loc} | ' + ' | '.join(_num(d['seat']['aw'][a]) for a in AXES)
-                         + ' | ' + ' | '.join(_num(d['seat']['vdv'][a]) for a in AXES)
-                         + ' | ' + ' | '.join(_num(wt.get(a)) for a in AXES) + ' |')
+            lines.append(f'| {loc} | '
+                         + ' | '.join(format_number(d['seat']['aw'][a]) for a in AXES)
+                         + ' | ' + ' | '.join(format_number(d['seat']['vdv'][a]) for a in AXES)
+                         + ' | ' + ' | '.join(format_number(wt.get(a)) for a in AXES) + ' |')
     lines.append('')
     return lines
 
@@ -486,7 +516,7 @@ AXIS_ROWS = (('a_w (weighted r.m.s.)', 'aw', 'm/s²'), ('VDV', 'vdv', 'm/s^1.75'
 
 
 def analysis_settings(doc: Mapping[str, Any]) -> dict[str, Any]:
-    """The settings an analysis report states (Welch, band, posture) from its JSON."""
+    """Return the settings an analysis report states (Welch, band, posture) from its JSON."""
     w = dict(doc.get('welch') or {})
     w.pop('n_averages', None)
     out: dict[str, Any] = {'welch': w}
@@ -506,7 +536,7 @@ def analysis_settings(doc: Mapping[str, Any]) -> dict[str, Any]:
 
 def exposure_text(comfort: Mapping[str, Any]) -> str | None:
     """Exposure time(s) of the comfort block, in words (None without health values)."""
-    times = {}
+    times: dict[str, list[str]] = {}
     for loc, d in comfort.items():
         t = (d.get('health') or {}).get('exposure_duration_s')
         if t is not None:
@@ -586,15 +616,16 @@ def write_report(directory: Path, doc: Mapping[str, Any], tr: Transmissibility |
                              'peak_magnitude': pk.get('magnitude'),
                              'mean_coherence': ch['mean_coherence'], 'iso': iso})
             lines.append(f"| {ch['output']} | {ch['input']} | "
-                         f"{_num(pk.get('frequency_hz'), '.2f')} | "
-                         f"{_num(pk.get('magnitude'), '.2f')} | "
-                         f"{_num(ch['mean_coherence'], '.3f')} | "
-                         f"{_num(iso['rms_log_deviation'] if iso else None, '.3f')} |")
+                         f"{format_number(pk.get('frequency_hz'), '.2f')} | "
+                         f"{format_number(pk.get('magnitude'), '.2f')} | "
+                         f"{format_number(ch['mean_coherence'], '.3f')} | "
+                         f"{format_number(iso['rms_log_deviation'] if iso else None, '.3f')} |")
         lines.append('')
         for ch in channels:
             if ch['iso']:
                 lines += [f"ISO 5982:2001 mean seat-to-head ({ch['output']}): r.m.s. log "
-                          f"deviation {_num(ch['iso']['rms_log_deviation'], '.3f')}, in domain: "
+                          f"deviation {format_number(ch['iso']['rms_log_deviation'], '.3f')}, "
+                          "in domain: "
                           f"{'yes' if ch['iso']['in_domain'] else 'no'}"
                           + ''.join(f'; {x}' for x in ch['iso']['warnings']), '']
         for seg in segments:

@@ -89,7 +89,7 @@ def headneck_1dof(body_mass: float, stature: float, dataset: str = 'deleva') -> 
 
 
 def headneck_3d_inertia(body_mass: float, stature: float) -> tuple[float, float, float]:
-    """de Leva centroidal inertias (transverse, sagittal, longitudinal) [kg m^2]."""
+    """De Leva centroidal inertias (transverse, sagittal, longitudinal) [kg m^2]."""
     mass = HEADNECK_MASS_FRACTION * body_mass
     seg = DELEVA_HEADNECK_LENGTH * stature
     r_t, r_s, r_l = DELEVA_HEADNECK_R

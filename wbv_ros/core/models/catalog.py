@@ -20,8 +20,7 @@ from numpy.typing import ArrayLike
 import scipy.optimize
 
 from wbv_ros.core.errors import ModelError
-from wbv_ros.core.models import anthropometry as anth
-from wbv_ros.core.models import seated, supine
+from wbv_ros.core.models import anthropometry as anth, seated, supine
 from wbv_ros.core.models.elements import ParamSet
 from wbv_ros.core.models.model import BiodynamicModel, PEAK_BAND_HZ
 
@@ -176,7 +175,7 @@ def find_peaks(f_hz: ArrayLike, mag_fn: Callable[[float], float]) -> list[tuple[
 
 def model_summary(model: BiodynamicModel, n_grid: int = 1200) -> dict[str, Any]:
     """
-    The ``wbv-ros model --json`` layout (DESIGN.md).
+    Summarize a model in the ``wbv-ros model --json`` layout (DESIGN.md).
 
     Returns
     -------

@@ -242,7 +242,7 @@ def _as_square(val: ArrayLike, q: int) -> FloatArray:
 
 
 def unit(n: int, i: int) -> FloatArray:
-    """The i-th unit vector of length n."""
+    """Return the i-th unit vector of length n."""
     out = np.zeros(n)
     out[i] = 1.0
     return out

@@ -168,6 +168,7 @@ class BiodynamicModel:
     provenance: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
+        """Check the matrices: shapes against the labels, finite, M symmetric positive definite."""
         n = len(self.dof_labels)
         p, m = len(self.output_labels), len(self.input_labels)
         shapes = {'M': (self.mass, (n, n)), 'C': (self.damping, (n, n)),
@@ -211,7 +212,7 @@ class BiodynamicModel:
         dyn = self.dynamic_stiffness(s)
         rel = np.linalg.solve(dyn, np.broadcast_to(self.b_input.astype(np.complex128),
                                                    (s.size,) + self.b_input.shape))
-        body = np.einsum('pn,fnm->pmf', self.s_q, rel) * (s * s)[None, None, :]
+        body: ComplexArray = np.einsum('pn,fnm->pmf', self.s_q, rel) * (s * s)[None, None, :]
         if delay and self.delay_s > 0.0:
             body = body * np.exp(-s * self.delay_s)[None, None, :]
         return body + self.s_u[:, :, None]
@@ -236,7 +237,7 @@ class BiodynamicModel:
         """
         f = np.atleast_1d(np.asarray(f_hz, dtype=np.float64))
         if form == 'thesis':
-            return self._response_s(2j * np.pi * f)
+            return self._response_s(np.asarray(2j * np.pi * f, dtype=np.complex128))
         if form == 'realized':
             return self.state_space().frequency_response(f)
         raise ModelError(f"form must be 'thesis' or 'realized', got {form!r}")
@@ -270,7 +271,8 @@ class BiodynamicModel:
 
     def _realize(self, delay: bool) -> tuple[StateSpace, AllpassReport | None]:
         """Realization of the full response (cached per ``delay`` flag) and its report."""
-        cache = self.__dict__.setdefault('_cache', {})
+        cache: dict[bool, tuple[StateSpace, AllpassReport | None]] = \
+            self.__dict__.setdefault('_cache', {})
         if delay in cache:
             return cache[delay]
         use_delay = delay and self.delay_s > 0.0
@@ -307,8 +309,9 @@ class BiodynamicModel:
 
     def state_space(self, delay: bool = True) -> StateSpace:
         """
-        Continuous state-space model: inputs platform accelerations, outputs absolute sensor
-        accelerations [m/s^2].
+        Realize the model in continuous state space.
+
+        Inputs are platform accelerations, outputs absolute sensor accelerations [m/s^2].
 
         Passive models with stable M, C, K use states ``[r, r']``. Forms with right-half-plane
         poles (muscle jerk law, Table 9 damping as printed) are realized by mirroring those poles
@@ -363,8 +366,8 @@ class BiodynamicModel:
         """
         import scipy.linalg
 
-        lam = scipy.linalg.eigh(0.5 * (self.stiffness + self.stiffness.T), self.mass,
-                                eigvals_only=True)
+        lam: FloatArray = scipy.linalg.eigh(0.5 * (self.stiffness + self.stiffness.T), self.mass,
+                                            eigvals_only=True)
         return np.sign(lam) * np.sqrt(np.abs(lam)) / (2 * np.pi)
 
     def stability_report(self) -> dict[str, Any]:
@@ -457,7 +460,9 @@ def _tf_values(sys: StateSpace, s: ComplexArray) -> ComplexArray:
     n = sys.nstates
     lhs = s[:, None, None] * np.eye(n)[None] - sys.a[None]
     x = np.linalg.solve(lhs, np.broadcast_to(sys.b.astype(np.complex128), (s.size, n, 1)))
-    return (np.einsum('n,fn->f', sys.c[0], x[:, :, 0]) + sys.d[0, 0]).astype(np.complex128)
+    h: ComplexArray = (np.einsum('n,fn->f', sys.c[0], x[:, :, 0]) + sys.d[0, 0]).astype(
+        np.complex128)
+    return h
 
 
 def _series_pade(body: StateSpace, pade: StateSpace) -> StateSpace:

@@ -11,7 +11,9 @@ the parameters that are not derived from the subject, each with unit and provena
     family: supine_planar_litter
     subject: {mass_kg: 81.0, height_m: 1.82, posture: supine}
     options: {lb1x_reading: stature, litter_mu: table14, delay_s: 0.0, pade_order: 4}
-    parameters:
+
+Parameters
+----------
       k1: {value: 55448.23, unit: N/m, source: Wang 2012 Table 13}
     provenance: {source: ..., notes: [...]}
     fit: null
@@ -40,7 +42,7 @@ _TOP_KEYS = ('schema', 'name', 'family', 'description', 'subject', 'options', 'p
              'provenance', 'fit')
 
 
-class _Dumper(yaml.SafeDumper):
+class _Dumper(yaml.SafeDumper):  # type: ignore[misc]  # PyYAML ships no types
     """Safe dumper writing each parameter entry on one line (flow style)."""
 
 
@@ -56,7 +58,7 @@ _Dumper.add_representer(dict, _represent_dict)
 
 def model_to_dict(model: BiodynamicModel) -> dict[str, Any]:
     """
-    The model-file mapping of a model (only non-derived parameters).
+    Return the model-file mapping of a model (only non-derived parameters).
 
     Returns
     -------

@@ -47,7 +47,8 @@ def nearest_psd(mat: FloatArray) -> FloatArray:
     sym = 0.5 * (np.asarray(mat, dtype=np.float64) + np.asarray(mat, dtype=np.float64).T)
     lam, vec = np.linalg.eigh(sym)
     out = (vec * np.clip(lam, 0.0, None)) @ vec.T
-    return 0.5 * (out + out.T)
+    psd: FloatArray = 0.5 * (out + out.T)
+    return psd
 
 
 def _is_real(a: complex) -> bool:
@@ -127,7 +128,7 @@ def fit_residues(f_hz: FloatArray, h: ComplexArray, poles: ComplexArray) -> Stat
     (relative weighting per channel). When ``h`` really is rational with exactly these poles
     the realization is exact to rounding.
     """
-    s = 2j * np.pi * np.asarray(f_hz, dtype=np.float64)
+    s = np.asarray(2j * np.pi * np.asarray(f_hz, dtype=np.float64), dtype=np.complex128)
     up = _split_poles(np.asarray(poles, dtype=np.complex128))
     phi = _basis(s, up)
     nf = s.size
@@ -170,7 +171,8 @@ def polynomial_poles(coeffs: list[FloatArray]) -> ComplexArray:
     emat[(order - 1) * n:, (order - 1) * n:] = coeffs[order]
     lam = scipy.linalg.eigvals(amat, emat)
     finite = np.isfinite(lam) & (np.abs(lam) < 1e12)
-    return lam[finite].astype(np.complex128)
+    poles: ComplexArray = lam[finite].astype(np.complex128)
+    return poles
 
 
 @dataclass(frozen=True)
@@ -245,11 +247,11 @@ def allpass_realization(h_func: Callable[[ComplexArray], ComplexArray], poles: C
                 out = out * (s - a) / (s + np.conj(a)) * (s - np.conj(a)) / (s + a)
         return out
 
-    s_fit = 2j * np.pi * f_fit
+    s_fit = np.asarray(2j * np.pi * f_fit, dtype=np.complex128)
     target = h_func(s_fit) * allpass(s_fit)[None, None, :]
     sys = fit_residues(f_fit, target, new)
     f_band = np.geomspace(band_hz[0], band_hz[1], 400)
-    h_th = h_func(2j * np.pi * f_band)
+    h_th = h_func(np.asarray(2j * np.pi * f_band, dtype=np.complex128))
     h_re = sys.frequency_response(f_band)
     scale = np.maximum(np.abs(h_th).max(axis=2, keepdims=True), 1e-300)
     mag_err = float(np.max(np.abs(np.abs(h_re) - np.abs(h_th)) / scale))

@@ -223,7 +223,7 @@ def _rz(psi: float) -> tuple[np.ndarray, np.ndarray]:
 def headneck_3d_kinematics(t1: float, t2: float, t3: float
                            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """
-    Unit vector C7 -> C0 ``u = Rz(t3) [sin t1 cos t2, sin t2, cos t1 cos t2]``.
+    Compute the unit vector C7 -> C0 ``u = Rz(t3) [sin t1 cos t2, sin t2, cos t1 cos t2]``.
 
     Returns
     -------

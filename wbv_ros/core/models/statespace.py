@@ -71,6 +71,7 @@ class StateSpace:
     name: str = ''
 
     def __post_init__(self) -> None:
+        """Check the matrix shapes, ``dt`` and labels; store read-only matrices."""
         a = _as_matrix(self.a, 'a') if np.size(self.a) else np.zeros((0, 0))
         d = _as_matrix(self.d, 'd')
         p, m = d.shape
@@ -258,7 +259,7 @@ def pade_delay(delay_s: float, order: int) -> StateSpace:
     if not 1 <= int(order) <= 10:
         raise ModelError(f'pade order must be in 1..10, got {order=}')
     if delay_s == 0.0:
-        return StateSpace(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), [[1.0]])
+        return StateSpace(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.ones((1, 1)))
     n = int(order)
     coef = [factorial(2 * n - k) * factorial(n) / (factorial(2 * n) * factorial(k)
             * factorial(n - k)) * delay_s ** k for k in range(n + 1)]
@@ -327,8 +328,9 @@ class BlockSimulator:
             xs[k] = x
             x = np.einsum('m,mn->n', x, at, optimize=False) + bu[k]
         self.x = x
-        return (np.einsum('kn,np->kp', xs, self._ct, optimize=False)
-                + np.einsum('km,mp->kp', uu, self._dt, optimize=False))
+        y: FloatArray = (np.einsum('kn,np->kp', xs, self._ct, optimize=False)
+                         + np.einsum('km,mp->kp', uu, self._dt, optimize=False))
+        return y
 
 
 def _as_input(u: ArrayLike, ninputs: int) -> FloatArray:

@@ -171,7 +171,8 @@ def build_planar(name: str, family: str, subject: dict[str, Any], ps: ParamSet,
             notes.append('litter mu from Table 15 as printed (rows swapped against Table 14: '
                          'does not reproduce the experiment)')
     series = litter and form == 'series'
-    dofs = ('head.z', 'torso.z', 'pelvis.z', 'head.pitch', 'torso.pitch', 'pelvis.pitch')
+    dofs: tuple[str, ...] = ('head.z', 'torso.z', 'pelvis.z', 'head.pitch', 'torso.pitch',
+                             'pelvis.pitch')
     if series:
         dofs = dofs + ('board.z',)
     ndof = len(dofs)
@@ -266,7 +267,8 @@ def build_3d(name: str, family: str, subject: dict[str, Any], ps: ParamSet,
 
     def point(s_i: int, vec: np.ndarray) -> np.ndarray:
         # F + R(theta) L  ~  F + theta x L = F - [L]x theta
-        return tr(s_i) - skew(vec) @ rot(s_i)
+        jac: np.ndarray = tr(s_i) - skew(vec) @ rot(s_i)
+        return jac
 
     seg_i = [geo['I1'], geo['I2'], geo['I3']]
     for s_i in range(3):

@@ -1,0 +1,66 @@
+# Copyright 2026 wbv_ros contributors
+# SPDX-License-Identifier: Apache-2.0
+"""The linters the package claims: ruff (ruff.toml) and mypy (mypy.ini) run here, as in CI."""
+
+from __future__ import annotations
+
+import importlib.util
+import re
+import subprocess
+import sys
+
+import pytest
+
+from conftest import REPO
+
+# The paths flake8 checks in test_package.py.
+LINT_PATHS = ['wbv_ros', 'test', 'bench', 'launch', 'setup.py']
+
+
+def _pending() -> list[str]:
+    """Files of ruff.toml's PENDING list (``extend-exclude``), relative to the repository."""
+    text = (REPO / 'ruff.toml').read_text()
+    block = re.search(r'^extend-exclude = \[(.*?)^\]', text, re.S | re.M)
+    assert block, 'ruff.toml: extend-exclude = [...] not found'
+    return re.findall(r'"([^"]+)"', block.group(1))
+
+
+def _need(module: str) -> None:
+    if importlib.util.find_spec(module) is None:
+        pytest.skip(f'{module} is not installed (pip install -e ".[test]")')
+
+
+def test_pending_list_names_files_that_exist():
+    # A stale entry would hide nothing but mislead: the list is the remaining work.
+    missing = [p for p in _pending() if not (REPO / p).is_file()]
+    assert not missing, f'ruff.toml PENDING names files that are gone: {missing}'
+
+
+def test_ruff_check():
+    _need('ruff')
+    r = subprocess.run([sys.executable, '-m', 'ruff', 'check', '--no-cache',
+                        '--output-format', 'concise', *LINT_PATHS],
+                       capture_output=True, text=True, cwd=REPO, timeout=300)
+    assert r.returncode == 0, (r.stdout + r.stderr)[-4000:]
+
+
+@pytest.mark.slow
+def test_mypy():
+    _need('mypy')
+    r = subprocess.run([sys.executable, '-m', 'mypy', '--config-file', 'mypy.ini'],
+                       capture_output=True, text=True, cwd=REPO, timeout=900)
+    assert r.returncode in (0, 1), r.stdout + r.stderr  # 2: mypy itself failed
+    pending = set(_pending())
+    findings = [line for line in r.stdout.splitlines()
+                if ': error:' in line and line.split(':', 1)[0] not in pending]
+    assert not findings, '\n'.join(findings[:60])
+
+
+def test_linters_are_declared_and_pinned():
+    setup = (REPO / 'setup.py').read_text()
+    test_extra = re.search(r"'test': \[(.*?)\],\n", setup, re.S)
+    assert test_extra, 'setup.py: no test extra'
+    pins = (REPO / 'constraints.txt').read_text().splitlines()
+    for tool in ('ruff', 'mypy'):
+        assert f"'{tool}" in test_extra.group(1), f'{tool} missing from the test extra'
+        assert any(line.startswith(f'{tool}==') for line in pins), f'{tool} not pinned'
