@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import ast
 from pathlib import Path
+import re
 
 from conftest import REPO
 
@@ -146,3 +147,13 @@ def test_the_walker_finds_deferred_relative_and_dynamic_imports():
     here = 'wbv_ros.nodes.n'
     up = _classify('n.py', here, _imports('from ..core import spectral\n', here))
     assert up == ([], [])
+
+
+def test_core_docstring_names_every_module():
+    # The package docstring is the table of contents of core: it must not drift again.
+    import wbv_ros.core
+    doc = wbv_ros.core.__doc__ or ''
+    named = set(re.findall(r'``(\w+)``', doc))
+    modules = {p.stem for p in (PKG / 'core').glob('*.py') if p.name != '__init__.py'}
+    modules |= {p.parent.name for p in (PKG / 'core').glob('*/__init__.py')}  # subpackages
+    assert not modules - named, f'wbv_ros/core/__init__.py does not name {sorted(modules - named)}'

@@ -559,13 +559,14 @@ class Peak:
 def find_peaks(f: FloatArray, mag: FloatArray, band: tuple[float, float] = (0.5, 20.0),
                max_peaks: int = 5, min_prominence: float = 0.05) -> list[Peak]:
     """
-    Local maxima of ``mag`` within ``band`` (inclusive), largest first.
+    Find the local maxima of ``mag`` within ``band`` (inclusive), largest first.
 
-    A peak's frequency and height are refined by a least-squares parabola in (f, |H|)
-    through the bin and its two neighbours on either side (one on either side at the edge):
-    a Welch estimate scatters from bin to bin, and five points average that scatter out of
-    the peak's location. Peaks less prominent than ``min_prominence`` × the largest value in
-    band (noise ripples) are dropped.
+    A peak's frequency and height are refined by the parabola in (f, |H|) through the bin and
+    its one neighbour on either side (three-point interpolation); when the vertex falls more
+    than a bin away, or the three points do not bend down, the bin itself is kept. Three points
+    follow a resonance closer than a five-point least-squares fit does (test_find_peaks.py:
+    a wider fit flattens the peak towards its skirts). Peaks less prominent than
+    ``min_prominence`` × the largest value in band (noise ripples) are dropped.
     """
     f = np.asarray(f, dtype=np.float64)
     mag = np.asarray(mag, dtype=np.float64)
