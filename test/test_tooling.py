@@ -4,6 +4,7 @@
 
 from __future__ import annotations
 
+import ast
 import importlib.util
 import re
 import subprocess
@@ -64,3 +65,40 @@ def test_linters_are_declared_and_pinned():
     for tool in ('ruff', 'mypy'):
         assert f"'{tool}" in test_extra.group(1), f'{tool} missing from the test extra'
         assert any(line.startswith(f'{tool}==') for line in pins), f'{tool} not pinned'
+
+
+def _bound_names(tree: ast.Module) -> set[str]:
+    names: set[str] = set()
+    for node in tree.body:
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+            names.add(node.name)
+        elif isinstance(node, ast.Assign):
+            names |= {t.id for t in node.targets if isinstance(t, ast.Name)}
+        elif isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
+            names.add(node.target.id)
+        elif isinstance(node, (ast.Import, ast.ImportFrom)):
+            names |= {(a.asname or a.name).split('.')[0] for a in node.names}
+    return names
+
+
+def test_every_public_module_declares_all():
+    # __all__ says what a module offers (and what `mypy --strict` lets others re-export).
+    pending = set(_pending())
+    missing, unbound = [], []
+    for path in sorted((REPO / 'wbv_ros').rglob('*.py')):
+        rel = path.relative_to(REPO).as_posix()
+        if rel in pending or path.name == '__main__.py':
+            continue
+        tree = ast.parse(path.read_text())
+        if path.name == '__init__.py' \
+                and not {n for n in _bound_names(tree) if not n.startswith('_')}:
+            continue  # a package docstring (and __version__) only
+        decl = [n for n in tree.body if isinstance(n, ast.Assign)
+                and any(isinstance(t, ast.Name) and t.id == '__all__' for t in n.targets)]
+        if not decl:
+            missing.append(rel)
+            continue
+        listed = ast.literal_eval(decl[0].value)
+        unbound += [f'{rel}: {name}' for name in listed if name not in _bound_names(tree)]
+    assert not missing, f'modules without __all__: {missing}'
+    assert not unbound, f'__all__ names what the module does not define: {unbound}'

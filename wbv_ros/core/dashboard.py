@@ -25,6 +25,11 @@ from wbv_ros.core.comfort import EAV_A8, ELV_A8
 from wbv_ros.core.errors import DataError
 from wbv_ros.core.params import Param
 
+__all__ = [
+    'AXES', 'channel_names', 'DASHBOARD_PARAMS', 'finite', 'FloatArray', 'gauge', 'History',
+    'json_safe', 'model_response', 'RESTART_NS', 'spectrum_view', 'TraceDecimator'
+]
+
 FloatArray = NDArray[np.float64]
 AXES = ('x', 'y', 'z')
 RESTART_NS = 5_000_000_000  # a trace stamp this far behind the grid restarts it

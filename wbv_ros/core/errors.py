@@ -9,6 +9,10 @@ either ``WbvError`` or the standard type.
 
 from __future__ import annotations
 
+__all__ = [
+    'BagError', 'ConfigError', 'DataError', 'FitError', 'ModelError', 'OutputError', 'WbvError'
+]
+
 
 class WbvError(Exception):
     """Base class of every error raised by wbv_ros."""

@@ -24,6 +24,12 @@ from typing import Any, Sequence
 
 import numpy as np
 
+__all__ = [
+    'A', 'annotate_channels', 'applies', 'B', 'BAND_HZ', 'C', 'CENTRES_HZ', 'D', 'Deviation',
+    'deviation', 'excitation_rms', 'K', 'LEVEL_RMS', 'MASS_KG', 'MIN_COHERENCE', 'recording_level',
+    'seat_to_head'
+]
+
 K = 275.0
 A = (13.16, 4.24, 3.62)
 B = (149.65, 38.0, 9.83)

@@ -37,6 +37,13 @@ from numpy.typing import ArrayLike, NDArray
 
 from wbv_ros.core.errors import ConfigError, DataError
 
+__all__ = [
+    'describe', 'FloatArray', 'GAIN_WARN', 'gravity_estimate', 'gravity_from_sums',
+    'GravityEstimate', 'GravityTracker', 'IDENTITY', 'level_mounting', 'MIN_GRAVITY_FRACTION',
+    'Mounting', 'parse_mounting', 'parse_mountings', 'parse_window', 'STANDARD_GRAVITY',
+    'TILT_WARN_DEG'
+]
+
 STANDARD_GRAVITY = 9.80665
 """g_n [m/s²] (CGPM 1901), the reference of the gain estimate."""
 TILT_WARN_DEG = 5.0

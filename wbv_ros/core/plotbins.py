@@ -48,6 +48,11 @@ from numpy.typing import NDArray
 from wbv_ros.core.errors import ConfigError
 from wbv_ros.core.spectral import Transmissibility
 
+__all__ = [
+    'band_index', 'bin_labels', 'bin_spectrum', 'BinnedSpectrum', 'FloatArray', 'log_groups',
+    'MAX_BINS', 'plot_settings', 'PLOTJUGGLER_DEFAULT_MAX_ARRAY', 'PlotSettings'
+]
+
 FloatArray = NDArray[np.float64]
 
 # PlotJuggler's ROS 2 subscriber skips (by default) any array longer than 100 elements

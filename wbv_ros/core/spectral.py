@@ -30,6 +30,12 @@ import scipy.stats
 
 from wbv_ros.core.errors import ConfigError, DataError
 
+__all__ = [
+    'Averaging', 'band_mean', 'ComplexArray', 'CrossSpectra', 'CrossSpectralAccumulator',
+    'DETRENDS', 'find_peaks', 'FloatArray', 'geometric_mean', 'parse_averaging', 'Peak',
+    'Transmissibility', 'transmissibility', 'WelchConfig'
+]
+
 FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
 

@@ -17,6 +17,8 @@ import shutil
 import sys
 from typing import Any, Callable, Iterable, Iterator, Sequence, TypeVar
 
+__all__ = ['bar', 'enabled', 'print_written', 'set_quiet', 'Steps', 'T']
+
 T = TypeVar('T')
 _QUIET = False
 

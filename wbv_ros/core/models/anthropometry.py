@@ -12,6 +12,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+__all__ = [
+    'DELEVA_HEADNECK_CM_FROM_VERTEX', 'DELEVA_HEADNECK_LENGTH', 'DELEVA_HEADNECK_R',
+    'HEAD_MASS_FRACTION', 'HeadNeck1Dof', 'headneck_1dof', 'headneck_3d_inertia',
+    'HEADNECK_MASS_FRACTION', 'NECK_MASS_FRACTION', 'SEATED_3D_SUBJECT', 'SEATED_PLANAR_SUBJECT',
+    'supine_segments', 'SUPINE_SUBJECT', 'SupineSegments', 'TABLE12_GYRATION', 'TABLE12_LENGTH',
+    'TABLE12_MASS', 'TABLE12_PROXIMAL_LA', 'TABLE12_PROXIMAL_LB', 'WINTER_C7_EAR',
+    'WINTER_HEADNECK_R_COM'
+]
+
 #: Thesis subject means used as catalog defaults (mass [kg], stature [m]).
 SEATED_PLANAR_SUBJECT = (78.075, 1.810)   # Table 2, subjects 1-4 (identification set)
 SEATED_3D_SUBJECT = (75.182, 1.788)       # Table 8 average

@@ -24,6 +24,11 @@ from wbv_ros.core.models import anthropometry as anth, seated, supine
 from wbv_ros.core.models.elements import ParamSet
 from wbv_ros.core.models.model import BiodynamicModel, PEAK_BAND_HZ
 
+__all__ = [
+    'build_model', 'Builder', 'catalog_entry', 'CatalogEntry', 'find_peaks', 'list_models',
+    'model_summary'
+]
+
 Builder = Callable[[str, str, dict[str, Any], ParamSet], BiodynamicModel]
 
 

@@ -25,6 +25,8 @@ from numpy.typing import ArrayLike, NDArray
 from wbv_ros.core.errors import ModelError
 from wbv_ros.core.models.model import Parameter
 
+__all__ = ['Assembly', 'FloatArray', 'GRAVITY', 'ParamSet', 'planar_point', 'skew', 'unit']
+
 FloatArray = NDArray[np.float64]
 
 #: Standard gravity [m/s^2].

@@ -33,6 +33,11 @@ from wbv_ros.core.models.realization import (
 )
 from wbv_ros.core.models.statespace import pade_delay, StateSpace
 
+__all__ = [
+    'BiodynamicModel', 'ComplexArray', 'FloatArray', 'Mode', 'MuscleImpedance', 'Parameter',
+    'PEAK_BAND_HZ', 'psd_damping'
+]
+
 FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
 

@@ -37,6 +37,8 @@ from wbv_ros.core.files import atomic_write_text, read_yaml
 from wbv_ros.core.models.catalog import build_model, list_models
 from wbv_ros.core.models.model import BiodynamicModel, Parameter
 
+__all__ = ['load_model_file', 'model_from_dict', 'model_to_dict', 'save_model_file', 'SCHEMA']
+
 SCHEMA = 'wbv_ros.model/1'
 _TOP_KEYS = ('schema', 'name', 'family', 'description', 'subject', 'options', 'parameters',
              'provenance', 'fit')

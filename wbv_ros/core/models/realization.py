@@ -26,6 +26,11 @@ from numpy.typing import NDArray
 
 from wbv_ros.core.models.statespace import StateSpace
 
+__all__ = [
+    'allpass_realization', 'AllpassReport', 'ComplexArray', 'fit_residues', 'FloatArray',
+    'nearest_psd', 'polynomial_poles', 'realize_fit'
+]
+
 FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
 

@@ -21,6 +21,11 @@ from wbv_ros.core.models import anthropometry as anth
 from wbv_ros.core.models.elements import Assembly, GRAVITY, ParamSet, planar_point, unit
 from wbv_ros.core.models.model import BiodynamicModel, MuscleImpedance, psd_damping
 
+__all__ = [
+    'build_1dof', 'build_2dof', 'build_3d', 'headneck_3d_kinematics', 'POSTURES_3D', 'TABLE10',
+    'TABLE3', 'TABLE4', 'TABLE6_AVERAGE', 'TABLE7', 'TABLE9_C', 'TABLE9_K'
+]
+
 #: Thesis Table 3, single-DOF initial angles [deg] of subjects 1..5 (neutral, flexion).
 TABLE3 = {
     'neutral': (-30.8366, -33.9879, -27.9489, -22.0417, -40.6571),

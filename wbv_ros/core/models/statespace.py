@@ -21,6 +21,8 @@ import scipy.signal
 
 from wbv_ros.core.errors import DataError, ModelError
 
+__all__ = ['BlockSimulator', 'ComplexArray', 'FloatArray', 'pade_delay', 'simulate', 'StateSpace']
+
 FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
 

@@ -25,6 +25,11 @@ from wbv_ros.core.models import anthropometry as anth
 from wbv_ros.core.models.elements import Assembly, ParamSet, skew, unit
 from wbv_ros.core.models.model import BiodynamicModel
 
+__all__ = [
+    'build_3d', 'build_planar', 'LITTER_BOARD_KG', 'TABLE13', 'TABLE14', 'TABLE15_PRINTED',
+    'TABLE17', 'TABLE18'
+]
+
 #: Table 13: contact k/c per segment, joint elements (rotational r, translational t).
 TABLE13 = {
     'k1': 55448.23, 'k2': 207185.39, 'k3': 242609.46,
