@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import ast
 import importlib.util
+import os
 import re
 import subprocess
 import sys
@@ -28,6 +29,8 @@ def _pending() -> list[str]:
 
 def _need(module: str) -> None:
     if importlib.util.find_spec(module) is None:
+        if os.environ.get('WBV_REQUIRE_LINTERS') == '1':  # .ci/run: a skip would hide a gap
+            pytest.fail(f'{module} is not installed')
         pytest.skip(f'{module} is not installed (pip install -e ".[test]")')
 
 
