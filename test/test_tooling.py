@@ -105,3 +105,9 @@ def test_every_public_module_declares_all():
         unbound += [f'{rel}: {name}' for name in listed if name not in _bound_names(tree)]
     assert not missing, f'modules without __all__: {missing}'
     assert not unbound, f'__all__ names what the module does not define: {unbound}'
+
+
+def test_package_is_marked_typed():
+    # PEP 561: type checkers use the annotations of an installed wbv_ros only with py.typed.
+    assert (REPO / 'wbv_ros' / 'py.typed').is_file()
+    assert "'py.typed'" in (REPO / 'setup.py').read_text()
