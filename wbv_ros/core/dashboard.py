@@ -26,6 +26,11 @@ from wbv_ros.core.errors import DataError
 from wbv_ros.core.files import json_safe  # also served from here to the dashboard node
 from wbv_ros.core.params import Param
 
+__all__ = [
+    'AXES', 'channel_names', 'DASHBOARD_PARAMS', 'finite', 'FloatArray', 'gauge', 'History',
+    'json_safe', 'model_response', 'RESTART_NS', 'spectrum_view', 'TraceDecimator'
+]
+
 FloatArray = NDArray[np.float64]
 AXES = ('x', 'y', 'z')
 RESTART_NS = 5_000_000_000  # a trace stamp this far behind the grid restarts it
@@ -60,7 +65,7 @@ DASHBOARD_PARAMS: tuple[Param, ...] = (
 
 def finite(v: Any, digits: int | None = None) -> Any:
     """
-    A number or array as JSON-safe values: NaN / ±inf → ``None``; others pass through.
+    Make a number or array JSON-safe: NaN / ±inf → ``None``; other values pass through.
 
     Parameters
     ----------
@@ -157,7 +162,7 @@ def spectrum_view(f: FloatArray, h1: FloatArray, coherence: FloatArray, n_averag
 def model_response(system: Any, f: FloatArray, channels: Sequence[str]
                    ) -> dict[str, NDArray[np.complex128]]:
     """
-    A model's transmissibility at ``f`` for the channels it has.
+    Evaluate a model's transmissibility at ``f`` for the channels it has.
 
     Parameters
     ----------
@@ -314,7 +319,7 @@ class TraceDecimator:
 
     def pop(self) -> FloatArray:
         """
-        The bins that are complete, as rows ``[t_s, <stream>.x, .y, .z, ...]``.
+        Take the bins that are complete, as rows ``[t_s, <stream>.x, .y, .z, ...]``.
 
         Returns
         -------

@@ -39,7 +39,7 @@ def _kind(mode: int) -> str:
 
 
 def _check_parent(path: Path) -> None:
-    """The nearest existing ancestor of ``path`` must be a writable directory."""
+    """Check that the nearest existing ancestor of ``path`` is a writable directory."""
     parent = path.parent
     while not parent.exists() and not parent.is_symlink():
         if parent == parent.parent:

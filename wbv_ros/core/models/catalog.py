@@ -20,10 +20,14 @@ from numpy.typing import ArrayLike
 import scipy.optimize
 
 from wbv_ros.core.errors import ModelError
-from wbv_ros.core.models import anthropometry as anth
-from wbv_ros.core.models import seated, supine
+from wbv_ros.core.models import anthropometry as anth, seated, supine
 from wbv_ros.core.models.elements import ParamSet
 from wbv_ros.core.models.model import BiodynamicModel, PEAK_BAND_HZ
+
+__all__ = [
+    'build_model', 'Builder', 'catalog_entry', 'CatalogEntry', 'find_peaks', 'list_models',
+    'model_summary'
+]
 
 Builder = Callable[[str, str, dict[str, Any], ParamSet], BiodynamicModel]
 
@@ -176,7 +180,7 @@ def find_peaks(f_hz: ArrayLike, mag_fn: Callable[[float], float]) -> list[tuple[
 
 def model_summary(model: BiodynamicModel, n_grid: int = 1200) -> dict[str, Any]:
     """
-    The ``wbv-ros model --json`` layout (DESIGN.md).
+    Summarize a model in the ``wbv-ros model --json`` layout (DESIGN.md).
 
     Returns
     -------
