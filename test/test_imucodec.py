@@ -13,8 +13,16 @@ import pytest
 from rosbags.typesys import get_typestore, Stores
 
 from wbv_ros.core.errors import DataError
-from wbv_ros.offline.imucodec import (decode, decode_many, encode, encode_many, IMU_TYPE,
-                                      ImuCodecError, ImuMessage, imu_sample)
+from wbv_ros.offline.imucodec import (
+    decode,
+    decode_many,
+    encode,
+    encode_many,
+    imu_sample,
+    IMU_TYPE,
+    ImuCodecError,
+    ImuMessage,
+)
 
 STORE = get_typestore(Stores.ROS2_JAZZY)
 # Every padding after the frame_id (lengths 0..16 with the NUL), and multi-byte UTF-8.

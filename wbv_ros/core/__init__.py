@@ -6,7 +6,7 @@ Numerics of wbv_ros: no rclpy, no rosbags (test_layers.py enforces this).
 The bottom layer (core <- offline <- nodes <- cli, docs/ARCHITECTURE.md). Modules:
 
 Signals and spectra
-    ``align`` (timestamped IMU streams onto one grid), ``spectral`` (streaming Welch, H1/H2,
+    ``imu`` (a series of timestamped IMU samples), ``align`` (timestamped IMU streams onto one grid), ``spectral`` (streaming Welch, H1/H2,
     coherence, peaks), ``pipeline`` (align + spectra: what live nodes and replay share),
     ``mounting`` (rotate each IMU into the basicentric axes, check its gravity),
     ``plotbins`` (band-limited, log-binned spectra for plotting tools), ``dashboard`` (the

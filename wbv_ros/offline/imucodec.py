@@ -102,7 +102,7 @@ class ImuMessage:
     linear_acceleration_covariance: tuple[float, ...] = (0.0,) * 9
 
     def doubles(self) -> tuple[float, ...]:
-        """The 37 float64 fields in wire order."""
+        """Return the 37 float64 fields in wire order."""
         parts = (self.orientation, self.orientation_covariance, self.angular_velocity,
                  self.angular_velocity_covariance, self.linear_acceleration,
                  self.linear_acceleration_covariance)
