@@ -24,6 +24,7 @@ import numpy as np
 
 from wbv_ros.core.comfort import combine_metrics, ComfortMetrics, split_exposure
 from wbv_ros.core.errors import BagError, ConfigError
+from wbv_ros.core.files import json_safe as _finite
 from wbv_ros.core.pipeline import AXES, PipelineConfig, summarize, TransmissibilityPipeline
 from wbv_ros.core.seat import (InputSpectrum, LocationMeter, MeterSettings, metrics_dict,
                                seat_values, weighted_transmissibilities)
@@ -598,10 +599,6 @@ def few_averages(results: Sequence[RecordingResult]) -> list[str]:
                    f'least {p} Welch segments, so |H1| and its peaks are not estimated '
                    '(record longer, lower --nperseg or use fewer --inputs)')
     return out
-
-
-def _finite(x: float | None) -> float | None:
-    return float(x) if x is not None and math.isfinite(x) else None
 
 
 def _floats(a: np.ndarray) -> list[float | None]:
