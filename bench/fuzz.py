@@ -49,7 +49,7 @@ _RATES = (None, 100.0, 1e-300, 1e300, float('nan'), 0.0, -5.0, 1e9, 2e9)
 
 
 def _one_line(err: Exception) -> None:
-    """A refusal must be one line (the command prints it as its only stderr line)."""
+    """Refuse a multi-line error: the command prints its error as its only stderr line."""
     if '\n' in str(err).strip():
         raise AssertionError(f'multi-line error: {err!r}')
 
@@ -115,8 +115,10 @@ def params_values_target(trans: dict, comfort: dict) -> None:  # type: ignore[ty
 
 class BagTemplate:
     """
-    A small rosbag2 sqlite3 bag (one Imu topic, ``n`` messages) whose payloads are replaced
-    in place (an SQL UPDATE is far quicker than writing a bag per input).
+    A small rosbag2 sqlite3 bag (one Imu topic, ``n`` messages) to put payloads into.
+
+    The payloads are replaced in place: an SQL UPDATE is far quicker than writing a bag per
+    input.
     """
 
     def __init__(self, work: Path, n: int = 4) -> None:
@@ -171,7 +173,7 @@ def _target(name: str, work: Path) -> Callable[[bytes], None]:
 
 
 def _run_one(name: str, seconds: int, artifacts: Path) -> None:
-    """The child process: atheris on one target until ``seconds`` pass (or a finding)."""
+    """Run atheris on one target until ``seconds`` pass or a finding (the child process)."""
     import atheris
     with atheris.instrument_imports(include=['wbv_ros']):
         import wbv_ros.core.models  # noqa: F401

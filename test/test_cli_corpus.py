@@ -26,11 +26,10 @@ from typing import Any, Callable
 
 import numpy as np
 import pytest
-from rosbags.highlevel import AnyReaderError
 
 from wbv_ros.cli.main import main as wbv_main
 from wbv_ros.core.rig import record, RigConfig
-from wbv_ros.offline.bag import default_topics, IMU_TYPE, imu_cdr
+from wbv_ros.offline.bag import default_topics, imu_cdr, IMU_TYPE
 
 REPO = Path(__file__).resolve().parents[1]
 START_NS = 1_700_000_000 * 10 ** 9  # 2023 stamps, as in the sample bags
@@ -447,15 +446,6 @@ def test_simulate_start_nan_is_refused(capsys, tmp_path):
     assert not (tmp_path / 'sim').exists()
 
 
-# The Imu decoding of offline/bag.py belongs to the bag reader's own change (one Imu CDR
-# codec): until it is merged, a 5-byte payload or a flipped frame_id byte escapes as a
-# ValueError / AnyReaderError. Only those crashes are tolerated here.
-BAG_DECODER_PENDING = pytest.mark.xfail(
-    reason='Imu decoding in offline/bag.py: the one CDR codec is being built separately',
-    raises=(ValueError, AnyReaderError), strict=False)
-
-
-@BAG_DECODER_PENDING
 def test_garbage_payload_on_an_imu_connection(capsys, tmp_path, clean, reference):
     rng = np.random.default_rng(7)
     bad = int(clean['head'][0].size // 2)
@@ -465,8 +455,8 @@ def test_garbage_payload_on_an_imu_connection(capsys, tmp_path, clean, reference
     bag = write_bag(tmp_path / 'bag', clean, payload=garbage)
     code, _, err = wbv(capsys, *_analyze(bag, tmp_path))
     assert 'Traceback' not in err
-    if code == 2:  # refused: one line naming the bag
-        one_line_exit_2(code, err, str(bag))
+    if code == 2:  # refused: one line naming the bag and the topic
+        one_line_exit_2(code, err, str(bag), '/wbv/body/head/imu')
     else:  # or the message dropped (and counted) with the estimate of the rest kept
         assert code == 0, err
         doc = json.loads((tmp_path / 'out.json').read_text())
@@ -585,7 +575,7 @@ def test_one_huge_sample_is_screened_and_counted(capsys, tmp_path, clean, refere
     assert doc['sensors'][str(bag)][where]['gravity'] is not None  # |g| finite
 
 
-@pytest.mark.parametrize('seed', [10, 11, pytest.param(13, marks=BAG_DECODER_PENDING)])
+@pytest.mark.parametrize('seed', [10, 11, 13])  # 10: an inf |g|; 13: a frame_id byte
 def test_a_bit_flipped_sqlite_bag_gives_no_wild_number(capsys, tmp_path, clean, reference,
                                                        seed):
     bag = write_bag(tmp_path / 'bag', clean)

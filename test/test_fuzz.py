@@ -16,15 +16,12 @@ import math
 from pathlib import Path
 import sys
 
-from hypothesis import HealthCheck, Phase, settings, strategies as st
-from hypothesis import given
+from hypothesis import given, HealthCheck, Phase, settings, strategies as st
 import numpy as np
 import pytest
-from rosbags.highlevel import AnyReaderError
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'bench'))
 import fuzz  # noqa: E402
-
 from wbv_ros.core.errors import ConfigError, WbvError  # noqa: E402
 
 FAST = settings(max_examples=60, deadline=None, database=None,
@@ -154,12 +151,8 @@ def bag(work: Path) -> fuzz.BagTemplate:
     return fuzz.BagTemplate(work)
 
 
-# The Imu decoding of offline/bag.py belongs to the bag reader's own change (one Imu CDR
-# codec); until it is merged, short payloads escape as IndexError / ValueError.
-@pytest.mark.xfail(reason='Imu decoding in offline/bag.py: the one CDR codec is being built '
-                   'separately', raises=(IndexError, ValueError, AnyReaderError), strict=False)
 @settings(max_examples=25, deadline=None, database=None, report_multiple_bugs=False,
-          phases=[Phase.explicit, Phase.generate],  # no shrinking: the finding is known
+          phases=[Phase.explicit, Phase.generate],  # a bag per example: no slow shrinking
           suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 @given(payloads=st.lists(st.binary(max_size=200), min_size=1, max_size=4))
 def test_bag_reader_on_garbage_payloads(bag, payloads):
