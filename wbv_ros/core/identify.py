@@ -889,7 +889,8 @@ def identify(model: str | BiodynamicModel, data: FrfData | Sequence[FrfData],
              posture: str | None = None, model_name: str | None = None,
              require_stable: bool = True, refit_undetermined: bool = True,
              welch_kernel: bool = True,
-             progress: Callable[[int, int], None] | None = None) -> IdentificationResult:
+             progress: Callable[[int, int], None] | None = None,
+             start_strategy: str = 'auto') -> IdentificationResult:
     """
     Fit the free parameters of a catalog structure to measured transmissibility.
 
@@ -948,6 +949,10 @@ def identify(model: str | BiodynamicModel, data: FrfData | Sequence[FrfData],
     progress : callable, optional
         Called as ``progress(done, total)`` after each start of the multi-start fit (a
         progress bar; ``total`` may grow when ``starts='auto'`` adds starts).
+    start_strategy : {'auto', 'staged', 'none'}
+        Staged, screened start before the full fit (:mod:`wbv_ros.core.identify_start`);
+        'auto' (default): for the 3-D models (three platform inputs) that split into planar
+        sub-models (the supine 3-D ones).
 
     Returns
     -------
@@ -991,9 +996,18 @@ def identify(model: str | BiodynamicModel, data: FrfData | Sequence[FrfData],
         bnd[name] = tuple(bounds[name]) if bounds and name in bounds else \
             parameter_bounds(template, name)
     base = _template_overrides(template)
+    from wbv_ros.core import identify_start  # start strategy (issue 14)
+    start_notes: list[str] = []
+    if identify_start.applies(template, start_strategy):
+        start, start_notes = identify_start.global_start(
+            template, records, free_t, band, start, strategy=start_strategy,
+            channels=channels, seed=seed,
+            objective=objective, min_coherence=min_coherence, min_averages=min_averages,
+            bounds=bounds, parametrization=parametrization, jac=jac,
+            welch_kernel=welch_kernel, model_name=model_name)
     phi_start = np.array([float(start[n]) if start and n in start
                           else template.params[n].value for n in free_t])
-    notes: list[str] = []
+    notes: list[str] = list(start_notes)
 
     # per-record evaluators and residual selections
     evals: dict[tuple[Any, ...], _ModelEval] = {}
@@ -1133,7 +1147,8 @@ def identify(model: str | BiodynamicModel, data: FrfData | Sequence[FrfData],
                         parametrization=parametrization, jac=jac,
                         undetermined_rel_se=undetermined_rel_se, max_nfev=max_nfev, tol=tol,
                         model_name=model_name, require_stable=require_stable,
-                        refit_undetermined=False, welch_kernel=welch_kernel)
+                        refit_undetermined=False, welch_kernel=welch_kernel,
+                        start_strategy='none')
         return _merge_refit(result, res2, fixed, time.perf_counter() - t0)
     if len(undetermined) == len(free_t):
         raise FitError(f'the data do not determine any of {list(free_t)} (relative standard '

@@ -1,0 +1,331 @@
+# Copyright 2026 wbv_ros contributors
+# SPDX-License-Identifier: Apache-2.0
+"""
+Start strategy of the 3-D identification: a staged fit that finds the global basin.
+
+From a poor start (the thesis' all-ones design variables) the full 3-D fit stalls in a local
+minimum: one least-squares problem over 42 parameters and 9 channels, each of whose
+parameters moves only a third of the residuals, whose start is rescaled by common factors
+that suit no axis. Two steps get it to the reference parameters' objective:
+
+1. **Decomposition.** Each free parameter's structural footprint, the channels
+   (output, input) whose response changes when it is bumped, is computed at the template
+   values; parameters that share a channel are joined (union-find). The supine 3-D models
+   split exactly into the x, y and z planar sub-models (14 parameters and 3 channels each;
+   the z sub-model is the thesis' planar model), the 3-D litter into three groups of 6.
+   Each group is fitted alone on its own channels, which is the planar fit that converges
+   from the all-ones start.
+2. **Screening.** A group whose own fit does not reach the noise floor (chi2 per residual
+   above ``chi2_ok``), and every group of a model that does not decompose (the seated 3-D
+   head-neck with its full joint matrices), gets ``n_screen`` scrambled-Sobol starts
+   (``scipy.stats.qmc``, seeded: deterministic) within ``decades`` of the start in log space;
+   they are ranked by the model's chi2 on a coarse frequency grid (every ``coarse``-th bin)
+   without a fit, and the ``n_keep`` best get a short fit (``screen_nfev`` evaluations).
+
+The best values of every group make the start of the ordinary full fit (the caller's
+:func:`~wbv_ros.core.identify.identify`), which then only polishes the joint solution. The
+staged start is used only when it is better than the caller's start (chi2 on the data), so
+the strategy never makes a good start worse.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+import dataclasses
+import math
+from typing import Any
+
+import numpy as np
+import scipy.stats
+
+from wbv_ros.core.errors import FitError, ModelError
+from wbv_ros.core.models import build_model
+from wbv_ros.core.models.model import BiodynamicModel
+
+STRATEGIES = ('auto', 'staged', 'none')
+
+#: Options of ``identify`` that the sub-fits inherit from the caller.
+_INHERITED = ('objective', 'min_coherence', 'min_averages', 'bounds', 'parametrization', 'jac',
+              'welch_kernel', 'model_name')
+
+
+@dataclasses.dataclass(frozen=True)
+class Group:
+    """
+    One independent sub-problem: parameters and the channels they alone move.
+
+    Attributes
+    ----------
+    free : tuple of str
+        Parameters of the group (order of the caller's ``free``).
+    channels : tuple of (output, input)
+        Channels whose response depends on them (and on no other group's parameter).
+    """
+
+    free: tuple[str, ...]
+    channels: tuple[tuple[str, str], ...]
+
+
+def applies(template: BiodynamicModel, strategy: str) -> bool:
+    """
+    Whether ``identify`` runs the staged start.
+
+    'auto' (the default): for the 3-D models (three platform inputs) that decompose into
+    sub-models (see :func:`global_start`); 'staged': always; 'none': never.
+    """
+    if strategy not in STRATEGIES:
+        from wbv_ros.core.errors import ConfigError
+        raise ConfigError(f'start_strategy={strategy!r} must be one of {STRATEGIES}')
+    return strategy == 'staged' or (strategy == 'auto' and len(template.input_labels) >= 3)
+
+
+def _overrides(model: BiodynamicModel, values: Mapping[str, float]) -> dict[str, Any]:
+    out: dict[str, Any] = dict(model.options)
+    out.update({k: p.value for k, p in model.params.items() if not p.derived})
+    out.update({k: float(v) for k, v in values.items()})
+    return out
+
+
+def _with_values(template: BiodynamicModel, values: Mapping[str, float],
+                 subject: Mapping[str, Any] | None = None) -> BiodynamicModel:
+    subj = dict(template.subject if subject is None else subject)
+    return build_model(template.family, subj['mass_kg'], subj['height_m'], subj['posture'],
+                       _overrides(template, values), model_name=template.name)
+
+
+def decompose(template: BiodynamicModel, free: Sequence[str],
+              channels: Sequence[tuple[str, str]] | None = None,
+              band_hz: Sequence[float] = (0.5, 20.0)) -> list[Group]:
+    """
+    Split the free parameters into groups that move disjoint sets of channels.
+
+    Parameters
+    ----------
+    template : BiodynamicModel
+        Structure and the values at which the footprints are taken.
+    free : sequence of str
+        Parameters to fit.
+    channels : sequence of (output, input), optional
+        Channels available (default every model channel).
+    band_hz : (lo, hi)
+        Band of the footprint grid [Hz].
+
+    Returns
+    -------
+    list of Group
+        One group per connected component (one group when the model does not decompose);
+        parameters that move no available channel are left out.
+    """
+    grid = np.geomspace(max(float(band_hz[0]), 1e-2), float(band_hz[1]), 24)
+    h0 = template.frequency_response(grid)                # (nout, nin, nf)
+    pairs = [(o, i) for o in range(h0.shape[0]) for i in range(h0.shape[1])
+             if channels is None or (template.output_labels[o], template.input_labels[i])
+             in set(map(tuple, channels))]
+    foot: dict[str, set[tuple[int, int]]] = {}
+    for name in free:
+        v = float(template.params[name].value)
+        bumped = v * 1.5 if v > 0 else v + max(abs(v), 1e-2)
+        try:
+            h1 = _with_values(template, {name: bumped}).frequency_response(grid)
+        except (ModelError, ValueError, np.linalg.LinAlgError):
+            foot[name] = set(pairs)        # cannot tell: couple it to everything
+            continue
+        d = np.abs(h1 - h0).max(axis=-1)
+        scale = max(float(d.max()), 1e-300)
+        foot[name] = {p for p in pairs if d[p] > 1e-8 * scale}
+    # union-find over parameters sharing a channel
+    parent = {n: n for n in free}
+
+    def root(n: str) -> str:
+        while parent[n] != n:
+            parent[n] = parent[parent[n]]
+            n = parent[n]
+        return n
+
+    owner: dict[tuple[int, int], str] = {}
+    for name in free:
+        for p in foot[name]:
+            if p in owner:
+                parent[root(name)] = root(owner[p])
+            else:
+                owner[p] = name
+    comps: dict[str, list[str]] = {}
+    for name in free:
+        if foot[name]:
+            comps.setdefault(root(name), []).append(name)
+    groups = []
+    for names in comps.values():
+        chans = sorted(set().union(*(foot[n] for n in names)))
+        groups.append(Group(tuple(names), tuple((template.output_labels[o],
+                                                 template.input_labels[i]) for o, i in chans)))
+    return groups
+
+
+def _coarse(rec: Any, stride: int) -> Any:
+    """Every ``stride``-th bin of a record (the screening grid)."""
+    if stride <= 1:
+        return rec
+    sl = slice(0, None, stride)
+    return dataclasses.replace(
+        rec, f=rec.f[sl], h=rec.h[sl], coherence=rec.coherence[sl],
+        multiple_coherence=rec.multiple_coherence[sl],
+        rel_var=None if rec.rel_var is None else rec.rel_var[sl])
+
+
+def _chi2(template: BiodynamicModel, values: Mapping[str, float], records: Sequence[Any],
+          band: Sequence[float], channels: Sequence[tuple[str, str]] | None,
+          min_coherence: float) -> float:
+    """chi2 per residual of the model with ``values`` on the records (inf if it fails)."""
+    from wbv_ros.core.identify import prediction_error
+    try:
+        model = _with_values(template, values)
+        pe = prediction_error(model, records, band, channels=channels,
+                              min_coherence=min_coherence, welch_kernel=False)
+    except (ModelError, FitError, ValueError, np.linalg.LinAlgError):
+        return math.inf
+    val = float(pe['chi2_per_residual'])
+    return val if math.isfinite(val) else math.inf
+
+
+def _subfit(template: BiodynamicModel, records: Sequence[Any], group: Group,
+            start: Mapping[str, float], band: Sequence[float], opts: Mapping[str, Any],
+            max_nfev: int | None, seed: int) -> tuple[dict[str, float], float] | None:
+    """Fit one group alone on its channels; (values, chi2 per residual) or None."""
+    from wbv_ros.core.identify import identify
+    try:
+        res = identify(template, records, group.free, band, channels=group.channels,
+                       starts=1, seed=seed, start={n: start[n] for n in group.free},
+                       max_nfev=max_nfev, tol=1e-6, require_stable=False,
+                       refit_undetermined=False, start_strategy='none', **opts)
+    except FitError as err:
+        res = err.result
+    except (ModelError, ValueError, np.linalg.LinAlgError):
+        return None
+    if res is None:
+        return None
+    return dict(res.values), float(res.chi2_per_residual)
+
+
+def _sobol_starts(group: Group, start: Mapping[str, float], template: BiodynamicModel,
+                  bounds: Mapping[str, tuple[float, float]], n: int, decades: float,
+                  seed: int) -> list[dict[str, float]]:
+    """Scrambled-Sobol points within ``decades`` of the start (log space, sign kept)."""
+    from wbv_ros.core.identify import parameter_bounds
+    dim = len(group.free)
+    m = max(1, int(math.ceil(math.log2(max(n, 2)))))
+    pts = scipy.stats.qmc.Sobol(dim, scramble=True, seed=seed).random_base2(m)[:n]
+    out = []
+    for row in pts:
+        cand = {}
+        for x, name in zip(row, group.free):
+            v = float(start[name])
+            lo, hi = bounds[name] if name in bounds else parameter_bounds(template, name)
+            mag = max(abs(v), 1e-12) * 10.0 ** (decades * (2.0 * x - 1.0))
+            val = math.copysign(mag, v) if v != 0 else mag
+            cand[name] = float(np.clip(val, lo, hi)) if v > 0 else val
+        out.append(cand)
+    return out
+
+
+def global_start(template: BiodynamicModel, records: Sequence[Any], free: Sequence[str],
+                 band_hz: Sequence[float], start: Mapping[str, float] | None = None, *,
+                 strategy: str = 'auto', channels: Sequence[tuple[str, str]] | None = None,
+                 seed: int = 0,
+                 n_screen: int = 16, n_keep: int = 2, decades: float = 2.0,
+                 coarse: int = 2, chi2_ok: float = 2.0, screen_nfev: int = 40,
+                 **fit_options: Any) -> tuple[dict[str, float], list[str]]:
+    """
+    A start for the full fit from the staged, screened sub-fits.
+
+    Parameters
+    ----------
+    template : BiodynamicModel
+        Structure, subject and the values of the non-free parameters.
+    records : sequence of FrfData
+        The recordings (already combined as the caller combines them).
+    free : sequence of str
+        Parameters to fit.
+    band_hz : (lo, hi)
+        Fit band [Hz].
+    start : mapping, optional
+        The caller's start (default the template's values).
+    strategy : {'auto', 'staged'}
+        'auto' stops when the model does not decompose (the screened fit of a coupled 3-D
+        model costs minutes and is not reliable yet); 'staged' screens it anyway.
+    channels : sequence of (output, input), optional
+        Channels to fit (default: every channel the model couples).
+    seed : int
+        Seed of the Sobol scrambling (the strategy is deterministic for a seed).
+    n_screen, n_keep : int
+        Sobol starts screened per group, and how many of them get a short fit.
+    decades : float
+        Half-width of the screened box around the start [decades].
+    coarse : int
+        Bin stride of the screening grid.
+    chi2_ok : float
+        A group fit below this chi2 per residual is not screened further.
+    screen_nfev : int
+        Function evaluations of each short fit.
+    **fit_options
+        ``identify`` options the sub-fits inherit (objective, min_coherence, bounds, ...).
+
+    Returns
+    -------
+    values : dict
+        Start of every free parameter (the caller's start where the staged fit was worse).
+    notes : list of str
+        What the strategy did (for the result's notes).
+    """
+    opts = {k: v for k, v in fit_options.items() if k in _INHERITED}
+    bounds = dict(opts.get('bounds') or {})
+    min_coh = float(opts.get('min_coherence', 0.3))
+    base = {n: float(start[n]) if start and n in start else float(template.params[n].value)
+            for n in free}
+    ref_tmpl = _with_values(template, base)
+    groups = decompose(ref_tmpl, free, channels, band_hz)
+    if not groups or (strategy == 'auto' and len(groups) == 1):
+        return base, []
+    screen_recs = [_coarse(r, coarse) for r in records]
+    values = dict(base)
+    notes = []
+    for gi, grp in enumerate(groups):
+        cands: list[dict[str, float]] = []
+        if len(groups) > 1:
+            # the planar sub-model alone on its own channels
+            fit = _subfit(ref_tmpl, records, grp, base, band_hz, opts, None, seed)
+            if fit is not None:
+                cands.append(fit[0])
+                if fit[1] <= chi2_ok:
+                    values.update({n: fit[0][n] for n in grp.free})
+                    notes.append(f'staged start: group {gi + 1}/{len(groups)} '
+                                 f'({len(grp.free)} parameters, {len(grp.channels)} channels) '
+                                 f'fitted alone: chi2/residual {fit[1]:.3g}')
+                    continue
+        # screening: the start and Sobol points ranked on the coarse grid, the best fitted
+        pts = [base] + _sobol_starts(grp, base, template, bounds, n_screen, decades, seed + gi)
+        ranked = sorted(((_chi2(ref_tmpl, p, screen_recs, band_hz, grp.channels, min_coh), k)
+                         for k, p in enumerate(pts)), key=lambda t: t[0])
+        for chi, k in ranked[:n_keep]:
+            if not math.isfinite(chi):
+                continue
+            short = _subfit(ref_tmpl, screen_recs, grp, pts[k], band_hz,
+                            {**opts, 'welch_kernel': False}, screen_nfev, seed)
+            if short is not None:
+                cands.append(short[0])
+        if not cands:
+            continue
+        scored = [(_chi2(ref_tmpl, c, screen_recs, band_hz, grp.channels, min_coh), c)
+                  for c in cands]
+        best_chi, best_vals = min(scored, key=lambda t: t[0])
+        values.update({n: best_vals[n] for n in grp.free})
+        notes.append(f'staged start: group {gi + 1}/{len(groups)} ({len(grp.free)} parameters, '
+                     f'{len(grp.channels)} channels) screened: {n_screen} Sobol starts, '
+                     f'{len(cands)} fitted, best chi2/residual {best_chi:.3g} (coarse grid)')
+    # keep the caller's start when it is the better one (never worse than no strategy)
+    c_base = _chi2(ref_tmpl, base, records, band_hz, channels, min_coh)
+    c_new = _chi2(ref_tmpl, values, records, band_hz, channels, min_coh)
+    if not c_new < c_base:
+        return base, notes + [f'staged start not used (chi2/residual {c_new:.3g} >= start '
+                              f'{c_base:.3g})']
+    notes.append(f'staged start: chi2/residual {c_base:.3g} -> {c_new:.3g} before the full fit')
+    return values, notes
