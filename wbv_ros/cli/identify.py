@@ -138,6 +138,9 @@ def cmd_identify(args: argparse.Namespace) -> int:
     starts: int | str = 'auto' if args.starts == 'auto' else _int(args.starts, '--starts')
     records = _spectra(args.bags, overrides, vals, args.scheduler, args.workers)
     holdout = _spectra(args.holdout, overrides, vals, args.scheduler, args.workers)
+    from wbv_ros.offline.subject import with_subjects  # per-bag subject (issue 14)
+    both = with_subjects(records + holdout, list(args.bags) + list(args.holdout), args.subject)
+    records, holdout = both[:len(records)], both[len(records):]
     with Steps('fit (starts)', 'start') as steps:
         result = identify(template, records, free, band, combine=args.combine,
                           objective=args.objective, min_coherence=args.min_coherence,
@@ -376,6 +379,11 @@ def register(sub: Any) -> None:
     p.add_argument('--mass', type=float, help='subject body mass [kg]')
     p.add_argument('--height', type=float, help='subject stature [m]')
     p.add_argument('--posture', help='neutral|flexion|lateral_flexion|rotation (seated)')
+    p.add_argument('--subject', action='append', default=[], metavar='BAG=MASS,HEIGHT',
+                   help="one recording's subject (kg, m), so each recording is fitted with "
+                        'its own anthropometry; default: a sidecar BAG/subject.yaml or '
+                        'BAG.subject.yaml (mass_kg, height_m), else --mass/--height; '
+                        'repeatable')
     add_columns_option(p)
     p.add_argument('--free', help='parameters to fit, comma-separated (default: the '
                    "structure's stiffness/damping; litter models: the litter only)")
