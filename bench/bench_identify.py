@@ -10,7 +10,11 @@ recorded on a simulated rig (300 s, 100 Hz, Welch nperseg 512) and identified
 * ``ours``: joint fit of the 7 records (each with its subject's anthropometry), coherence-
   weighted complex log residual, log parameters, analytic Jacobian, from a start perturbed
   log-normally (sigma 0.5) around the truth;
-* ``ours_ones``: the same from the all-ones start of the reference;
+* ``ours_ones``: the same from the all-ones start of the reference, with the default start
+  strategy (3-D models: the staged fit of the planar sub-models, ``core/identify_start.py``);
+* ``ours_ones_no_strategy``: the same without it (``start_strategy='none'``, 4 starts): the
+  local minimum of issue 14;
+* ``truth``: the reference parameters (the simulation's) evaluated in the same metrics;
 * ``reference``: the thesis procedure: geometric mean of the 7 records (Eq. 2.3), the
   nominal subject (81 kg, 1.82 m), the thesis objective (Eq. 4.25 / 5.26), linear design
   variables within the thesis bounds, ``least_squares`` defaults (TRF, 2-point Jacobian) from
@@ -81,15 +85,18 @@ def run(family: str, duration: float, n_subjects: int) -> dict[str, Any]:
 
     ours, t_ours = _timed(lambda: identify(template, records, start=start))
     c_ours = _timed.cpu  # type: ignore[attr-defined]
-    ours_ones, t_ones = _timed(lambda: identify(template, records, start=ones, starts=4))
+    ours_ones, t_ones = _timed(lambda: identify(template, records, start=ones))
     c_ones = _timed.cpu  # type: ignore[attr-defined]
+    plain, t_plain = _timed(lambda: identify(template, records, start=ones, starts=4,
+                                             start_strategy='none'))
+    c_plain = _timed.cpu  # type: ignore[attr-defined]
     gm = combine_geometric_mean(records)
     ours_gm, t_gm = _timed(lambda: identify(template, gm, start=ones))
     c_gm = _timed.cpu  # type: ignore[attr-defined]
     ref, t_ref = _timed(lambda: identify(
         template, gm, objective='thesis', parametrization='linear', jac='2-point',
         start=ones, bounds=thesis_bounds(family, free), starts=1, tol=1e-6,
-        refit_undetermined=False, require_stable=False))
+        refit_undetermined=False, require_stable=False, start_strategy='none'))
     c_ref = _timed.cpu  # type: ignore[attr-defined]
 
     def metrics(res: Any) -> dict[str, Any]:
@@ -104,11 +111,21 @@ def run(family: str, duration: float, n_subjects: int) -> dict[str, Any]:
                 'nfev': res.nfev, 'undetermined': list(res.undetermined),
                 'stable': bool(res.model.stability_report()['stable'])}
 
+    # the reference parameters (catalog values = the simulation's truth of every subject)
+    th_truth = prediction_error(build_model(family), gm, welch_kernel=False)['thesis_objective']
+    truth_row = {'wall_s': 0.0, 'cpu_s': 0.0, 'nfev': 0, 'undetermined': [], 'stable': True,
+                 'thesis_objective_on_geomean': th_truth,
+                 'chi2_geomean': prediction_error(build_model(family), gm)['chi2_per_residual'],
+                 'chi2_per_residual': float(np.mean([prediction_error(t, r)['chi2_per_residual']
+                                                     for t, r in zip(truths, records)]))}
+
     out: dict[str, Any] = {
         'family': family, 'n_parameters': len(free), 'n_subjects': len(subjects),
         'simulation_s': t_sim,
         'ours': dict(wall_s=t_ours, cpu_s=c_ours, **metrics(ours)),
         'ours_all_ones_start': dict(wall_s=t_ones, cpu_s=c_ones, **metrics(ours_ones)),
+        'ours_all_ones_no_strategy': dict(wall_s=t_plain, cpu_s=c_plain, **metrics(plain)),
+        'truth': truth_row,
         'ours_geomean_all_ones': dict(wall_s=t_gm, cpu_s=c_gm, **metrics(ours_gm)),
         'reference': dict(wall_s=t_ref, cpu_s=c_ref, **metrics(ref)),
     }
@@ -149,7 +166,9 @@ def main() -> None:
         print(f"{fam} ({r['n_parameters']} parameters, {r['n_subjects']} subjects; "
               f"simulation {r['simulation_s']:.1f} s)")
         for name, d in (('ours (joint)', o), ('ours, all-ones start', a),
-                        ('ours, geomean, ones', g), ('thesis reference', ref)):
+                        ('  ... no start strategy', r['ours_all_ones_no_strategy']),
+                        ('ours, geomean, ones', g), ('thesis reference', ref),
+                        ('truth parameters', r['truth'])):
             if d.get('failed'):
                 print(f'  {name:<22} failed after {d["wall_s"]:.1f} s')
                 continue
@@ -159,6 +178,12 @@ def main() -> None:
                   f"{d['chi2_geomean']:9.4g}  chi2/res "
                   f"{d['chi2_per_residual']:10.4g}  undetermined {len(d['undetermined'])}")
         ok_t = o['wall_s'] < targets[fam]
+        th_t = r['truth']['thesis_objective_on_geomean']
+        if not a.get('failed'):
+            ratio = a['thesis_objective_on_geomean'] / th_t
+            print(f"  all-ones start: thesis f_obj / truth's = {ratio:.3f} (target <= 1.10: "
+                  f"{'met' if ratio <= 1.10 else 'MISSED'}), cpu {a['cpu_s']:.1f} s (target "
+                  f"< {targets[fam]:g} s: {'met' if a['cpu_s'] < targets[fam] else 'MISSED'})")
         # like for like: the same data (geometric mean, nominal subject) and start; each
         # method's own cost, evaluated for both
         ok_c = not ref.get('failed') and not g.get('failed') and \
