@@ -4,6 +4,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from wbv_ros.core import identify_start
@@ -75,3 +76,24 @@ def test_strategy_option_checked():
         identify_start.applies(build_model('supine_3d_rigid'), 'sobol')
     assert not identify_start.applies(build_model('supine_planar_rigid'), 'auto')
     assert identify_start.applies(build_model('supine_planar_rigid'), 'staged')
+
+
+def test_standard_errors_cover_the_truth():
+    # per-subject 3-D fits from a perturbed start (bench_identify's coverage, 2 subjects):
+    # the determined parameters lie within 2 SE of the truth about 95 % of the time; the
+    # refit of the determined ones (undetermined fixed) keeps the marginal SE
+    rng = np.random.default_rng(1)
+    inside = total = 0
+    for i, (mass, height) in enumerate(((62.0, 1.65), (92.0, 1.88))):
+        truth = build_model('supine_3d_rigid', mass, height)
+        free = default_free(truth)
+        start = {k: truth.params[k].value * float(np.exp(rng.normal(0.0, 0.5))) for k in free}
+        rec = synthetic_frf(truth, 300.0, seed=10 + 6 * i)
+        res = identify(truth, rec, start=start)
+        for k in res.free:
+            if k not in res.undetermined:
+                total += 1
+                inside += abs(res.values[k] - truth.params[k].value) <= \
+                    2 * res.standard_errors[k]
+    assert total >= 40
+    assert inside / total >= 0.9, (inside, total)

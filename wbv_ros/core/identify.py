@@ -1230,9 +1230,13 @@ def _merge_refit(first: IdentificationResult, second: IdentificationResult,
     corr = np.full((len(free), len(free)), np.nan)
     corr[np.ix_(idx, idx)] = second.correlation
     values = {n: (fixed[n] if n in fixed else second.values[n]) for n in free}
-    se = {n: (first.standard_errors[n] if n in fixed else second.standard_errors[n])
-          for n in free}
-    rel = {n: (first.relative_se[n] if n in fixed else second.relative_se[n]) for n in free}
+    # SE of a kept parameter (issue 14): the second pass is conditional on the fixed values
+    # (too small); its error is the first pass' (marginal over the undetermined ones) plus
+    # the shift that fixing them caused
+    se = {n: (first.standard_errors[n] if n in fixed else math.hypot(
+        max(first.standard_errors[n], second.standard_errors[n]),
+        second.values[n] - first.values[n])) for n in free}
+    rel = {n: (first.relative_se[n] if n in fixed else se[n] / abs(values[n])) for n in free}
     und = tuple(n for n in free if n in fixed or n in second.undetermined)
     notes = list(first.notes) + [
         f'not determined by the data, kept at their start values: {sorted(fixed)} '
