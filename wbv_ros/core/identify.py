@@ -1236,7 +1236,8 @@ def _merge_refit(first: IdentificationResult, second: IdentificationResult,
     se = {n: (first.standard_errors[n] if n in fixed else math.hypot(
         max(first.standard_errors[n], second.standard_errors[n]),
         second.values[n] - first.values[n])) for n in free}
-    rel = {n: (first.relative_se[n] if n in fixed else se[n] / abs(values[n])) for n in free}
+    rel = {n: (first.relative_se[n] if n in fixed else
+               se[n] / abs(values[n]) if values[n] else math.inf) for n in free}
     und = tuple(n for n in free if n in fixed or n in second.undetermined)
     notes = list(first.notes) + [
         f'not determined by the data, kept at their start values: {sorted(fixed)} '
