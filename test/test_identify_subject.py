@@ -18,8 +18,12 @@ from wbv_ros.core.identify import default_free, identify
 from wbv_ros.core.identify_synthetic import synthetic_frf, synthetic_recording
 from wbv_ros.core.models import build_model
 from wbv_ros.offline.bag import default_topics, ImuSeries, write_imu_bag
-from wbv_ros.offline.subject import (parse_subject_options, read_sidecar, recording_subject,
-                                     with_subjects)
+from wbv_ros.offline.subject import (
+    parse_subject_options,
+    read_sidecar,
+    recording_subject,
+    with_subjects,
+)
 
 #: Two people far apart in size (the nominal subject of the catalog is 81 kg, 1.82 m).
 SUBJECTS = ((52.0, 1.58), (104.0, 1.96))

@@ -192,6 +192,7 @@ def _subfit(template: BiodynamicModel, records: Sequence[Any], group: Group,
             max_nfev: int | None, seed: int) -> tuple[dict[str, float], float] | None:
     """Fit one group alone on its channels; (values, chi2 per residual) or None."""
     from wbv_ros.core.identify import identify
+    res: Any
     try:
         res = identify(template, records, group.free, band, channels=group.channels,
                        starts=1, seed=seed, start={n: start[n] for n in group.free},
@@ -235,7 +236,7 @@ def global_start(template: BiodynamicModel, records: Sequence[Any], free: Sequen
                  coarse: int = 2, chi2_ok: float = 2.0, screen_nfev: int = 40,
                  **fit_options: Any) -> tuple[dict[str, float], list[str]]:
     """
-    A start for the full fit from the staged, screened sub-fits.
+    Compute a start for the full fit from the staged, screened sub-fits.
 
     Parameters
     ----------

@@ -71,7 +71,7 @@ def parse_subject_options(items: Sequence[str]) -> dict[str, dict[str, Any]]:
 
 
 def sidecar_path(bag: str | Path) -> Path | None:
-    """The subject sidecar of a recording, or None when it has none."""
+    """Return the subject sidecar of a recording, or None when it has none."""
     bag = Path(bag)
     for cand in (bag / SIDECAR, bag.with_name(bag.name + '.' + SIDECAR)):
         if cand.is_file():
@@ -111,7 +111,7 @@ def read_sidecar(path: str | Path) -> dict[str, Any]:
 
 def recording_subject(bag: str | Path, options: Mapping[str, Mapping[str, Any]] | None = None
                       ) -> dict[str, Any] | None:
-    """The subject of one recording (option, then sidecar), or None for the model's."""
+    """Return the subject of one recording (option, then sidecar), None: the model's."""
     key = str(Path(bag))
     if options and key in options:
         return dict(options[key])
@@ -122,7 +122,7 @@ def recording_subject(bag: str | Path, options: Mapping[str, Mapping[str, Any]] 
 def with_subjects(records: Sequence[Any], bags: Sequence[str | Path],
                   items: Sequence[str] = ()) -> list[Any]:
     """
-    Records (``FrfData``, one per bag, same order) carrying their subject.
+    Give each record (``FrfData``, one per bag, same order) its subject.
 
     Parameters
     ----------
