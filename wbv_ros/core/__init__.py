@@ -6,8 +6,9 @@ Numerics of wbv_ros: no rclpy, no rosbags (test_layers.py enforces this).
 The bottom layer (core <- offline <- nodes <- cli, docs/ARCHITECTURE.md). Modules:
 
 Signals and spectra
-    ``imu`` (a series of timestamped IMU samples), ``align`` (timestamped IMU streams onto one grid), ``spectral`` (streaming Welch, H1/H2,
-    coherence, peaks), ``pipeline`` (align + spectra: what live nodes and replay share),
+    ``imu`` (a series of timestamped IMU samples), ``align`` (timestamped IMU streams onto
+    one grid), ``spectral`` (streaming Welch, H1/H2, coherence, peaks), ``pipeline``
+    (align + spectra: what live nodes and replay share),
     ``mounting`` (rotate each IMU into the basicentric axes, check its gravity),
     ``plotbins`` (band-limited, log-binned spectra for plotting tools), ``dashboard`` (the
     numbers behind ``dashboard_node``).
@@ -18,7 +19,8 @@ Comfort and exposure (ISO 2631-1)
 Models
     ``models`` (the biodynamic catalog of Wang (2012), state-space realization, model files),
     ``predict`` (streaming model prediction), ``rig`` (the simulated rig),
-    ``identify`` (fit catalog parameters to a measured transmissibility),
+    ``identify`` (fit catalog parameters to a measured transmissibility), ``identify_start``
+    (the start strategy of the 3-D fits),
     ``identify_synthetic`` (synthetic recordings for tests and benchmarks), ``diagnose``,
     ``diagnose_effects``, ``diagnose_cross`` (where a re-fitted model fails and what physics
     it lacks).

@@ -42,6 +42,8 @@ from wbv_ros.core.errors import FitError, ModelError
 from wbv_ros.core.models import build_model
 from wbv_ros.core.models.model import BiodynamicModel
 
+__all__ = ['STRATEGIES', 'Group', 'applies', 'decompose', 'global_start']
+
 STRATEGIES = ('auto', 'staged', 'none')
 
 #: Options of ``identify`` that the sub-fits inherit from the caller.

@@ -25,6 +25,9 @@ from typing import Any
 
 from wbv_ros.core.errors import ConfigError
 
+__all__ = ['HEIGHT_RANGE_M', 'MASS_RANGE_KG', 'SIDECAR', 'parse_subject_options', 'read_sidecar',
+           'recording_subject', 'sidecar_path', 'with_subjects']
+
 SIDECAR = 'subject.yaml'
 _KEYS = ('mass_kg', 'height_m', 'posture')
 #: Plausible adult ranges (the catalog accepts 1-500 kg and 0.3-3 m; a sidecar outside these
