@@ -885,7 +885,8 @@ def identify(model: str | BiodynamicModel, data: FrfData | Sequence[FrfData],
              posture: str | None = None, model_name: str | None = None,
              require_stable: bool = True, refit_undetermined: bool = True,
              welch_kernel: bool = True,
-             progress: Callable[[int, int], None] | None = None) -> IdentificationResult:
+             progress: Callable[[int, int], None] | None = None,
+             start_strategy: str = 'auto') -> IdentificationResult:
     """
     Fit the free parameters of a catalog structure to measured transmissibility.
 
@@ -944,6 +945,10 @@ def identify(model: str | BiodynamicModel, data: FrfData | Sequence[FrfData],
     progress : callable, optional
         Called as ``progress(done, total)`` after each start of the multi-start fit (a
         progress bar; ``total`` may grow when ``starts='auto'`` adds starts).
+    start_strategy : {'auto', 'staged', 'none'}
+        Staged, screened start before the full fit (:mod:`wbv_ros.core.identify_start`);
+        'auto' (default): for the 3-D models (three platform inputs) that split into planar
+        sub-models (the supine 3-D ones).
 
     Returns
     -------
@@ -987,9 +992,18 @@ def identify(model: str | BiodynamicModel, data: FrfData | Sequence[FrfData],
         bnd[name] = tuple(bounds[name]) if bounds and name in bounds else \
             parameter_bounds(template, name)
     base = _template_overrides(template)
+    from wbv_ros.core import identify_start  # start strategy (issue 14)
+    start_notes: list[str] = []
+    if identify_start.applies(template, start_strategy):
+        start, start_notes = identify_start.global_start(
+            template, records, free_t, band, start, strategy=start_strategy,
+            channels=channels, seed=seed,
+            objective=objective, min_coherence=min_coherence, min_averages=min_averages,
+            bounds=bounds, parametrization=parametrization, jac=jac,
+            welch_kernel=welch_kernel, model_name=model_name)
     phi_start = np.array([float(start[n]) if start and n in start
                           else template.params[n].value for n in free_t])
-    notes: list[str] = []
+    notes: list[str] = list(start_notes)
 
     # per-record evaluators and residual selections
     evals: dict[tuple[Any, ...], _ModelEval] = {}
@@ -1129,7 +1143,8 @@ def identify(model: str | BiodynamicModel, data: FrfData | Sequence[FrfData],
                         parametrization=parametrization, jac=jac,
                         undetermined_rel_se=undetermined_rel_se, max_nfev=max_nfev, tol=tol,
                         model_name=model_name, require_stable=require_stable,
-                        refit_undetermined=False, welch_kernel=welch_kernel)
+                        refit_undetermined=False, welch_kernel=welch_kernel,
+                        start_strategy='none')
         return _merge_refit(result, res2, fixed, time.perf_counter() - t0)
     if len(undetermined) == len(free_t):
         raise FitError(f'the data do not determine any of {list(free_t)} (relative standard '
@@ -1211,9 +1226,14 @@ def _merge_refit(first: IdentificationResult, second: IdentificationResult,
     corr = np.full((len(free), len(free)), np.nan)
     corr[np.ix_(idx, idx)] = second.correlation
     values = {n: (fixed[n] if n in fixed else second.values[n]) for n in free}
-    se = {n: (first.standard_errors[n] if n in fixed else second.standard_errors[n])
-          for n in free}
-    rel = {n: (first.relative_se[n] if n in fixed else second.relative_se[n]) for n in free}
+    # SE of a kept parameter (issue 14): the second pass is conditional on the fixed values
+    # (too small); its error is the first pass' (marginal over the undetermined ones) plus
+    # the shift that fixing them caused
+    se = {n: (first.standard_errors[n] if n in fixed else math.hypot(
+        max(first.standard_errors[n], second.standard_errors[n]),
+        second.values[n] - first.values[n])) for n in free}
+    rel = {n: (first.relative_se[n] if n in fixed else
+               se[n] / abs(values[n]) if values[n] else math.inf) for n in free}
     und = tuple(n for n in free if n in fixed or n in second.undetermined)
     notes = list(first.notes) + [
         f'not determined by the data, kept at their start values: {sorted(fixed)} '
