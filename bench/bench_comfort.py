@@ -8,34 +8,38 @@ Measured per IMU sample (one stamp of all four IMUs, 12 channels):
 * every weighting alone (Wb ... Wm, band): streaming :class:`WeightingFilter` over the 12
   channels in live-sized blocks, against ``scipy.signal.sosfilt`` of the same filter over
   the whole record in one batch call;
-* the full meters: 4 :class:`ComfortMeter` (seated preset Wd/Wd/Wk + Wf for MSDV, running
-  r.m.s., MTVV, VDV, peaks; ``metrics()`` per block or at the node's 5 Hz) - the per-meter
-  "before" figure - and 4 :class:`LocationMeter` (timestamps and bad-sample checks on top;
-  rate given), against one batch ``sosfilt`` per filter over all the channels it serves
-  (8 x Wd, 4 x Wk, 4 x Wf) in one call each - the bare filtering cost a batch tool pays;
-* one :class:`ComfortBank` of the 4 locations (one filter call per weighting and block for
-  all channels, vectorized sums), processing every block as it comes (``batch_samples=1``)
-  or collecting 1000 samples first (the default; ``metrics_all()`` processes what waits),
-  against the same peer.
+* the one meter, 4 :class:`ComfortMeter` (seated preset Wd/Wd/Wk + Wf for MSDV, running
+  r.m.s., MTVV, VDV, peaks; vectorized across each location's axes), and 4
+  :class:`LocationMeter` (timestamps, the shared sample screen and rate tracking on top),
+  fed each whole record in one call as ``wbv-ros analyze`` does (the target row: the meter
+  <= 1.5x the peer, issue 14), and in the comfort node's pushes (``--push`` samples, 200 =
+  its 5 Hz publishing at 1 kHz, ``metrics()`` after each push);
+* the peer: one batch ``scipy.signal.sosfilt`` per filter over all the channels it serves
+  (8 x Wd, 4 x Wk, 4 x Wf) in one call each - the bare filtering cost a batch tool pays.
+  Its absolute cost is printed as the calibration line.
 
 Meters are built outside the timed region (their ~15 ms of filter design and ISO 8041-1
-checks is not a streaming cost); every bank run ends with ``metrics_all()``.
+checks is not a streaming cost); every run ends with ``metrics()``. Pushes of a live size are
+dominated by the ~0.1-0.3 ms of argument handling of each public ``sosfilt`` call (three per
+location and push).
 
-Usage: ``python bench/bench_comfort.py [--seconds 60] [--block 50] [--json out.json]``.
+Usage: ``python bench/bench_comfort.py [--seconds 60] [--block 50] [--push 200]
+[--json out.json]``.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import time
 from typing import Any, Callable
 
 import numpy as np
+import scipy
 import scipy.signal
 
-from wbv_ros.core.comfort import ComfortBank, ComfortMeter
-from wbv_ros.core.seat import LocationMeter, MeterSettings
+from wbv_ros.core.comfort import ComfortMeter, LocationMeter, MeterSettings
 from wbv_ros.core.weighting import design_sos, WEIGHTINGS, WeightingFilter
 
 FS = 1000.0
@@ -65,7 +69,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     ap.add_argument('--seconds', type=float, default=60.0, help='record length [s]')
     ap.add_argument('--block', type=int, default=50, help='samples per live block (50 = 50 ms)')
+    ap.add_argument('--push', type=int, default=200,
+                    help="samples per comfort-node push (200 = 5 Hz at 1 kHz)")
     ap.add_argument('--repeat', type=int, default=3)
+    ap.add_argument('--no-filters', action='store_true',
+                    help='skip the per-weighting WeightingFilter rows')
     ap.add_argument('--json', help='write the results here')
     args = ap.parse_args()
     n = int(args.seconds * FS)
@@ -74,7 +82,7 @@ def main() -> None:
     blocks = range(0, n, args.block)
     rows = []
 
-    for name in WEIGHTINGS:
+    for name in () if args.no_filters else WEIGHTINGS:
         sos = design_sos(name, FS)
 
         def stream(f: WeightingFilter) -> None:
@@ -97,32 +105,30 @@ def main() -> None:
         scipy.signal.sosfilt(wk, acc[:, z], axis=0)
         scipy.signal.sosfilt(wf, acc[:, z], axis=0)
 
-    every = max(1, int(round(0.2 * FS / args.block)))  # the node's 5 Hz publishing
-
-    def meters(every_blocks: int) -> Callable[[list[ComfortMeter]], None]:
-        def run(ms: list[ComfortMeter]) -> None:
-            for j, k in enumerate(blocks):
-                for i, m in enumerate(ms):
-                    m.update(acc[k:k + args.block, 3 * i:3 * i + 3])
-                    if j % every_blocks == 0:
-                        m.metrics()
-        return run
-
-    def bank(every_blocks: int) -> Callable[[ComfortBank], None]:
-        def run(b: ComfortBank) -> None:
-            for j, k in enumerate(blocks):
-                b.update(acc[k:k + args.block])
-                if every_blocks and j % every_blocks == 0:
-                    b.metrics_all()
-            b.metrics_all()  # the final values (processes what still waits)
-        return run
-
+    cols = [acc[:, 3 * i:3 * i + 3].copy() for i in range(N_IMU)]  # one array per IMU
     t_ns = 10 ** 18 + np.round(np.arange(n) * 1e6).astype(np.int64)
+    pushes = range(0, n, args.push)
 
-    def location_meters(ms: list[LocationMeter]) -> None:
-        for k in blocks:
-            for i, m in enumerate(ms):
-                m.push(t_ns[k:k + args.block], acc[k:k + args.block, 3 * i:3 * i + 3])
+    def whole(ms: list[ComfortMeter]) -> None:
+        for m, a in zip(ms, cols):
+            m.update(a)
+            m.metrics()
+
+    def whole_located(ms: list[LocationMeter]) -> None:
+        for m, a in zip(ms, cols):
+            m.push(t_ns, a)
+            m.metrics()
+
+    def live(ms: list[ComfortMeter]) -> None:
+        for k in pushes:
+            for m, a in zip(ms, cols):
+                m.update(a[k:k + args.push])
+                m.metrics()
+
+    def live_located(ms: list[LocationMeter]) -> None:
+        for k in pushes:
+            for m, a in zip(ms, cols):
+                m.push(t_ns[k:k + args.push], a[k:k + args.push])
                 m.metrics()
 
     def make_meters() -> list[ComfortMeter]:
@@ -131,21 +137,15 @@ def main() -> None:
     def make_locations() -> list[LocationMeter]:
         return [LocationMeter(f'imu{i}', MeterSettings(fs_hz=FS)) for i in range(N_IMU)]
 
-    def make_bank(batch: int) -> Callable[[], ComfortBank]:
-        return lambda: ComfortBank(FS, N_IMU, batch_samples=batch)
-
     tb = best_of(batch_filters, args.repeat)
     variants = (
-        ('4 ComfortMeter (metrics() per block)', meters(1), make_meters),
-        ('4 ComfortMeter (metrics() at 5 Hz, as the node)', meters(every), make_meters),
-        ('4 LocationMeter (stamps + metrics() per block)', location_meters, make_locations),
-        ('ComfortBank of 4, batch 1 (metrics_all() per block)', bank(1), make_bank(1)),
-        ('ComfortBank of 4, batch 1 (metrics_all() at 5 Hz)', bank(every), make_bank(1)),
-        ('ComfortBank of 4, batch 1 (update only)', bank(0), make_bank(1)),
-        ('ComfortBank of 4, batch 1000 (metrics_all() 5 Hz)', bank(every), make_bank(1000)),
-        ('ComfortBank of 4, batch 1000 (update only)', bank(0), make_bank(1000)))
+        ('4 ComfortMeter, whole record (analyze) [target]', whole, make_meters),
+        ('4 LocationMeter, whole record (analyze)', whole_located, make_locations),
+        (f'4 ComfortMeter, node pushes of {args.push} + metrics()', live, make_meters),
+        (f'4 LocationMeter, node pushes of {args.push} + metrics()', live_located,
+         make_locations))
     for label, fn, setup in variants:
-        ts = best_of(fn, args.repeat, setup)
+        ts = best_of(fn, args.repeat, setup)  # type: ignore[arg-type]
         tb = min(tb, best_of(batch_filters, args.repeat))  # the peer, best over the run
         rows.append({'what': label, 'ns_per_sample': 1e9 * ts / n,
                      'batch_ns_per_sample': 1e9 * tb / n, 'ratio': ts / tb})
@@ -157,6 +157,11 @@ def main() -> None:
         print(f"{r['what']:<54}{r['ns_per_sample'] / 1e3:>10.2f}"
               f"{r['batch_ns_per_sample'] / 1e3:>10.2f}{r['ratio']:>8.1f}"
               f"{1e9 / FS / r['ns_per_sample']:>13.0f}")
+    print(f'calibration: batch scipy.signal.sosfilt of 8 x Wd, 4 x Wk, 4 x Wf over {n} samples '
+          f'= {1e9 * tb / n / 1e3:.3f} µs per IMU stamp (scipy {scipy.__version__}, numpy '
+          f'{np.__version__}, OPENBLAS_NUM_THREADS={os.environ.get("OPENBLAS_NUM_THREADS")})')
+    target = next(r for r in rows if r['what'].endswith('[target]'))
+    print(f"meter / batch sosfilt = {target['ratio']:.2f} (target <= 1.5)")
     if args.json:
         with open(args.json, 'w') as fh:
             json.dump({'fs_hz': FS, 'imus': N_IMU, 'seconds': args.seconds,

@@ -17,13 +17,12 @@ import numpy as np
 import pytest
 
 from wbv_ros.core.align import SATURATION_MPS2, screen_samples, StreamAligner, AlignConfig
-from wbv_ros.core.comfort import (combine_metrics, ComfortMeter, health_exposure, preset,
-                                  split_exposure, T0_S)
+from wbv_ros.core.comfort import (combine_metrics, ComfortMeter, health_exposure,
+                                  LocationMeter, MeterSettings, preset, split_exposure, T0_S)
 from wbv_ros.core.errors import ConfigError
 from wbv_ros.core.exposure_record import read_record, record_doc, RecordError, write_record
 from wbv_ros.core.params import COMFORT_PARAMS, load_node_params, TRANSMISSIBILITY_PARAMS
 from wbv_ros.core.rig import record, RigConfig
-from wbv_ros.core.seat import LocationMeter, MeterSettings
 
 REPO = Path(__file__).resolve().parents[1]
 

@@ -157,7 +157,7 @@ def test_upside_down_platform_is_reported_on_diagnostics_over_dds(ros):
 
 
 def test_comfort_node_meters_a_mounted_tilted_imu_like_the_aligned_one(ros):
-    from wbv_ros.core.seat import LocationMeter
+    from wbv_ros.core.comfort import LocationMeter
     node = ComfortNode(context=ros, parameter_overrides=[
         Parameter('segments', value=['head']), Parameter('predicted', value=False),
         Parameter('transmissibility.enabled', value=False),

@@ -17,12 +17,12 @@ import pytest
 import scipy.signal
 
 from wbv_ros.core import params as P
-from wbv_ros.core.comfort import ComfortMeter, comfort_metrics, weighted_rms
+from wbv_ros.core.comfort import (alarm, comfort_history, comfort_metrics, ComfortMeter,
+                                  exposure_values, LocationMeter, location_values,
+                                  MeterSettings, metrics_dict, NUMERIC_KEYS, weighted_rms)
 from wbv_ros.core.errors import ConfigError, DataError
 from wbv_ros.core.pipeline import PipelineConfig, TransmissibilityPipeline
-from wbv_ros.core.seat import (alarm, comfort_history, exposure_values, InputSpectrum,
-                               LocationMeter, location_values, MeterSettings, metrics_dict,
-                               NUMERIC_KEYS, seat_values, weighted_transmissibilities,
+from wbv_ros.core.seat import (InputSpectrum, seat_values, weighted_transmissibilities,
                                weighted_transmissibility)
 from wbv_ros.core.weighting import analog_response
 

@@ -309,14 +309,14 @@ def comfort_config(vals: Mapping[str, Any]) -> Any:
 
     Returns
     -------
-    wbv_ros.core.seat.ComfortConfig
+    wbv_ros.core.comfort.ComfortConfig
 
     Raises
     ------
     ConfigError
         Naming the parameter and the reason.
     """
-    from wbv_ros.core.seat import ComfortConfig, MeterSettings, NUMERIC_KEYS
+    from wbv_ros.core.comfort import ComfortConfig, MeterSettings, NUMERIC_KEYS
     if vals['segments'] is None:  # 'segments: []' in a params file: rcl cannot type it
         vals = dict(vals, segments=[])
     check_ranges(COMFORT_PARAMS, vals)

@@ -5,7 +5,7 @@ Comfort node: ISO 2631-1 comfort and exposure metrics of every IMU location, liv
 
 Each location - the platform, every body segment and, when published, every predicted
 segment (``/wbv/predicted/<segment>/imu``) - has its own
-:class:`~wbv_ros.core.seat.LocationMeter` running at that sensor's own rate, measured from
+:class:`~wbv_ros.core.comfort.LocationMeter` running at that sensor's own rate, measured from
 ``header.stamp``. Body locations also get SEAT ratios against the platform and, optionally,
 the weighted transmissibility from their own aligner + Welch pipeline.
 
@@ -14,7 +14,7 @@ The subscription callbacks only append ``(stamp, x, y, z)`` to a list; a timer e
 
 * ``/wbv/comfort`` (``diagnostic_msgs/DiagnosticArray``): one status per location, name =
   location (``platform``, ``head``, ``predicted/head``), level = alarm level, values as in
-  :func:`wbv_ros.core.seat.location_values`;
+  :func:`wbv_ros.core.comfort.location_values`;
 * ``/wbv/comfort/<location>/<metric>`` (``std_msgs/Float64``) for each metric listed in
   ``float_topics`` (publishers appear with the location's first metrics);
 * ``/wbv/comfort/alarms`` (``diagnostic_msgs/DiagnosticArray``): the person's exposure
@@ -61,13 +61,12 @@ from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
 from wbv_ros.core import params as P
-from wbv_ros.core.comfort import combine_metrics, ComfortMetrics
+from wbv_ros.core.comfort import (alarm, combine_metrics, ComfortConfig, ComfortMetrics,
+                                  exposure_values, LocationMeter, location_values)
 from wbv_ros.core.errors import ConfigError, DataError
 from wbv_ros.core.exposure_record import read_record, record_doc, RecordError, write_record
 from wbv_ros.core.pipeline import TransmissibilityPipeline
-from wbv_ros.core.seat import (alarm, ComfortConfig, exposure_values, InputSpectrum,
-                               LocationMeter, location_values, seat_values,
-                               weighted_transmissibilities)
+from wbv_ros.core.seat import InputSpectrum, seat_values, weighted_transmissibilities
 from wbv_ros.nodes.messages import status, time_msg
 from wbv_ros.nodes.mounting import NodeMounting
 from wbv_ros.nodes.params import declare, values

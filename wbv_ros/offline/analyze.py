@@ -6,7 +6,7 @@ Offline analysis of recordings through the same core objects the live nodes run.
 Streams are fed to :class:`~wbv_ros.core.pipeline.TransmissibilityPipeline` in stamp order
 (chunks of ``chunk_s`` of stamp time, every stream in turn), as a live graph would deliver
 them; the aligner makes the result independent of the chunking. Comfort metrics come from one
-:class:`~wbv_ros.core.seat.LocationMeter` per location, as in the comfort node.
+:class:`~wbv_ros.core.comfort.LocationMeter` per location, as in the comfort node.
 
 Plain accelerometer files (CSV / text) are read by :func:`read_accel_file`: one column name
 per column (``platform.x``, ``head.z``, ``t`` for a time column in seconds, ``-`` to skip),
@@ -22,11 +22,11 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from wbv_ros.core.comfort import combine_metrics, ComfortMetrics, split_exposure
+from wbv_ros.core.comfort import (combine_metrics, ComfortMetrics, LocationMeter,
+                                  MeterSettings, metrics_dict, split_exposure)
 from wbv_ros.core.errors import BagError, ConfigError
 from wbv_ros.core.pipeline import AXES, PipelineConfig, summarize, TransmissibilityPipeline
-from wbv_ros.core.seat import (InputSpectrum, LocationMeter, MeterSettings, metrics_dict,
-                               seat_values, weighted_transmissibilities)
+from wbv_ros.core.seat import InputSpectrum, seat_values, weighted_transmissibilities
 from wbv_ros.core.spectral import geometric_mean, Transmissibility
 from wbv_ros.offline.bag import bag_topics, default_topics, ImuSeries, IMU_TYPE, \
     read_imu_streams
@@ -461,7 +461,7 @@ def recording_comfort(r: RecordingResult, exposure_s: float | None = None) -> di
     Returns
     -------
     dict
-        location -> :func:`~wbv_ros.core.seat.metrics_dict` plus, for body locations,
+        location -> :func:`~wbv_ros.core.comfort.metrics_dict` plus, for body locations,
         ``seat`` ``{"aw": {x, y, z}, "vdv": {...}, "weightings_match": bool}`` and
         ``weighted_transmissibility`` ``{x, y, z}``; ``samples``, ``gaps`` and
         ``overload_samples`` counters.

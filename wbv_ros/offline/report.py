@@ -22,11 +22,11 @@ from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
-from wbv_ros.core.comfort import preset, third_octave_spectrum
+from wbv_ros.core.comfort import (comfort_history, MeterSettings, preset,
+                                  third_octave_spectrum)
 from wbv_ros.core.errors import WbvError
 from wbv_ros.core.files import atomic_write
 from wbv_ros.core.pipeline import AXES
-from wbv_ros.core.seat import comfort_history, MeterSettings
 from wbv_ros.core.spectral import Transmissibility
 
 AXIS_COLOURS = {'x': '#1f77b4', 'y': '#2ca02c', 'z': '#d62728'}

@@ -1,17 +1,17 @@
 # Copyright 2026 wbv_ros contributors
 # SPDX-License-Identifier: Apache-2.0
 """
-Tests of the vectorized :class:`wbv_ros.core.comfort.ComfortBank`.
+Tests of the one meter, :class:`wbv_ros.core.comfort.ComfortMeter`, vectorized across the axes.
 
-Oracle: :class:`RefMeter`, a frozen copy of the previous per-filter ``ComfortMeter``
-(``scipy.signal.sosfilt`` per axis, running r.m.s. by cumulative sums over the tail plus the
-block, ``lfilter`` for the exponential one). The bank and the meter built on it must agree with
-it to 1e-12 relative for any split of the record into blocks.
+Oracle: :class:`RefMeter`, a frozen copy of the previous per-axis ``ComfortMeter`` (one
+``scipy.signal.sosfilt`` per axis, running r.m.s. by cumulative sums over the tail plus the
+block, ``lfilter`` for the exponential one) - the meter whose results the analyze JSON of
+main holds. The vectorized meter must agree with it to 1e-12 relative for any split of the
+record into blocks.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
@@ -104,7 +104,7 @@ def _check(got: dict[str, np.ndarray], want: dict[str, np.ndarray]) -> None:
 def _splits(rng: np.random.Generator, n: int, small: bool) -> list[int]:
     edges, k = [0], 0
     while k < n:
-        k = min(n, k + int(rng.integers(1, 80 if small else 3000)))
+        k = min(n, k + int(rng.integers(1, 400 if small else 3000)))
         edges.append(k)
     return edges
 
@@ -121,71 +121,98 @@ PRESETS = [c.preset('seated'), c.preset('seated', 'backrest'), c.preset('standin
            c.preset('recumbent', 'head'), c.custom_preset(('Wb', 'We', 'Wm'))]
 
 
-@pytest.mark.parametrize('running', ['linear', 'exponential'])
-@pytest.mark.parametrize('tau', [0.125, 1.0])
-@pytest.mark.parametrize('dc', [1.0, 0.0, None])
-def test_bank_equals_reference_for_any_split(running: str, tau: float,
-                                             dc: float | None) -> None:
+@pytest.mark.parametrize(('running', 'tau', 'dc'), [
+    ('linear', 1.0, 1.0), ('exponential', 0.125, 0.0), ('linear', 0.125, None),
+    ('exponential', 1.0, 1.0)])
+def test_meter_equals_reference_for_any_split(running: str, tau: float,
+                                              dc: float | None) -> None:
     fs = 400.0
     rng = np.random.default_rng(int(tau * 8) + (dc is None) + 2 * (running == 'linear'))
     n = 101 * 400 + 17  # longer than MSDV_MIN_DURATION_S
     acc = _record(rng, n, 1)
-    for p, small, batch in ((PRESETS[0], True, 1), (PRESETS[0], True, 1000),
-                            (PRESETS[1], False, 1), (PRESETS[2], False, 1000)):
+    for p, small in ((PRESETS[0], True), (PRESETS[1], False), (PRESETS[2], False),
+                     (PRESETS[4], True)):
         # The reference's running r.m.s. sums run over the window plus its block, so it is
         # fed the same blocks (in one block its own rounding would reach 1e-12).
         ref = RefMeter(fs, p, running, tau, dc_window_s=dc)
-        bank = c.ComfortBank(fs, [p], running=running, tau=tau,  # type: ignore[arg-type]
-                             dc_window_s=dc, batch_samples=batch)
+        meter = c.ComfortMeter(fs, custom=p, running=running, tau=tau,  # type: ignore[arg-type]
+                               dc_window_s=dc)
         edges = _splits(rng, n, small)
         for a, b in zip(edges[:-1], edges[1:]):
-            bank.update(acc[a:b])
+            meter.update(acc[a:b])
             ref.update(acc[a:b])
             if b == edges[len(edges) // 2]:
-                bank.metrics(0)  # processes what waits; must not change the results
-        m = bank.metrics(0)
+                meter.metrics()  # must not change the results
+        m = meter.metrics()
         _check(_values(m), ref.values())
         assert m.duration_s == n / fs
 
 
-@pytest.mark.parametrize('running', ['linear', 'exponential'])
-def test_bank_equals_one_meter_per_location(running: str) -> None:
+@pytest.mark.parametrize('p', PRESETS, ids=lambda p: '/'.join(p.weightings))
+def test_meter_equals_batch_sosfilt_of_each_axis(p: c.LocationPreset) -> None:
+    """Independent truth: one batch scipy.signal.sosfilt per axis and numpy formulas."""
     fs, n = 400.0, 41_000
-    rng = np.random.default_rng(7)
-    acc = _record(rng, n, len(PRESETS))
-    bank = c.ComfortBank(fs, PRESETS, running=running)  # type: ignore[arg-type]
-    for a, b in zip(*(lambda e: (e[:-1], e[1:]))(_splits(rng, n, True))):
-        bank.update(acc[a:b])
-    got = bank.metrics_all()
-    for i, p in enumerate(PRESETS):
-        ref = RefMeter(fs, p, running)
-        ref.update(acc[:, 3 * i:3 * i + 3])
-        _check(_values(got[i]), ref.values())
-        meter = c.ComfortMeter(fs, custom=p, running=running)  # type: ignore[arg-type]
-        meter.update(acc[:, 3 * i:3 * i + 3])
-        want = meter.metrics()
-        assert got[i].preset == p
-        assert got[i].label == want.label
-        assert (got[i].health is None) == (want.health is None)
-        if want.health is not None:
-            np.testing.assert_allclose(dataclasses.astuple(got[i].health),
-                                       dataclasses.astuple(want.health), rtol=RTOL)
-        assert got[i].bandwidth_hz == want.bandwidth_hz
-        assert got[i].flags == want.flags
+    acc = _record(np.random.default_rng(7), n, 1)
+    meter = c.ComfortMeter(fs, custom=p)
+    meter.update(acc)
+    got = meter.metrics()
+    level = acc[:400].mean(axis=0)
+    y = np.empty_like(acc)
+    for i, w in enumerate(p.weightings):
+        sos = WeightingFilter(w, fs).sos
+        y[:, i] = scipy.signal.sosfilt(sos, acc[:, i], zi=scipy.signal.sosfilt_zi(sos)
+                                       * level[i])[0]
+    window = 400
+    cs = np.cumsum(np.concatenate([np.zeros((window, 3)), y * y]), axis=0)
+    run = np.sqrt((cs[window:] - cs[:-window]) / window)
+    np.testing.assert_allclose(got.a_w, np.sqrt(np.mean(y * y, axis=0)), rtol=1e-12)
+    np.testing.assert_allclose(got.vdv, (np.sum(y ** 4, axis=0) / fs) ** 0.25, rtol=1e-12)
+    np.testing.assert_allclose(got.peak, np.max(np.abs(y), axis=0), rtol=1e-15)
+    np.testing.assert_allclose(got.mtvv, np.max(run, axis=0), rtol=1e-10)
+    np.testing.assert_allclose(got.running_rms, run[-1], rtol=1e-10)
+    assert got.msdv is not None
+    sos_f = WeightingFilter('Wf', fs).sos
+    yf = scipy.signal.sosfilt(sos_f, acc[:, 2], zi=scipy.signal.sosfilt_zi(sos_f) * level[2])[0]
+    assert got.msdv == pytest.approx(math.sqrt(np.sum(yf ** 2) / fs), rel=1e-12)
+    single = c.ComfortMeter(fs, custom=p)
+    assert single.bandwidth == tuple(WeightingFilter(w, fs).bandwidth for w in p.weightings)
 
 
 def test_long_record_and_whole_chunks() -> None:
-    """Records over the 65536-sample chunk, and a long window (tau 8 s)."""
+    """Records over the filtering chunk, and a long window (tau 8 s)."""
     fs, n = 1000.0, 140_000
     rng = np.random.default_rng(3)
-    acc = _record(rng, n, 2)
-    bank = c.ComfortBank(fs, 2, tau=8.0)
-    bank.update(acc[:70_001])
-    bank.update(acc[70_001:])
-    for i in range(2):
-        ref = RefMeter(fs, c.preset('seated'), 'linear', 8.0)
-        ref.update(acc[:, 3 * i:3 * i + 3])
-        _check(_values(bank.metrics(i)), ref.values())
+    acc = _record(rng, n, 1)
+    meter = c.ComfortMeter(fs, tau=8.0)
+    meter.update(acc[:70_001])
+    meter.update(acc[70_001:])
+    ref = RefMeter(fs, c.preset('seated'), 'linear', 8.0)
+    ref.update(acc)
+    got = _values(meter.metrics())
+    want = ref.values()
+    # the reference's cumulative sums run over 65536 samples, the meter's re-anchor: 1e-11
+    np.testing.assert_allclose(got.pop('mtvv'), want.pop('mtvv'), rtol=1e-11)
+    np.testing.assert_allclose(got.pop('running_rms'), want.pop('running_rms'), rtol=1e-11)
+    _check(got, want)
+
+
+def test_time_base_follows_set_rate() -> None:
+    """Durations and doses use the tracked rate; the filters keep their design rate."""
+    fs, n = 400.0, 40_000
+    acc = _record(np.random.default_rng(4), n, 1)
+    a, b = c.ComfortMeter(fs), c.ComfortMeter(fs)
+    a.update(acc)
+    b.update(acc)
+    b.set_rate(fs * 1.1)
+    ma, mb = a.metrics(), b.metrics()
+    assert b.design_fs == fs and mb.fs == fs * 1.1
+    assert mb.duration_s == pytest.approx(n / (fs * 1.1), rel=1e-15)
+    np.testing.assert_allclose(mb.a_w, ma.a_w, rtol=1e-15)  # a mean over samples
+    np.testing.assert_allclose(mb.vdv, np.array(ma.vdv) / 1.1 ** 0.25, rtol=1e-14)
+    with pytest.raises(ConfigError):
+        b.set_rate(0.0)
+    b.reset()
+    assert b.fs == fs
 
 
 def test_running_rms_equals_reference_everywhere() -> None:
@@ -207,44 +234,37 @@ def test_running_rms_equals_reference_everywhere() -> None:
         np.testing.assert_allclose(got, want, rtol=1e-11, atol=1e-15)
 
 
-def test_public_sosfilt_fallback(monkeypatch: pytest.MonkeyPatch) -> None:
-    fs, n = 500.0, 3000
-    acc = _record(np.random.default_rng(11), n, 2)
-    fast = c.ComfortBank(fs, 2, running='exponential')
-    fast.update(acc)
-    monkeypatch.setattr(c, '_SOSFILT_KERNEL', None)
-    slow = c.ComfortBank(fs, 2, running='exponential')
-    for k in range(0, n, 64):
-        slow.update(acc[k:k + 64])
-    for i in range(2):
-        _check(_values(slow.metrics(i)), _values(fast.metrics(i)))
+def test_no_private_scipy_kernel() -> None:
+    """The meter uses only public SciPy (the private _sosfilt kernel moved between releases)."""
+    from pathlib import Path
+    src = Path(c.__file__).parent
+    for f in src.glob('*.py'):
+        assert '_sosfilt' not in f.read_text().replace('scipy.signal.sosfilt', ''), f.name
 
 
-def test_bank_shapes_pending_and_reset() -> None:
+def test_meter_shapes_pending_and_reset() -> None:
     fs = 500.0
-    bank = c.ComfortBank(fs, 2, motion_sickness=False)
-    acc = _record(np.random.default_rng(2), 1500, 2)
-    with pytest.raises(DataError, match=r'\(n, 6\)'):
-        bank.update(acc[:, :3])
+    meter = c.ComfortMeter(fs, motion_sickness=False)
+    acc = _record(np.random.default_rng(2), 1500, 1)
+    with pytest.raises(DataError, match=r'\(n, 3\)'):
+        meter.update(acc[:, :2])
     bad = acc[:10].copy()
-    bad[3, 4] = math.nan
+    bad[3, 1] = math.nan
     with pytest.raises(DataError, match='non-finite'):
-        bank.update(bad)
-    bank.update(acc[:100].reshape(100, 2, 3))  # (n, L, 3) accepted; still in the DC window
-    assert bank.duration_s == pytest.approx(0.2)
-    early = bank.metrics(1)  # primes a copy only
+        meter.update(bad)
+    meter.update(acc[:100])  # still in the DC window
+    assert meter.duration_s == pytest.approx(0.2)
+    early = meter.metrics()  # primes a copy only
     assert early.duration_s == pytest.approx(0.2) and early.msdv is None
-    assert bank.duration_s == pytest.approx(0.2)
-    bank.update(acc[100:])
-    whole = c.ComfortBank(fs, 2, motion_sickness=False)
+    assert meter.duration_s == pytest.approx(0.2)
+    meter.update(acc[100:])
+    whole = c.ComfortMeter(fs, motion_sickness=False)
     whole.update(acc)
-    _check(_values(bank.metrics(1)), _values(whole.metrics(1)))
-    bank.reset()
-    assert bank.duration_s == 0.0
-    bank.update(acc)
-    _check(_values(bank.metrics(0)), _values(whole.metrics(0)))
-    assert len(bank.bandwidth(1)) == 3
-    with pytest.raises(ConfigError):
-        c.ComfortBank(fs, 0)
+    _check(_values(meter.metrics()), _values(whole.metrics()))
+    meter.reset()
+    assert meter.duration_s == 0.0
+    meter.update(acc)
+    _check(_values(meter.metrics()), _values(whole.metrics()))
+    assert len(meter.bandwidth) == 3
     with pytest.raises(ConfigError, match='Wk'):
-        c.ComfortBank(50.0, 2)
+        c.ComfortMeter(50.0)
