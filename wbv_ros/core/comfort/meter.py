@@ -212,23 +212,28 @@ class ComfortMeter:
             raise ConfigError(f'dc_window_s must be >= 0 or None, got {dc_window_s}')
         self._n_dc = 0 if dc_window_s is None else max(1, int(round(dc_window_s * self.fs)))
         self.motion_sickness = bool(motion_sickness)
-        # Rows of a filtered block: the x, y, z channels grouped by weighting, then Wf of z.
-        # One design (and ISO 8041-1 check, ~5 ms) per distinct weighting.
-        names = list(self.preset.weightings)
-        order = sorted(range(3), key=lambda c: names.index(names[c]))  # stable
-        perm = order + ([2] if self.motion_sickness else [])
-        widths = [(w, names.count(w)) for w in dict.fromkeys(names)]
+        # One sosfilt call per run of neighbouring axes that share a weighting (x, y of every
+        # preset), then Wf of z; one design (and ISO 8041-1 check, ~5 ms) per weighting.
+        names = self.preset.weightings
+        merged: list[tuple[int, int]] = []
+        for a in range(3):
+            if merged and names[merged[-1][0]] == names[a]:
+                merged[-1] = (merged[-1][0], a + 1)
+            else:
+                merged.append((a, a + 1))
+        specs = [(names[a], a, b) for a, b in merged]
+        if self.motion_sickness:
+            specs.append(('Wf', 2, 3))
         self._groups: list[tuple[int, int, FloatArray, FloatArray]] = []
         self._bw: dict[str, Bandwidth] = {}
-        row = 0
-        for name, width in widths + ([('Wf', 1)] if self.motion_sickness else []):
-            filt = WeightingFilter(name, self.fs, 1, initial='zero')  # checks the rate
-            self._bw.setdefault(name, filt.bandwidth)
-            sos = np.ascontiguousarray(filt.sos, dtype=np.float64)
-            self._groups.append((row, row + width, sos, scipy.signal.sosfilt_zi(sos)))
-            row += width
-        self._perm = np.array(perm, dtype=np.intp)
-        self._axis_row = np.argsort(np.array(order))  # axis -> row of the metric channels
+        designed: dict[str, WeightingFilter] = {}
+        for name, a, b in specs:
+            if name not in designed:
+                designed[name] = WeightingFilter(name, self.fs, 1, initial='zero')  # checks fs
+            sos = np.ascontiguousarray(designed[name].sos, dtype=np.float64)
+            self._bw.setdefault(name, designed[name].bandwidth)
+            self._groups.append((a, b, sos, scipy.signal.sosfilt_zi(sos)))
+        self._n_metric = len(merged)  # the first groups feed the metrics, the last one MSDV
         rr = RunningRms(self.fs, tau, running)  # checks tau and the method
         self._running = RunningExtremes(rr.window, rr.alpha, rr.method, 3, CHUNK)
         self.running_method, self.tau = rr.method, rr.tau
@@ -269,7 +274,7 @@ class ComfortMeter:
         """Start a new measurement (the time base returns to the design rate)."""
         self.fs = self.design_fs
         self._running.reset()
-        self._zi = [np.zeros((sos.shape[0], b - a, 2)) for a, b, sos, _ in self._groups]
+        self._zi = [np.zeros((sos.shape[0], 2, b - a)) for a, b, sos, _ in self._groups]
         self._pending: list[FloatArray] = []
         self._primed = self._n_dc == 0
         self._n = 0
@@ -293,9 +298,8 @@ class ComfortMeter:
         self._overload |= np.asarray(axes, dtype=bool).reshape(3)
 
     def _prime(self, level: FloatArray) -> None:
-        lv = level[self._perm]
         for k, (a, b, _, zi_unit) in enumerate(self._groups):
-            self._zi[k] = zi_unit[:, None, :] * lv[a:b, None]
+            self._zi[k] = zi_unit[:, :, None] * level[None, None, a:b]
 
     def update(self, block: ArrayLike) -> None:
         """
@@ -315,7 +319,7 @@ class ComfortMeter:
         if arr.ndim != 2 or arr.shape[1] != 3:
             raise DataError(f'expected an (n, 3) block, got shape {np.shape(block)}')
         # A finite sum proves every sample finite; otherwise check them one by one (overflow).
-        if not math.isfinite(_ADD(_ADD(arr, axis=0))) and not np.all(np.isfinite(arr)):
+        if not math.isfinite(float(np.sum(arr))) and not np.all(np.isfinite(arr)):
             raise DataError('non-finite samples in the block')
         if arr.shape[0] == 0:
             return
@@ -327,7 +331,8 @@ class ComfortMeter:
         self._process(arr)
 
     def _flush(self) -> None:
-        data = np.concatenate(self._pending, axis=0)
+        data = self._pending[0] if len(self._pending) == 1 else \
+            np.concatenate(self._pending, axis=0)
         self._pending = []
         self._prime(np.mean(data[:self._n_dc], axis=0))
         self._primed = True
@@ -340,16 +345,16 @@ class ComfortMeter:
 
     def _process_chunk(self, arr: FloatArray) -> None:
         n = arr.shape[0]
-        rows = arr.T.take(self._perm, axis=0)  # (channels, n), C-contiguous
         linear = self._running.method == 'linear'
         y2 = self._running.slot(n) if linear else np.empty((3, n))
-        f2 = 0.0
         for k, (a, b, sos, _) in enumerate(self._groups):
-            y, self._zi[k] = scipy.signal.sosfilt(sos, rows[a:b], axis=1, zi=self._zi[k])
-            if a < 3:
-                np.multiply(y, y, out=y2[a:b])
+            # axis 0: sosfilt makes its channel-major copy anyway; y.T is that C array
+            y, self._zi[k] = scipy.signal.sosfilt(sos, arr[:, a:b], axis=0, zi=self._zi[k])
+            yt = y.T
+            if k < self._n_metric:
+                np.multiply(yt, yt, out=y2[a:b])
             else:  # Wf of the z axis: only its energy is needed
-                f2 = float(np.vdot(y, y))
+                self._sum2_f += float(np.vdot(yt, yt))
         self._n += n
         self._sum2 += _ADD(y2, axis=1)
         self._sum4 += np.einsum('ij,ij->i', y2, y2)
@@ -357,7 +362,6 @@ class ComfortMeter:
         top, self._current2 = self._running.linear_extremes(n) if linear \
             else self._running.exponential_extremes(y2)
         np.maximum(self._mtvv2, top, out=self._mtvv2)
-        self._sum2_f += f2
 
     def metrics(self) -> ComfortMetrics:
         """
@@ -371,13 +375,12 @@ class ComfortMeter:
             clone = copy.deepcopy(self)
             clone._flush()
             return clone.metrics()
-        r = self._axis_row
         t = self._n / self.fs
-        a_w = np.sqrt(self._sum2[r] / self._n) if self._n else np.zeros(3)
-        vdv = (self._sum4[r] / self.fs) ** 0.25
-        peak = np.sqrt(self._peak2[r])
-        mtvv = np.sqrt(np.maximum(self._mtvv2[r], 0.0))
-        current = np.sqrt(np.maximum(self._current2[r], 0.0))
+        a_w = np.sqrt(self._sum2 / self._n) if self._n else np.zeros(3)
+        vdv = (self._sum4 / self.fs) ** 0.25
+        peak = np.sqrt(self._peak2)
+        mtvv = np.sqrt(np.maximum(self._mtvv2, 0.0))
+        current = np.sqrt(np.maximum(self._current2, 0.0))
         crest = _ratio(peak, a_w)
         mtvv_ratio = _ratio(mtvv, a_w)
         vdv_ratio = _ratio(vdv, a_w * t ** 0.25)
