@@ -93,8 +93,16 @@ def test_one_imu_phidgets_bag_every_format(realdata: Path, tmp_path: Path, name:
     assert 'no transmissibility: it needs a platform IMU and a body IMU' in text
     d = doc['comfort']['platform']
     s = read_imu_streams(path, {'platform': '/imu/data_raw'})['platform']
-    fs = 1e9 / float(np.median(np.diff(s.t_ns)))  # the sensor's nominal rate
-    assert d['fs_hz'] == pytest.approx(fs, rel=1e-3)
+    dt = np.diff(s.t_ns)
+    fs = 1e9 / float(np.median(dt))  # the sensor's nominal rate (the filters' design rate)
+    # the meter's time base is tracked from the stamps (issue 13): the mean rate over the
+    # gap-free intervals (this sensor drops ~0.7 % of its samples: 8 ms intervals), so the
+    # duration is the stamp time covered, not n / 250 Hz (0.7 % short)
+    ok = dt <= 2.5e9 / fs
+    mean_rate = np.count_nonzero(ok) * 1e9 / float(np.sum(dt[ok]))
+    assert d['fs_hz'] == pytest.approx(mean_rate, rel=1e-4)
+    assert d['duration_s'] == pytest.approx(float(np.sum(dt[ok])) / 1e9, rel=1e-3)
+    assert d['rate_changes'] >= 1
     ref = R.metrics(s.acc, fs, exposure_s=8 * 3600.0)
     check_location(d, ref)
     assert d['health']['exposure_duration_s'] == pytest.approx(28800.0, rel=1e-12)

@@ -15,6 +15,7 @@ delimiter comma, tab or blanks (detected), an optional header line, ``#`` commen
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 import math
 from pathlib import Path
@@ -381,6 +382,8 @@ def analyze_streams(path: str, streams: Mapping[str, ImuSeries],
         Run the comfort meters (identification and diagnosis need only the spectra).
     """
     settings = settings if settings is not None else MeterSettings()
+    if config is not None:  # one clipping level for the aligner and the meters
+        settings = dataclasses.replace(settings, saturation_mps2=config.saturation_mps2)
     meters = {}
     for name, s in streams.items() if comfort else ():
         meter = LocationMeter(name, settings)
@@ -463,8 +466,9 @@ def recording_comfort(r: RecordingResult, exposure_s: float | None = None) -> di
     dict
         location -> :func:`~wbv_ros.core.comfort.metrics_dict` plus, for body locations,
         ``seat`` ``{"aw": {x, y, z}, "vdv": {...}, "weightings_match": bool}`` and
-        ``weighted_transmissibility`` ``{x, y, z}``; ``samples``, ``gaps`` and
-        ``overload_samples`` counters.
+        ``weighted_transmissibility`` ``{x, y, z}``; ``samples``, ``gaps``,
+        ``overload_samples``, ``screened`` (samples the shared screen dropped, by reason)
+        and ``rate_changes`` (revisions of the tracked rate) counters.
     """
     metrics = {name: meter.metrics() for name, meter in r.meters.items()}
     if exposure_s is not None:
@@ -495,6 +499,10 @@ def _comfort_dicts(metrics: Mapping[str, ComfortMetrics | None],
         mine = [ms[name] for ms in all_meters if name in ms]
         d['samples'] = sum(x.counters.accepted for x in mine)
         d['gaps'] = sum(x.counters.gaps for x in mine)
+        # what the shared sample screen dropped, and how often the time base was revised
+        d['screened'] = {k: sum(int(getattr(x.counters, k)) for x in mine)
+                         for k in ('saturated', 'non_finite', 'duplicates', 'out_of_order')}
+        d['rate_changes'] = sum(x.counters.rate_changes for x in mine)
         d['overload_samples'] = {a: int(sum(int(x.overload_samples[i]) for x in mine))
                                  for i, a in enumerate(AXES)}
         if name != 'platform' and m is not None and plat_m is not None:

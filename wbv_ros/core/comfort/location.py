@@ -45,7 +45,7 @@ RATE_INTERVALS = 64
 """Stamp intervals whose median gives a stream's rate when it is not configured."""
 GAP_FACTOR = 2.5
 """An interval longer than this many periods counts as a gap."""
-RATE_TOLERANCE = math.inf
+RATE_TOLERANCE = 1e-4
 """Relative change of the mean stamp rate that revises the meter's time base [-] (well below
 the 0.1 % duration accuracy it serves, well above the rounding of a steady stream's rate)."""
 
