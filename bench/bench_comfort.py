@@ -49,7 +49,7 @@ N_IMU = 4
 def best_of(fn: Callable[..., Any], repeat: int = 3,
             setup: Callable[[], Any] | None = None) -> float:
     """
-    Shortest wall time of ``repeat`` runs [s].
+    Shortest CPU time of ``repeat`` runs [s] (process time: the cost, robust on a shared box).
 
     With ``setup``, each run times ``fn(setup())`` without the set-up (fresh meters: their
     construction, ~15 ms of filter design and ISO 8041-1 bandwidth checks, is not part of
@@ -58,9 +58,9 @@ def best_of(fn: Callable[..., Any], repeat: int = 3,
     times = []
     for _ in range(repeat):
         arg = setup() if setup is not None else None
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         fn() if setup is None else fn(arg)
-        times.append(time.perf_counter() - t0)
+        times.append(time.process_time() - t0)
     return min(times)
 
 

@@ -268,3 +268,26 @@ def test_meter_shapes_pending_and_reset() -> None:
     assert len(meter.bandwidth) == 3
     with pytest.raises(ConfigError, match='Wk'):
         c.ComfortMeter(50.0)
+
+
+def test_public_names_from_the_package() -> None:
+    """``from wbv_ros.core.comfort import X`` keeps working for every public name."""
+    import wbv_ros.core.comfort as pkg
+    old_comfort = ('ComfortMeter', 'ComfortMetrics', 'RunningRms', 'LocationPreset', 'PRESETS',
+                   'preset', 'custom_preset', 'comfort_label', 'comfort_labels', 'vector_sum',
+                   'daily_exposure', 'combined_daily_exposure', 'time_to_a8', 'time_to_vdv',
+                   'vdv_for_exposure', 'health_exposure', 'HealthExposure', 'ExposureLimits',
+                   'AdditionalMethodFlags', 'metrics_from_values', 'split_exposure',
+                   'combine_metrics', 'additional_methods_reasons', 'comfort_metrics',
+                   'weighted_rms', 'vdv', 'running_rms', 'mtvv', 'msdv',
+                   'ThirdOctaveSpectrum', 'third_octave_spectrum', 'T0_S', 'EAV_A8', 'ELV_A8',
+                   'EAV_VDV', 'ELV_VDV', 'COMFORT_BANDS', 'DEFAULT_LOCATION')
+    from_seat = ('LocationMeter', 'MeterSettings', 'StreamCounters', 'comfort_history',
+                 'metrics_dict', 'location_values', 'exposure_values', 'ExposureValues', 'alarm',
+                 'ComfortConfig', 'NUMERIC_KEYS')
+    for name in old_comfort + from_seat:
+        assert name in pkg.__all__ and hasattr(pkg, name), name
+    assert all(hasattr(pkg, n) for n in pkg.__all__)
+    assert not hasattr(pkg, 'ComfortBank')
+    import wbv_ros.core.seat as seat
+    assert not hasattr(seat, 'LocationMeter')  # seat.py keeps SEAT only
