@@ -107,6 +107,7 @@ class MeterSettings:
     saturation_mps2: float = SATURATION_MPS2
 
     def __post_init__(self) -> None:
+        """Check the settings (ConfigError naming the field)."""
         preset(self.posture, self.location)  # ConfigError for an unknown preset
         if self.fs_hz is not None and not (math.isfinite(self.fs_hz) and self.fs_hz > 0.0):
             raise ConfigError(f'fs_hz={self.fs_hz!r} must be positive (or None: measured)')
@@ -122,11 +123,11 @@ class MeterSettings:
             raise ConfigError(f'saturation_mps2={self.saturation_mps2!r} must be >= 0')
 
     def meter_preset(self) -> LocationPreset:
-        """The preset of every location metered with these settings."""
+        """Return the preset of every location metered with these settings."""
         return preset(self.posture, self.location)
 
     def meter(self, fs: float) -> ComfortMeter:
-        """A :class:`ComfortMeter` at rate ``fs`` (ConfigError if a weighting is refused)."""
+        """Build a :class:`ComfortMeter` at rate ``fs`` (ConfigError if a weighting is refused)."""
         return ComfortMeter(fs, self.posture, self.location, running=self.running,
                             tau=self.tau_s, exposure_duration_s=self.exposure_duration_s,
                             motion_sickness=self.motion_sickness,
@@ -283,7 +284,7 @@ class LocationMeter:
             self.counters.rate_changes += 1
 
     def metrics(self) -> ComfortMetrics | None:
-        """Current metrics, or None before the first samples reach the meter / if refused."""
+        """Return the metrics, or None before the first samples reach the meter / if refused."""
         if self.meter is None or self.meter.duration_s <= 0.0:
             return None
         self.meter.mark_overload(self.overload_samples > 0)

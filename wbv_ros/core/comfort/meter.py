@@ -445,8 +445,10 @@ def metrics_from_values(p: LocationPreset, fs: float, duration_s: float, a_w: Se
                         exposure_duration_s: float | None = None,
                         parts: int = 1) -> ComfortMetrics:
     """
-    Build a :class:`ComfortMetrics` from its primary values (the ratios, flags, vector sum,
-    labels and - unless given - the exposure are derived as in :meth:`ComfortMeter.metrics`).
+    Build a :class:`ComfortMetrics` from its primary values.
+
+    The ratios, flags, vector sum, labels and - unless given - the exposure are derived as in
+    :meth:`ComfortMeter.metrics`.
 
     Used for values read back (exposure records) and for combined partial exposures.
 

@@ -1,8 +1,10 @@
 # Copyright 2026 wbv_ros contributors
 # SPDX-License-Identifier: Apache-2.0
 """
-One-shot ISO 2631-1 metrics of whole records: a_w, VDV, running r.m.s., MTVV, MSDV,
-one-third-octave spectra and the time histories the reports plot.
+One-shot ISO 2631-1 metrics of whole records.
+
+a_w, VDV, running r.m.s., MTVV, MSDV, one-third-octave spectra and the time histories the
+reports plot.
 
 Every function starts the weighting filters like :class:`~wbv_ros.core.comfort.meter.
 ComfortMeter` (``dc='mean'``: the steady state of the mean of the first ``dc_window_s``), so

@@ -1,9 +1,11 @@
 # Copyright 2026 wbv_ros contributors
 # SPDX-License-Identifier: Apache-2.0
 """
-What a metered location reports: the JSON entry of ``wbv-ros analyze``, the flat status
-values of the comfort node, the daily exposure against a reference duration, the alarm level,
-and the comfort node's validated configuration.
+What a metered location reports.
+
+The JSON entry of ``wbv-ros analyze``, the flat status values of the comfort node, the daily
+exposure against a reference duration, the alarm level, and the comfort node's validated
+configuration.
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ if TYPE_CHECKING:  # seat.py builds on the meters; only its type is needed here
 def metrics_dict(m: ComfortMetrics | None, *, reason: str | None = None,
                  posture: str = 'seated', axes: Sequence[str] = AXES) -> dict[str, Any]:
     """
-    The JSON form of one location's metrics (``wbv_ros.analysis/1`` "comfort" entry).
+    Build the JSON form of one location's metrics (``wbv_ros.analysis/1`` "comfort" entry).
 
     Parameters
     ----------
@@ -271,7 +273,8 @@ def alarm(m: ComfortMetrics, exposure: ExposureValues | None, comfort_warn_mps2:
     -------
     (int, list of str)
     """
-    level, why = 0, []
+    level = 0
+    why: list[str] = []
     if exposure is not None:
         ref = f'A({exposure.reference_s / 3600.0:g} h)' if exposure.reference_s != T0_S \
             else 'A(8)'
