@@ -126,3 +126,27 @@ def test_one_sample_of_1e9_is_screened_for_h1_and_the_meter_alike() -> None:
     assert got is not None
     np.testing.assert_allclose(got.a_w, want.a_w, rtol=1e-12)
     assert got.a_w[2] < 1.0 and got.health is not None and got.health.a8 < 0.5
+
+
+def test_tracked_rate_does_not_depend_on_how_samples_were_pushed() -> None:
+    """Live (small pushes) and offline (one push) give one time base: it is a function of
+    the samples so far, so the live-vs-offline equality holds for wandering streams too."""
+    rng = np.random.default_rng(6)
+    t = _wandering_stamps(rng, 40)
+    acc = _acc(rng, t.size)
+    whole, live = LocationMeter('platform'), LocationMeter('platform')
+    # the design rate is the median of the first push's intervals (once it holds more than
+    # RATE_INTERVALS): the same first push for both, then one push against 300
+    first = RATE_INTERVALS + 36
+    whole.push(t[:first], acc[:first])
+    whole.push(t[first:], acc[first:])
+    edges = np.unique(np.concatenate([[0, first], rng.integers(first, t.size, 300), [t.size]]))
+    for a, b in zip(edges[:-1], edges[1:]):
+        live.push(t[a:b], acc[a:b])
+        live.metrics()
+    mw, ml = whole.metrics(), live.metrics()
+    assert mw is not None and ml is not None
+    assert ml.fs == mw.fs and ml.duration_s == mw.duration_s
+    np.testing.assert_allclose(ml.a_w, mw.a_w, rtol=1e-12)
+    np.testing.assert_allclose(ml.vdv, mw.vdv, rtol=1e-12)
+    np.testing.assert_allclose(ml.mtvv, mw.mtvv, rtol=1e-12)

@@ -14,10 +14,11 @@ that carry ``header.stamp`` (live node, bags, CSV files):
   (median; unless configured) and designs the weighting filters for it; when a weighting
   cannot be realised at that rate it keeps the refusal reason instead of failing;
 * it then **tracks** the rate from the stamps: the time base of the durations and doses is
-  the mean rate over every gap-free interval so far, revised (and counted in
-  ``rate_changes``) whenever it moves more than :data:`RATE_TOLERANCE` away from the one in
-  use. So the duration is the stamp time covered (to that tolerance) even for a rate that
-  wanders, and a steady stream keeps its first rate exactly;
+  the mean rate over every gap-free interval so far whenever that differs from the design
+  rate by more than :data:`RATE_TOLERANCE` (a dead band: a steady stream keeps its first rate
+  exactly). So the duration is the stamp time covered (to that tolerance) even for a rate that
+  wanders, and - being a function of the samples so far, not of how they were pushed - the
+  same live and offline. ``rate_changes`` counts the revisions of more than the tolerance;
 * it counts gaps (an interval over :data:`GAP_FACTOR` periods); gap time is not exposure.
 
 Samples are used at the sensor's own rate (no resampling): the duration is the number of
@@ -46,8 +47,9 @@ RATE_INTERVALS = 64
 GAP_FACTOR = 2.5
 """An interval longer than this many periods counts as a gap."""
 RATE_TOLERANCE = 1e-4
-"""Relative change of the mean stamp rate that revises the meter's time base [-] (well below
-the 0.1 % duration accuracy it serves, well above the rounding of a steady stream's rate)."""
+"""Relative distance of the mean stamp rate from the design rate beyond which it becomes the
+meter's time base [-] (well below the 0.1 % duration accuracy it serves, well above the
+nanosecond rounding of a steady stream's stamps)."""
 
 
 @dataclass
@@ -170,6 +172,8 @@ class LocationMeter:
         self._last_accepted: int | None = None
         self._span_ns = 0  # stamp time of the gap-free intervals between accepted samples
         self._intervals = 0  # their number
+        self._gap_ns = math.inf  # an interval longer than this is a gap (from the design rate)
+        self._counted_fs = math.nan  # time base at the last counted rate change
         self.overload_samples = np.zeros(3, dtype=np.int64)
         """Samples at or beyond the clipping level per axis x, y, z (dropped)."""
         self._seen_finite = np.zeros(3, dtype=bool)
@@ -197,6 +201,8 @@ class LocationMeter:
 
     def _start(self, fs: float) -> None:
         self.fs = fs
+        self._gap_ns = GAP_FACTOR * 1e9 / fs
+        self._counted_fs = fs
         try:
             self.meter = self.settings.meter(fs)
         except ConfigError as err:
@@ -258,10 +264,9 @@ class LocationMeter:
         return int(t.size)
 
     def _count_intervals(self, t: NDArray[np.int64], before: int | None) -> None:
-        assert self.fs is not None
         full = t if before is None else np.concatenate([[before], t])
         dt = np.diff(full)
-        gap = dt > GAP_FACTOR * 1e9 / self.fs
+        gap = dt > self._gap_ns
         n_gaps = int(np.count_nonzero(gap))
         self.counters.gaps += n_gaps
         self._intervals += int(dt.size) - n_gaps
@@ -273,14 +278,18 @@ class LocationMeter:
         return self._intervals * 1e9 / self._span_ns if self._span_ns > 0 else math.nan
 
     def _track_rate(self) -> None:
-        """Revise the meter's time base when the mean stamp rate has moved (hysteresis)."""
+        """Set the meter's time base from the stamps so far (dead band around the design)."""
         assert self.meter is not None
-        if self._intervals < RATE_INTERVALS:
-            return
-        fs = self.mean_rate_hz
-        if abs(fs - self.meter.fs) > RATE_TOLERANCE * self.meter.fs:
-            self.fs = float(np.round(fs, 6))
-            self.meter.set_rate(self.fs)
+        design = self.meter.design_fs
+        mean = self.mean_rate_hz
+        fs = design
+        if self._intervals >= RATE_INTERVALS and abs(mean - design) > RATE_TOLERANCE * design:
+            fs = mean
+        if fs != self.meter.fs:
+            self.meter.set_rate(fs)
+            self.fs = fs
+        if abs(fs - self._counted_fs) > RATE_TOLERANCE * self._counted_fs:
+            self._counted_fs = fs
             self.counters.rate_changes += 1
 
     def metrics(self) -> ComfortMetrics | None:
