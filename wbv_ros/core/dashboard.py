@@ -23,7 +23,13 @@ import scipy.stats
 
 from wbv_ros.core.comfort import EAV_A8, ELV_A8
 from wbv_ros.core.errors import DataError
+from wbv_ros.core.files import json_safe  # also served from here to the dashboard node
 from wbv_ros.core.params import Param
+
+__all__ = [
+    'AXES', 'channel_names', 'DASHBOARD_PARAMS', 'finite', 'FloatArray', 'gauge', 'History',
+    'json_safe', 'model_response', 'RESTART_NS', 'spectrum_view', 'TraceDecimator'
+]
 
 FloatArray = NDArray[np.float64]
 AXES = ('x', 'y', 'z')
@@ -59,7 +65,7 @@ DASHBOARD_PARAMS: tuple[Param, ...] = (
 
 def finite(v: Any, digits: int | None = None) -> Any:
     """
-    A number or array as JSON-safe values: NaN / ±inf → ``None``; others pass through.
+    Make a number or array JSON-safe: NaN / ±inf → ``None``; other values pass through.
 
     Parameters
     ----------
@@ -79,22 +85,10 @@ def finite(v: Any, digits: int | None = None) -> Any:
             scale = 10.0 ** (digits - 1 - np.floor(np.log10(mag)))
             arr = np.where(np.isfinite(arr), np.round(arr * scale) / scale, arr)
     if arr.ndim == 0:
-        x = float(arr)
-        return x if math.isfinite(x) else None
+        return json_safe(float(arr))
     obj = arr.astype(object)
     obj[~np.isfinite(arr)] = None
     return obj.tolist()
-
-
-def json_safe(obj: Any) -> Any:
-    """``obj`` (dicts, lists, numbers) with every non-finite float replaced by ``None``."""
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [json_safe(v) for v in obj]
-    return obj
 
 
 # -- spectra -----------------------------------------------------------------------------------
@@ -168,7 +162,7 @@ def spectrum_view(f: FloatArray, h1: FloatArray, coherence: FloatArray, n_averag
 def model_response(system: Any, f: FloatArray, channels: Sequence[str]
                    ) -> dict[str, NDArray[np.complex128]]:
     """
-    A model's transmissibility at ``f`` for the channels it has.
+    Evaluate a model's transmissibility at ``f`` for the channels it has.
 
     Parameters
     ----------
@@ -325,7 +319,7 @@ class TraceDecimator:
 
     def pop(self) -> FloatArray:
         """
-        The bins that are complete, as rows ``[t_s, <stream>.x, .y, .z, ...]``.
+        Take the bins that are complete, as rows ``[t_s, <stream>.x, .y, .z, ...]``.
 
         Returns
         -------

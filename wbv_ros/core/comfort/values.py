@@ -19,6 +19,7 @@ from wbv_ros.core.comfort.iso import (EAV_A8, EAV_VDV, ELV_A8, ELV_VDV, Exposure
 from wbv_ros.core.comfort.location import MeterSettings
 from wbv_ros.core.comfort.meter import additional_methods_reasons, ComfortMetrics
 from wbv_ros.core.errors import ConfigError
+from wbv_ros.core.files import json_safe
 from wbv_ros.core.pipeline import AXES
 
 if TYPE_CHECKING:  # seat.py builds on the meters; only its type is needed here
@@ -46,8 +47,7 @@ def metrics_dict(m: ComfortMetrics | None, *, reason: str | None = None,
     dict
         Plain JSON values (no nan / inf: null instead).
     """
-    def fin(v: float | None) -> float | None:
-        return float(v) if v is not None and math.isfinite(v) else None
+    fin = json_safe  # NaN/inf → None
 
     def xyz(t: Sequence[float] | None) -> dict[str, float | None]:
         return {a: (fin(t[i]) if t is not None and a in axes else None)
