@@ -233,8 +233,7 @@ def test_corrupt_exposure_record_reported_and_ignored(ros: Any, tmp_path: Path) 
 
 
 def test_demo_flags_column_shows_node_flags() -> None:
-    from wbv_ros.core.comfort import ComfortMeter
-    from wbv_ros.core.comfort import location_values
+    from wbv_ros.core.comfort import ComfortMeter, location_values
     from wbv_ros.nodes.demo import _flags
     t, acc = sine(12.0, 0.2, 0.0)
     acc[1200:1210, 2] += 30.0  # a shock: crest factor and MTVV ratio flags

@@ -24,8 +24,7 @@ from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
-from wbv_ros.core.comfort import (comfort_history, MeterSettings, preset,
-                                  third_octave_spectrum)
+from wbv_ros.core.comfort import comfort_history, MeterSettings, preset, third_octave_spectrum
 from wbv_ros.core.errors import WbvError
 from wbv_ros.core.files import atomic_write
 from wbv_ros.core.pipeline import AXES

@@ -23,27 +23,79 @@ Modules
 Every public name is importable from this package (``from wbv_ros.core.comfort import X``).
 """
 
-from wbv_ros.core.comfort.iso import (AdditionalMethodFlags, combined_daily_exposure,
-                                      COMFORT_BANDS, comfort_label, comfort_labels,
-                                      CREST_FACTOR_LIMIT, custom_preset, daily_exposure,
-                                      DEFAULT_LOCATION, EAV_A8, EAV_VDV, ELV_A8, ELV_VDV,
-                                      ExposureLimits, health_exposure, HealthExposure,
-                                      K_MOTION_SICKNESS, LocationPreset, MSDV_MIN_DURATION_S,
-                                      MTVV_RATIO_LIMIT, preset, PRESETS, RUNNING_TAUS_S, T0_S,
-                                      time_to_a8, time_to_vdv, Triple, VDV_RATIO_LIMIT,
-                                      vdv_for_exposure, vector_sum)
-from wbv_ros.core.comfort.location import (GAP_FACTOR, LocationMeter, MeterSettings,
-                                           RATE_INTERVALS, RATE_TOLERANCE, StreamCounters)
-from wbv_ros.core.comfort.meter import (additional_methods_reasons, combine_metrics,
-                                        ComfortMeter, ComfortMetrics, metrics_from_values,
-                                        split_exposure)
-from wbv_ros.core.comfort.oneshot import (comfort_history, comfort_metrics, DcMode, msdv, mtvv,
-                                          running_rms, third_octave_spectrum,
-                                          ThirdOctaveSpectrum, vdv, weighted_rms)
+from wbv_ros.core.comfort.iso import (
+                                      AdditionalMethodFlags,
+                                      combined_daily_exposure,
+                                      COMFORT_BANDS,
+                                      comfort_label,
+                                      comfort_labels,
+                                      CREST_FACTOR_LIMIT,
+                                      custom_preset,
+                                      daily_exposure,
+                                      DEFAULT_LOCATION,
+                                      EAV_A8,
+                                      EAV_VDV,
+                                      ELV_A8,
+                                      ELV_VDV,
+                                      ExposureLimits,
+                                      health_exposure,
+                                      HealthExposure,
+                                      K_MOTION_SICKNESS,
+                                      LocationPreset,
+                                      MSDV_MIN_DURATION_S,
+                                      MTVV_RATIO_LIMIT,
+                                      preset,
+                                      PRESETS,
+                                      RUNNING_TAUS_S,
+                                      T0_S,
+                                      time_to_a8,
+                                      time_to_vdv,
+                                      Triple,
+                                      vdv_for_exposure,
+                                      VDV_RATIO_LIMIT,
+                                      vector_sum,
+)
+from wbv_ros.core.comfort.location import (
+                                      GAP_FACTOR,
+                                      LocationMeter,
+                                      MeterSettings,
+                                      RATE_INTERVALS,
+                                      RATE_TOLERANCE,
+                                      StreamCounters,
+)
+from wbv_ros.core.comfort.meter import (
+                                      additional_methods_reasons,
+                                      combine_metrics,
+                                      ComfortMeter,
+                                      ComfortMetrics,
+                                      metrics_from_values,
+                                      split_exposure,
+)
+from wbv_ros.core.comfort.oneshot import (
+                                      comfort_history,
+                                      comfort_metrics,
+                                      DcMode,
+                                      msdv,
+                                      mtvv,
+                                      running_rms,
+                                      third_octave_spectrum,
+                                      ThirdOctaveSpectrum,
+                                      vdv,
+                                      weighted_rms,
+)
 from wbv_ros.core.comfort.running import RunningExtremes, RunningMethod, RunningRms
-from wbv_ros.core.comfort.values import (alarm, AXIS_METRICS, BODY_METRICS, ComfortConfig,
-                                         exposure_values, ExposureValues, location_values,
-                                         metrics_dict, NUMERIC_KEYS, SCALAR_METRICS)
+from wbv_ros.core.comfort.values import (
+                                      alarm,
+                                      AXIS_METRICS,
+                                      BODY_METRICS,
+                                      ComfortConfig,
+                                      exposure_values,
+                                      ExposureValues,
+                                      location_values,
+                                      metrics_dict,
+                                      NUMERIC_KEYS,
+                                      SCALAR_METRICS,
+)
 
 __all__ = [
     # iso

@@ -46,11 +46,22 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 import scipy.signal
 
-from wbv_ros.core.comfort.iso import (AdditionalMethodFlags, comfort_label, comfort_labels,
-                                      CREST_FACTOR_LIMIT, health_exposure, HealthExposure,
-                                      K_MOTION_SICKNESS, LocationPreset, MSDV_MIN_DURATION_S,
-                                      MTVV_RATIO_LIMIT, preset, Triple, VDV_RATIO_LIMIT,
-                                      vector_sum)
+from wbv_ros.core.comfort.iso import (
+    AdditionalMethodFlags,
+    comfort_label,
+    comfort_labels,
+    CREST_FACTOR_LIMIT,
+    health_exposure,
+    HealthExposure,
+    K_MOTION_SICKNESS,
+    LocationPreset,
+    MSDV_MIN_DURATION_S,
+    MTVV_RATIO_LIMIT,
+    preset,
+    Triple,
+    VDV_RATIO_LIMIT,
+    vector_sum,
+)
 from wbv_ros.core.comfort.running import RunningExtremes, RunningMethod, RunningRms
 from wbv_ros.core.errors import ConfigError, DataError
 from wbv_ros.core.weighting import Bandwidth, WeightingFilter

@@ -20,13 +20,12 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from wbv_ros.core.comfort.iso import preset
 from wbv_ros.core.comfort.location import MeterSettings
 from wbv_ros.core.comfort.meter import ComfortMeter, ComfortMetrics
-from wbv_ros.core.comfort.iso import preset
 from wbv_ros.core.comfort.running import RunningMethod, RunningRms
 from wbv_ros.core.errors import ConfigError, DataError
-from wbv_ros.core.weighting import (analog_response, band_edges, third_octave_bands,
-                                    WeightingFilter)
+from wbv_ros.core.weighting import analog_response, band_edges, third_octave_bands, WeightingFilter
 
 FloatArray = NDArray[np.float64]
 DcMode = Literal['mean', 'first', 'zero']

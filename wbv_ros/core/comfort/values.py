@@ -14,8 +14,7 @@ from dataclasses import dataclass
 import math
 from typing import Any, Mapping, Sequence, TYPE_CHECKING
 
-from wbv_ros.core.comfort.iso import (EAV_A8, EAV_VDV, ELV_A8, ELV_VDV, ExposureLimits,
-                                      T0_S)
+from wbv_ros.core.comfort.iso import EAV_A8, EAV_VDV, ELV_A8, ELV_VDV, ExposureLimits, T0_S
 from wbv_ros.core.comfort.location import MeterSettings
 from wbv_ros.core.comfort.meter import additional_methods_reasons, ComfortMetrics
 from wbv_ros.core.errors import ConfigError
