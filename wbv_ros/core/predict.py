@@ -58,11 +58,11 @@ rate change              **re-discretise** (``rate_changes``) when the median in
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 import math
 import os
 from pathlib import Path
-from typing import Any, Iterable, Mapping
+from typing import Any, Iterable, Mapping, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -287,8 +287,7 @@ class PredictorCounters:
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
-@dataclass(frozen=True)
-class PredictedBlock:
+class PredictedBlock(NamedTuple):
     """
     Predicted samples of one body segment.
 
@@ -318,6 +317,9 @@ class _Disc:
     inputs to its outputs (block upper triangular: input j reaches outputs k >= j), ``reach``
     (L·m, n) the inputs to the end state and ``phi`` = at^L. The leading r samples of a block
     use the leading rows/columns of ``obs`` and ``toe`` and the trailing rows of ``reach``.
+    The lifted output columns are segment-major, three axes each (``Predictor._out_cols``;
+    axes a model does not predict are zero columns, set to NaN afterwards), so a segment's
+    block is a plain slice; ``ct``/``ddt`` keep the system's output order (``discrete``).
     """
 
     dt_ns: float
@@ -331,6 +333,35 @@ class _Disc:
     reach: FloatArray
     phi: FloatArray
     powers: tuple[FloatArray, ...]
+    steps: dict[int, FloatArray] = field(default_factory=dict)
+
+    def step(self, r: int) -> FloatArray:
+        """
+        Combined matrix of ``r`` <= ``LIFT`` samples: ``[x, u_1..u_r] @ W = [y_1..y_r, x']``.
+
+        One small product per short block (a live message or a few) instead of four products
+        of sliced, strided matrices; built on first use (a live stream uses a few sizes).
+        """
+        w = self.steps.get(r)
+        if w is None:
+            n, m, q = self.at.shape[0], self.bt.shape[0], self.obs.shape[1] // LIFT
+            w = np.empty((n + r * m, r * q + n))
+            w[:n, :r * q] = self.obs[:, :r * q]
+            w[:n, r * q:] = self.powers[r]
+            w[n:, :r * q] = self.toe[:r * m, :r * q]
+            w[n:, r * q:] = self.reach[(LIFT - r) * m:]
+            self.steps[r] = w
+        return w
+
+    def step_state_first(self) -> FloatArray:
+        """``step(1)`` with the columns swapped: ``[x, u] @ W = [x', y]``."""
+        w = self.steps.get(0)
+        if w is None:
+            w1 = self.step(1)
+            q = w1.shape[1] - self.at.shape[0]
+            w = np.ascontiguousarray(np.concatenate([w1[:, q:], w1[:, :q]], axis=1))
+            self.steps[0] = w
+        return w
 
 
 def _lift(at: FloatArray, bt: FloatArray, ct: FloatArray, ddt: FloatArray, lift: int
@@ -418,7 +449,25 @@ class Predictor:
                 target[o, system.input_labels.index(f'platform.{axis}')] = 1.0
         fix = target - h0
         self.static_gain = h0
-        self._dc_fix = None if np.max(np.abs(fix)) < 1e-9 else np.ascontiguousarray(fix.T)
+        # Lifted outputs in segment-major x, y, z columns (missing axes: the zero column p).
+        cols = np.concatenate([self._out_idx[seg] for seg in self.segments])
+        self._out_cols = cols
+        self._q = int(cols.size)
+        miss = np.flatnonzero(cols == system.noutputs)
+        self._nan_cols = miss if miss.size else None
+        self._seg_slices = tuple((seg, slice(3 * i, 3 * i + 3))
+                                 for i, seg in enumerate(self.segments))
+        self._dc_fix = None if np.max(np.abs(fix)) < 1e-9 else self._seg_layout(fix.T)
+        self._cols_identity = self.input_columns == [0, 1, 2]
+        sat = self.config.saturation_mps2
+        self._limit = sat if sat > 0 else math.inf  # abs(v) < inf also screens NaN and inf
+        # [state, inputs of up to LIFT samples]: the operand of the combined step products.
+        self._z = np.empty(n + LIFT * system.ninputs)
+        # Two buffers [x, u | y] the single-sample path alternates between: the state stays
+        # where the last product wrote it (no copy), the next input goes after it.
+        width = n + max(self._q, system.ninputs)
+        self._ping = (np.empty(width), np.empty(width))
+        self._ping_x: FloatArray | None = None  # the state view of the last single step
         self._cache: dict[float, _Disc] = {}
         self.reset()
 
@@ -442,7 +491,8 @@ class Predictor:
         self._ref = np.zeros(self.system.ninputs)
         self._shift: FloatArray | None = None
         self._dyn_t: int | None = None  # last sample run through the model
-        self._dyn_u: FloatArray = np.zeros(self.system.ninputs)
+        self._dyn_u: FloatArray | None = np.zeros(self.system.ninputs)
+        self._dyn_vals: list[float] = []
 
     @property
     def rate_hz(self) -> float:
@@ -483,11 +533,17 @@ class Predictor:
             ad, bd, cd, dd, g = s.a, s.b, s.c, s.d, np.zeros((0, m))
         at, bt, ct, ddt = (np.ascontiguousarray(np.asarray(x, dtype=np.float64).T)
                            for x in (ad, bd, cd, dd))
-        disc = _Disc(key, at, bt, ct, ddt, g, *_lift(at, bt, ct, ddt, LIFT))
+        disc = _Disc(key, at, bt, ct, ddt, g,
+                     *_lift(at, bt, self._seg_layout(ct), self._seg_layout(ddt), LIFT))
         if len(self._cache) > 16:
             self._cache.clear()
         self._cache[key] = disc
         return disc
+
+    def _seg_layout(self, rows: FloatArray) -> FloatArray:
+        """Output columns (row form, p of them) in the lifted segment-major layout."""
+        ext = np.concatenate([rows, np.zeros((rows.shape[0], 1))], axis=1)
+        return np.ascontiguousarray(ext[:, self._out_cols])
 
     # -- streaming ---------------------------------------------------------------------------
     def push(self, t_ns: ArrayLike, acc: ArrayLike) -> dict[str, PredictedBlock]:
@@ -510,6 +566,12 @@ class Predictor:
         v = np.asarray(acc, dtype=np.float64).reshape(-1, 3)
         if t.shape[0] != v.shape[0]:
             raise DataError(f'platform: {t.shape[0]} stamps but {v.shape[0]} samples')
+        if t.shape[0] == 1 and self._dyn_t is not None and self._last_t == self._dyn_t \
+                and self._disc is not None and self._shift is None and not self._held_t \
+                and self.config.gap_factor > 1.5:
+            one = self._push_one(int(t[0]), v[0], t)
+            if one is not None:
+                return one
         if self._dyn_t is None and self._disc is not None and t.size > 64:
             # The start (state at steady state) goes sample by sample; the rest of a long
             # block may then take the regular path.
@@ -560,6 +622,67 @@ class Predictor:
             self._finish(run, out_t, out_y)
         c.held = len(self._held_t)
         return self._assemble(out_t, out_y)
+
+    def _push_one(self, ti: int, row: FloatArray, t: NDArray[np.int64]
+                  ) -> dict[str, PredictedBlock] | None:
+        """
+        One regular live sample: the cheap path of :meth:`push` (None: take the general one).
+
+        The same decisions as :meth:`_regular_block` with Python scalars (a numpy call costs
+        microseconds, as much as the whole recursion step of a small model), then one product
+        ``[x, u] @ step(1)``.
+        """
+        vals = row.tolist()
+        lim = self._limit
+        if not (abs(vals[0]) < lim and abs(vals[1]) < lim and abs(vals[2]) < lim):
+            return None
+        nom = self._nominal
+        assert nom is not None and self._last_t is not None
+        d = ti - self._last_t
+        if not 0.5 * nom <= d < 1.5 * nom:
+            return None
+        tol = self.config.rate_tolerance
+        steady = self._group_steady and abs(d - nom) <= tol * nom
+        group = self._group
+        group.append(d)
+        if len(group) >= self.config.rate_window:
+            if not steady:
+                srt = sorted(group)
+                w = len(srt)
+                med = (srt[(w - 1) // 2] + srt[w // 2]) / 2  # as np.median
+                if abs(med / nom - 1.0) > tol:
+                    group.pop()
+                    return None
+            group.clear()
+            self._group_steady = True
+        else:
+            self._group_steady = steady
+        disc = self._disc
+        assert disc is not None
+        z, out = self._ping
+        n = self._x.size
+        m = len(self.input_columns)
+        if self._x is not self._ping_x:
+            z[:n] = self._x
+        z[n:n + m] = row if self._cols_identity else [vals[i] for i in self.input_columns]
+        q = self._q
+        np.dot(z[:n + m], disc.step_state_first(), out=out[:n + q])
+        y = out[n:n + q].reshape(1, q).copy()
+        self._x = self._ping_x = out[:n]
+        self._ping = (out, z)
+        if self._dc_fix is not None:
+            y += self._ref @ self._dc_fix
+        if self._nan_cols is not None:
+            y[:, self._nan_cols] = np.nan
+        self._dyn_u = None  # built from _dyn_vals when a hole needs it
+        self._dyn_vals = vals
+        self._last_t = self._dyn_t = ti
+        c = self.counters
+        c.received += 1
+        c.predicted += 1
+        c.held = 0
+        tt = t.copy()
+        return {seg: PredictedBlock(tt, y[:, sl]) for seg, sl in self._seg_slices}
 
     def _regular_block(self, t: NDArray[np.int64], u_all: FloatArray, ok: NDArray[np.bool_],
                        out_t: list[int], out_y: list[FloatArray]) -> bool:
@@ -707,7 +830,7 @@ class Predictor:
             q = int(round(d / self._nominal))
             if q > 1:  # a short hole: step over the missing samples
                 c.bridged += 1
-                prev = self._dyn_u
+                prev = self._last_input()
                 for j in range(1, q):
                     w = j / q if self.config.method == 'foh' else 0.0
                     run.u.append(prev + (ui - prev) * w)
@@ -718,6 +841,12 @@ class Predictor:
         self._dyn_t = ti
         self._dyn_u = ui
         return run
+
+    def _last_input(self) -> FloatArray:
+        """Input of the last sample run through the model (the start of a bridged hole)."""
+        if self._dyn_u is None:
+            self._dyn_u = np.array([self._dyn_vals[i] for i in self.input_columns])
+        return self._dyn_u
 
     def _switch(self, run: _Run, out_t: list[int], out_y: list[FloatArray]) -> _Run | None:
         """Re-discretise at the new nominal rate, carrying the continuous state."""
@@ -749,31 +878,49 @@ class Predictor:
         """
         Run the model over inputs ``uu`` (k, m) from the carried state; append the outputs.
 
-        Whole blocks of ``LIFT`` samples: the block-start states follow one by one
-        (``x <- x phi + u reach``), then every output of every block in one product. The
-        last partial block uses the leading part of the same matrices.
+        Short blocks (up to two lifted steps: live messages, a few ms of them) go one combined
+        product ``[x, u] @ step(r)`` per ``LIFT`` samples. Long ones: the block-start states
+        follow one by one (``x <- x phi + u reach``), then every output of every block in one
+        product; the last partial block through ``step(r)``.
         """
         x = self._x
         if self._shift is not None:
             x = x + self._shift @ uu[0]
             self._shift = None
         k, m = uu.shape
-        p = disc.ct.shape[1]
+        q = self._q
+        n = x.size
         nb, r = divmod(k, LIFT)
-        y = np.empty((k, p))
-        if nb:
+        z = self._z
+        if nb <= 2:
+            y = np.empty((k, q)) if k > LIFT else None
+            for i in range(0, k, LIFT):
+                c = min(LIFT, k - i)
+                z[:n] = x
+                z[n:n + c * m] = uu[i:i + c].reshape(-1)
+                res = z[:n + c * m] @ disc.step(c)
+                x = res[c * q:]
+                if y is None:
+                    y = res[:c * q].reshape(c, q)
+                else:
+                    y[i:i + c] = res[:c * q].reshape(c, q)
+            if y is None:
+                y = np.empty((0, q))
+        else:
+            y = np.empty((k, q))
             ub = uu[:nb * LIFT].reshape(nb, LIFT * m)
             drive = ub @ disc.reach
-            xs = np.empty((nb, x.size))
+            xs = np.empty((nb, n))
             for b in range(nb):
                 xs[b] = x
                 x = x @ disc.phi + drive[b]
-            y[:nb * LIFT] = (xs @ disc.obs + ub @ disc.toe).reshape(nb * LIFT, p)
-        if r:
-            ur = uu[nb * LIFT:].reshape(r * m)
-            y[nb * LIFT:] = (x @ disc.obs[:, :r * p] + ur @ disc.toe[:r * m, :r * p]
-                             ).reshape(r, p)
-            x = x @ disc.powers[r] + ur @ disc.reach[(LIFT - r) * m:]
+            y[:nb * LIFT] = (xs @ disc.obs + ub @ disc.toe).reshape(nb * LIFT, q)
+            if r:
+                z[:n] = x
+                z[n:n + r * m] = uu[nb * LIFT:].reshape(-1)
+                res = z[:n + r * m] @ disc.step(r)
+                y[nb * LIFT:] = res[:r * q].reshape(r, q)
+                x = res[r * q:]
         self._x = x
         if self._dc_fix is not None:
             y += self._ref @ self._dc_fix
@@ -781,12 +928,15 @@ class Predictor:
 
     def _assemble(self, out_t: list[int], out_y: list[FloatArray]) -> dict[str, PredictedBlock]:
         t = np.array(out_t, dtype=np.int64)
-        p = self.system.noutputs
-        y = np.empty((t.size, p + 1))
-        if out_y:
-            np.concatenate(out_y, out=y[:, :p])
-        y[:, p] = np.nan  # the column of axes the model does not predict
-        return {seg: PredictedBlock(t, y[:, idx]) for seg, idx in self._out_idx.items()}
+        if len(out_y) == 1:
+            y = out_y[0]
+        elif out_y:
+            y = np.concatenate(out_y)
+        else:
+            y = np.empty((t.size, self._q))
+        if self._nan_cols is not None and y.size:
+            y[:, self._nan_cols] = np.nan  # the axes the model does not predict
+        return {seg: PredictedBlock(t, y[:, sl]) for seg, sl in self._seg_slices}
 
     def predict(self, t_ns: ArrayLike, acc: ArrayLike) -> dict[str, PredictedBlock]:
         """
