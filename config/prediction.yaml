@@ -13,7 +13,8 @@
     rate_window: 32       # intervals per rate estimate
     rate_tolerance: 0.05  # relative rate change that re-discretises the model
     gap_factor: 2.5       # interval / period ratio that resets the state
-    batch: 1              # platform messages per prediction step
+    batch: 1000           # most platform messages per prediction step (a full one goes at once)
+    latency_s: 0.005      # longest a sample waits: what has arrived is predicted every 5 ms
     diagnostics_period_s: 1.0
     # Sensor orientation in the ISO 2631-1 axes (README "Sensor mounting"), e.g.
     # "head=0,90,0; platform=180,0,0" (roll,pitch,yaw deg) or "head=quat:x,y,z,w"; '' = aligned.

@@ -42,9 +42,17 @@ def _platform(n: int) -> tuple[np.ndarray, np.ndarray]:
     return t, acc
 
 
-def test_predicted_samples_over_dds_match_the_core_predictor(ros):
+# Batching: a count with each message at once, the default 5 ms latency bound, a long bound
+# capped by a count (the predictions must not depend on how the stream was batched).
+BATCHINGS = {'batch 3': {'batch': 3, 'latency_s': 0.0}, 'default 5 ms': {},
+             '0.2 s or 7': {'latency_s': 0.2, 'batch': 7}}
+
+
+@pytest.mark.parametrize('batching', list(BATCHINGS))
+def test_predicted_samples_over_dds_match_the_core_predictor(ros, batching):
     node = PredictionNode(context=ros, parameter_overrides=[
-        Parameter('model', value='supine_planar_rigid'), Parameter('batch', value=3),
+        Parameter('model', value='supine_planar_rigid'),
+        *(Parameter(k, value=v) for k, v in BATCHINGS[batching].items()),
         Parameter('diagnostics_period_s', value=0.2),
         # Reliable input for the test (best effort by default, like sensor drivers): on a
         # loaded box best effort may drop a sample, and the comparison needs them all.
@@ -84,8 +92,8 @@ def test_predicted_samples_over_dds_match_the_core_predictor(ros):
         for seg, rows in got.items():
             arr = np.array([r[1:] for r in rows])
             np.testing.assert_array_equal(np.array([r[0] for r in rows]), t)  # input's stamps
-            # batches of 3 vs one call: the lifted recursion sums in another order
-            np.testing.assert_allclose(arr[:, 2], ref[seg].acc[:, 2], rtol=1e-12)
+            # batches vs one call: the lifted recursion sums in another order
+            np.testing.assert_allclose(arr[:, 2], ref[seg].acc[:, 2], rtol=1e-10, atol=1e-10)
             assert np.all(np.isnan(arr[:, :2]))  # x, y: not predicted by this model
         m = msgs[0]
         assert m.orientation_covariance[0] == -1.0 and m.header.frame_id.endswith('_imu')
@@ -100,6 +108,49 @@ def test_predicted_samples_over_dds_match_the_core_predictor(ros):
         st, vals = status()
         assert 'supine_planar_rigid at 200.' in st.message and st.level == b'\x00'
         assert vals['stable'] == 'True' and vals['gaps'] == '0' and vals['resets'] == '1'
+    finally:
+        ex.shutdown()
+        node.destroy_node()
+        io.destroy_node()
+
+
+def test_latency_bound_predicts_a_lone_sample_without_more_input(ros):
+    """
+    Each sample is published alone and must be predicted before the next one is sent: the
+    latency timer, not a message count, releases it (ordering and content, no timing).
+    """
+    node = PredictionNode(context=ros, parameter_overrides=[
+        Parameter('model', value='supine_planar_rigid'), Parameter('latency_s', value=0.02),
+        Parameter('batch', value=1000),
+        Parameter('qos_overrides./wbv/platform/imu.subscription.reliability',
+                  value='reliable')])
+    io = rclpy.create_node('test_prediction_latency', context=ros)
+    ex = SingleThreadedExecutor(context=ros)
+    ex.add_node(node)
+    ex.add_node(io)
+    try:
+        pub = io.create_publisher(Imu, '/wbv/platform/imu', QoSProfile(depth=200))
+        got: list[tuple[int, float]] = []
+        io.create_subscription(
+            Imu, '/wbv/predicted/head/imu',
+            lambda m: got.append((stamp_ns(m.header.stamp), m.linear_acceleration.z)),
+            QoSProfile(depth=500))
+        assert spin_until(ex, lambda: pub.get_subscription_count() > 0
+                          and node._pubs['head'].get_subscription_count() > 0, 10.0)
+        t, acc = _platform(60)
+        for i in range(40):  # the rate is measured first (rate_window samples held)
+            pub.publish(imu_msg(int(t[i]), acc[i], 'platform_imu'))
+        assert spin_until(ex, lambda: len(got) >= 40, 10.0), (len(got), node.predictor.counters)
+        for i in range(40, t.size):
+            pub.publish(imu_msg(int(t[i]), acc[i], 'platform_imu'))
+            # Nothing else arrives until this sample's prediction is out.
+            assert spin_until(ex, lambda: len(got) > i, 10.0), (i, len(got), len(node._buf))
+            assert got[-1][0] == int(t[i]) and len(got) == i + 1
+        ref = predictor_from_params({p.name: p.default for p in PREDICTION_PARAMS}).predict(
+            t, acc)
+        np.testing.assert_array_equal([g[0] for g in got], t)
+        np.testing.assert_allclose([g[1] for g in got], ref['head'].acc[:, 2], rtol=1e-10,
+                                   atol=1e-10)
     finally:
         ex.shutdown()
         node.destroy_node()
@@ -128,6 +179,7 @@ def test_model_swap_at_run_time_is_validated(ros):
         for i in range(t.size):
             node._on_raw(rclpy.serialization.serialize_message(
                 imu_msg(int(t[i]), acc[i], 'platform_imu')))
+        node._drain()  # what the latency timer does
         assert node.predictor.counters.received == 40
     finally:
         node.destroy_node()

@@ -1019,8 +1019,11 @@ PREDICTION_PARAMS: tuple[Param, ...] = (
     Param('platform_topic', 'platform/imu', 'Platform IMU topic', read_only=True),
     Param('predicted_topic', 'predicted/{segment}/imu',
           'Predicted IMU topic pattern', read_only=True),
-    Param('batch', 1, 'Platform messages per prediction step (1 = each as it arrives; more '
-          'is cheaper and adds batch/rate latency, the predictions are identical)', 1, 10000),
+    Param('batch', 1000, 'Most platform messages per prediction step: a full batch is '
+          'predicted at once (1 = each as it arrives; the predictions are the same)', 1, 10000),
+    Param('latency_s', 0.005, 'Longest a platform sample waits to be predicted [s]: what has '
+          'arrived is predicted in one step at this period (0 = each message at once; '
+          'larger is cheaper, the predictions are the same)', 0.0, 1.0),
     Param('diagnostics_period_s', 1.0, 'Period of /diagnostics reports [s]; also predicts '
           'what a partial batch holds', 0.05, 3600.0),
     *MOUNTING_PARAMS,

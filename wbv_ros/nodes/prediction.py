@@ -3,8 +3,12 @@
 """
 Prediction node: platform IMU in, model-predicted body IMUs out.
 
-A thin adapter around :class:`wbv_ros.core.predict.Predictor`: platform messages go into the
-predictor as they arrive (or ``batch`` at a time), and each predicted sample goes out on
+A thin adapter around :class:`wbv_ros.core.predict.Predictor`: the subscription only
+buffers platform messages; what has arrived is predicted in one step every ``latency_s``
+(default 5 ms: one block of ~5 samples at 1 kHz instead of five single-sample steps, so the
+per-step cost is shared), or at once when ``batch`` messages are waiting (``latency_s`` = 0:
+each message as it arrives). The predictions do not depend on the batching (the predictor's
+decisions depend on the samples only). Each predicted sample goes out on
 ``/wbv/predicted/<segment>/imu`` with the stamp of the platform sample it came from. The
 subscription takes the serialized message and reads only the stamp and the linear
 acceleration out of the CDR bytes (about 4x cheaper than building an ``Imu`` object). The model
@@ -83,6 +87,8 @@ class PredictionNode(Node):
         self.add_post_set_parameters_callback(self._post_set)
         self._diag_timer = self.create_timer(float(self._vals['diagnostics_period_s']),
                                              self._publish_diagnostics)
+        self._batch_timer: Any = None
+        self._make_batch_timer()
         self._trace: _Trace | None = None
         self._trace_pub = self.create_publisher(Float64MultiArray, self._vals['trace_topic'],
                                                 QoSProfile(depth=10))
@@ -132,19 +138,32 @@ class PredictionNode(Node):
                                    f'{", ".join(self.predictor.segments)}')
         if any(p.name == 'trace_segments' for p in changes):
             self._drop_trace()  # rebuilt with the new body subscriptions at the next period
+        if any(p.name == 'latency_s' for p in changes):
+            self._drain()
+            self._make_batch_timer()
         if any(p.name == 'diagnostics_period_s' for p in changes):
             self._diag_timer.cancel()
             self._diag_timer = self.create_timer(float(self._vals['diagnostics_period_s']),
                                                  self._publish_diagnostics)
 
     # -- hot path ------------------------------------------------------------------------------
+    def _make_batch_timer(self) -> None:
+        """The timer that predicts what has arrived every ``latency_s`` (none for 0)."""
+        if self._batch_timer is not None:
+            self.destroy_timer(self._batch_timer)
+            self._batch_timer = None
+        latency = float(self._vals['latency_s'])
+        self._batch_now = latency <= 0.0
+        if not self._batch_now:
+            self._batch_timer = self.create_timer(latency, self._drain)
+
     def _on_raw(self, raw: bytes) -> None:
         self._buf.append(imu_sample(raw))
         if not self._platform_frame:
             self._platform_frame = imu_frame_id(raw)
         if self._trace is not None:
             self._trace.buf['platform'].append(self._buf[-1])
-        if len(self._buf) >= self._vals['batch']:
+        if self._batch_now or len(self._buf) >= self._vals['batch']:
             self._drain()
 
     def _drain(self) -> None:
