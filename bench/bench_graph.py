@@ -6,8 +6,9 @@ The whole live graph at 4 IMUs × 1 kHz, one process per node, against a bare su
 Processes on one host (a claimed ROS_DOMAIN_ID, ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``):
 
 * **rig**: the simulated rig (``wbv_ros.core.rig.SimulatedRig``: platform + head, sternum,
-  pelvis at ``--rate`` Hz each, with the rig's clock offsets, drift and jitter) generated 50 ms
-  ahead and published sample by sample as ``sensor_msgs/Imu`` on ``/wbv/platform/imu`` and
+  pelvis at ``--rate`` Hz each, with the rig's clock offsets, drift and jitter): 20 s of it
+  generated at start and repeated (the stamps advance by 20 s a round), published sample by
+  sample as ``sensor_msgs/Imu`` on ``/wbv/platform/imu`` and
   ``/wbv/body/<segment>/imu``. The rig node itself runs its IMUs at their 200–400 Hz
   defaults, hence this process. Stamps are the sampling instants on the system clock (the rig
   starts at ``time.time_ns()``; the ROS clock of every node without ``use_sim_time`` is that
@@ -56,7 +57,7 @@ BENCH = Path(__file__).resolve()
 REPO = BENCH.parent.parent
 STREAMS = ('platform', 'head', 'sternum', 'pelvis')
 TOPICS = {'platform': '/wbv/platform/imu', **{s: f'/wbv/body/{s}/imu' for s in STREAMS[1:]}}
-CHUNK_S = 0.05
+LOOP_S = 20.0
 NODES = ('transmissibility', 'prediction', 'comfort', 'diagnosis', 'dashboard')
 TARGETS = {'total_cpu': 1.00, 'prediction_cpu': 0.10, 'latency_median_ms': 5.0}
 
@@ -97,38 +98,42 @@ def child_rig(args: argparse.Namespace) -> int:
     published = {s: 0 for s in STREAMS}
     behind = [0.0]
     done = serve_snapshots(lambda: {'published': dict(published), 'behind_s': behind[0]})
+    # LOOP_S of the rig generated once, then repeated (stamps advance by LOOP_S a round):
+    # SimulatedRig costs milliseconds per millisecond of 4 IMUs, which a loaded 2-core box
+    # cannot give in real time beside the graph; publishing is what the graph sees.
+    rig = SimulatedRig(cfg, start_ns=0)
+    rec = {name: list(zip(c.t_ns.tolist(), c.acc.tolist()))
+           for name, c in rig.step(LOOP_S).items()}
+    loop_ns = round(LOOP_S * 1e9)
     start = time.time_ns()
-    rig = SimulatedRig(cfg, start_ns=start)
-    # Generated CHUNK_S ahead (SimulatedRig.step costs ~ms per call: 1 ms steps would not
-    # keep up), published sample by sample once the clock has passed each stamp.
-    queue: dict[str, list[tuple[int, float, float, float]]] = {s: [] for s in STREAMS}
     pos = {s: 0 for s in STREAMS}
+    rounds = {s: 0 for s in STREAMS}
     while not done.is_set():
         now = time.time_ns()
-        if start + rig.time_s * 1e9 < now + 0.5 * CHUNK_S * 1e9:
-            for name, chunk in rig.step(CHUNK_S).items():
-                q = queue[name][pos[name]:]
-                q.extend((t, x, y, z) for t, (x, y, z) in
-                         zip(chunk.t_ns.tolist(), chunk.acc.tolist()))
-                queue[name], pos[name] = q, 0
-            continue
         nxt = None
         for name in STREAMS:
-            q, i, pub, m = queue[name], pos[name], pubs[name], msgs[name]
+            q, pub, m = rec[name], pubs[name], msgs[name]
             st, la = m.header.stamp, m.linear_acceleration
-            while i < len(q) and q[i][0] <= now:
-                t, la.x, la.y, la.z = q[i]
+            i, base = pos[name], start + rounds[name] * loop_ns
+            n0 = published[name]
+            while True:
+                if i == len(q):
+                    i, rounds[name] = 0, rounds[name] + 1
+                    base += loop_ns
+                t = base + q[i][0]
+                if t > now:
+                    break
+                (la.x, la.y, la.z) = q[i][1]
                 st.sec, st.nanosec = t // 1_000_000_000, t % 1_000_000_000
                 pub.publish(m)
+                published[name] += 1
                 i += 1
-            if i:
-                behind[0] = (now - q[i - 1][0]) * 1e-9
-            published[name] += i - pos[name]
+                last = t
+            if published[name] > n0:
+                behind[0] = (now - last) * 1e-9
             pos[name] = i
-            if i < len(q):
-                nxt = q[i][0] if nxt is None else min(nxt, q[i][0])
-        if nxt is not None:
-            time.sleep(max(0.0, (nxt - time.time_ns()) * 1e-9))
+            nxt = t if nxt is None else min(nxt, t)
+        time.sleep(max(0.0, (nxt - time.time_ns()) * 1e-9))
     print(json.dumps({'published': published}), flush=True)
     node.destroy_node()
     rclpy.try_shutdown()

@@ -566,12 +566,14 @@ class Predictor:
         v = np.asarray(acc, dtype=np.float64).reshape(-1, 3)
         if t.shape[0] != v.shape[0]:
             raise DataError(f'platform: {t.shape[0]} stamps but {v.shape[0]} samples')
-        if t.shape[0] == 1 and self._dyn_t is not None and self._last_t == self._dyn_t \
-                and self._disc is not None and self._shift is None and not self._held_t \
-                and self.config.gap_factor > 1.5:
-            one = self._push_one(int(t[0]), v[0], t)
-            if one is not None:
-                return one
+        if self._dyn_t is not None and self._last_t == self._dyn_t and t.shape[0] \
+                and self._disc is not None and not self._held_t and self.config.gap_factor > 1.5:
+            if t.shape[0] == 1:
+                fast = self._push_one(int(t[0]), v[0], t) if self._shift is None else None
+            else:
+                fast = self._push_block(t, v)
+            if fast is not None:
+                return fast
         if self._dyn_t is None and self._disc is not None and t.size > 64:
             # The start (state at steady state) goes sample by sample; the rest of a long
             # block may then take the regular path.
@@ -681,6 +683,52 @@ class Predictor:
         c.received += 1
         c.predicted += 1
         c.held = 0
+        tt = t.copy()
+        return {seg: PredictedBlock(tt, y[:, sl]) for seg, sl in self._seg_slices}
+
+    def _push_block(self, t: NDArray[np.int64], v: FloatArray
+                    ) -> dict[str, PredictedBlock] | None:
+        """
+        A regular block with steady intervals: the cheap path of :meth:`push` (None: general).
+
+        Every sample finite and unclipped (one reduction: NaN fails the comparison too), every
+        interval within the rate tolerance of the nominal one (so no group median can change
+        the rate and only the group remainder is carried), then :meth:`_lifted`.
+        """
+        if not np.abs(v).max() < self._limit:
+            return None
+        nom = self._nominal
+        assert nom is not None and self._dyn_t is not None and self._disc is not None
+        k = t.shape[0]
+        d0 = int(t[0]) - self._dyn_t
+        dd = t[1:] - t[:-1]
+        dmin, dmax = min(d0, int(dd.min())), max(d0, int(dd.max()))
+        tol = self.config.rate_tolerance * nom
+        if not (self._group_steady and nom - tol <= dmin and dmax <= nom + tol
+                and 0.5 * nom <= dmin and dmax < 1.5 * nom):
+            return None
+        group = self._group
+        keep = (len(group) + k) % self.config.rate_window
+        if keep == 0:
+            tail: list[int] = []
+        elif keep < k:
+            tail = dd[k - 1 - keep:].tolist()
+        else:
+            tail = group[len(group) - (keep - k):] + [d0] + dd.tolist()
+        self._group = tail
+        self._group_steady = True
+        u = v if self._cols_identity else v[:, self.input_columns]
+        out_y: list[FloatArray] = []
+        self._lifted(self._disc, u, out_y)
+        y = out_y[0]
+        if self._nan_cols is not None:
+            y[:, self._nan_cols] = np.nan
+        c = self.counters
+        c.received += k
+        c.predicted += k
+        c.held = 0
+        self._last_t = self._dyn_t = int(t[-1])
+        self._dyn_u = u[-1].copy()
         tt = t.copy()
         return {seg: PredictedBlock(tt, y[:, sl]) for seg, sl in self._seg_slices}
 
