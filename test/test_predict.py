@@ -309,3 +309,39 @@ def test_clipped_platform_samples_are_dropped_like_every_consumer(supine):
     assert off.counters.saturated == 0
     with pytest.raises(ConfigError, match='saturation_mps2'):
         PredictorConfig(saturation_mps2=-1.0)
+
+
+def test_fast_paths_equal_the_general_path_through_an_irregular_stream(supine):
+    """
+    Single-sample and short-block pushes (the cheap paths) through jitter that moves the
+    rate medians, a NaN and a clipped sample, a bridged hole, a gap and a rate change: the
+    same outputs and counters as one call (which takes the general per-sample path).
+    """
+    ss = supine  # axes it does not predict: NaN columns through every path
+    fs = 1000.0
+    t, acc = _platform(2500, seed=11, fs=fs, jitter_ns=20_000)
+    t[1500:] += np.arange(t.size - 1500) * 100_000   # 10 % slower from sample 1500 on
+    t[2200:] += 40_000_000                           # a 40 ms gap
+    t = np.delete(t, 700)                             # a bridged hole
+    acc = np.delete(acc, 700, axis=0)
+    acc[900, 1] = np.nan
+    acc[1200, 2] = 1e4                                # clipped
+    one = Predictor(ss, PredictorConfig(rate_hz=fs))
+    ref = one.predict(t, acc)
+    p = Predictor(ss, PredictorConfig(rate_hz=fs))
+    rng = np.random.default_rng(5)
+    parts, i = [], 0
+    while i < t.size:
+        k = int(rng.choice([1, 1, 1, 2, 5, 33, 64, 65, 130]))
+        parts.append(p.push(t[i:i + k], acc[i:i + k]))
+        i += k
+    parts.append(p.flush())
+    for seg in ref:
+        np.testing.assert_array_equal(np.concatenate([q[seg].t_ns for q in parts]),
+                                      ref[seg].t_ns)
+        assert_allclose(np.concatenate([q[seg].acc for q in parts]), ref[seg].acc, rtol=0,
+                        atol=1e-10 * np.nanmax(np.abs(ref[seg].acc)))
+    c, r = p.counters.as_dict(), one.counters.as_dict()
+    assert c == r
+    assert c['rate_changes'] >= 1 and c['gaps'] == 1 and c['bridged'] >= 3
+    assert c['non_finite'] == 1 and c['saturated'] == 1
