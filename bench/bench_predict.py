@@ -7,8 +7,9 @@ Workload: band-limited platform specific force (3 axes, gravity on z) at 1 kHz, 
 :class:`wbv_ros.core.predict.Predictor` in blocks of 1, 10, 50 and 1000 samples, for catalog
 models of 6 to 36 states. Peers, measured in the same run on the same discrete system and
 input: ``scipy.signal.dlsim`` (the discrete recursion, whole record in one call) and
-``scipy.signal.lsim`` (the continuous model, foh, whole record). Every predictor run is
-checked against dlsim (max error relative to the output range) before its time is counted.
+``scipy.signal.lsim`` (the continuous model, foh, whole record), interleaved with the
+predictor runs in every repeat (best of each). Every predictor run is checked against dlsim
+(max error relative to the output range).
 
 Targets (issue 14): >= 20x dlsim at blocks >= 50, >= 2x dlsim sample by sample.
 
@@ -81,36 +82,39 @@ def main() -> int:
             d = p.discrete
             u = acc[:, p.input_columns]
             x0 = np.linalg.solve(ss.a, -ss.b @ u[0]) - p._disc.g @ u[0]  # noqa: SLF001
-            dl = []
-            for _ in range(args.repeat):
+            # Peers and predictor interleaved in every repeat, best of each: a load that
+            # changes during the run hits them alike (the ratios are what is reported).
+            dl, ls = [], []
+            walls: dict[int, list[float]] = {b: [] for b in BLOCKS}
+            err = {b: 0.0 for b in BLOCKS}
+            tt = (t - t[0]) * 1e-9
+            ref = None
+            for rep in range(args.repeat):
                 t0 = time.perf_counter()
                 _, ref, _ = scipy.signal.dlsim((d.a, d.b, d.c, d.d, d.dt), u, x0=x0)
                 dl.append(time.perf_counter() - t0)
-            ls = []
-            tt = (t - t[0]) * 1e-9
-            for _ in range(max(1, args.repeat - 1)):
-                t0 = time.perf_counter()
-                scipy.signal.lsim((ss.a, ss.b, ss.c, ss.d), u, tt, X0=x0 + p._disc.g @ u[0],
-                                  interp=True)  # noqa: SLF001
-                ls.append(time.perf_counter() - t0)
-            rate_dl, rate_ls = n / min(dl), n / min(ls)
-            scale = float(np.ptp(ref)) or 1.0
-            for block in BLOCKS:
-                walls, err = [], 0.0
-                for _ in range(args.repeat):
+                if rep < max(1, args.repeat - 1):
+                    t0 = time.perf_counter()
+                    scipy.signal.lsim((ss.a, ss.b, ss.c, ss.d), u, tt,
+                                      X0=x0 + p._disc.g @ u[0], interp=True)  # noqa: SLF001
+                    ls.append(time.perf_counter() - t0)
+                scale = float(np.ptp(ref)) or 1.0
+                for block in BLOCKS:
                     wall, y = run_predictor(ss, t, acc, block)
-                    walls.append(wall)
-                    err = max(err, float(np.nanmax(np.abs(y - ref))) / scale)
-                rate = n / min(walls)
+                    walls[block].append(wall)
+                    err[block] = max(err[block], float(np.nanmax(np.abs(y - ref))) / scale)
+            rate_dl, rate_ls = n / min(dl), n / min(ls)
+            for block in BLOCKS:
+                rate = n / min(walls[block])
                 target = 20.0 if block >= 50 else (2.0 if block == 1 else None)
                 ok = '' if target is None else verdict(rate / rate_dl >= target)
                 rows.append([name, ss.nstates, block, f'{rate / 1e3:.0f}k',
-                             f'{rate / rate_dl:.2f}', f'{rate / rate_ls:.2f}', f'{err:.1e}',
-                             f'{target:g}x {ok}' if target else '-'])
+                             f'{rate / rate_dl:.2f}', f'{rate / rate_ls:.2f}',
+                             f'{err[block]:.1e}', f'{target:g}x {ok}' if target else '-'])
                 run.doc.setdefault('rows', []).append(
                     dict(model=name, states=ss.nstates, block=block, samples_per_s=rate,
                          dlsim_samples_per_s=rate_dl, lsim_samples_per_s=rate_ls,
-                         max_rel_error=err))
+                         max_rel_error=err[block]))
             print(f'# {name}: {ss.nstates} states, dlsim {rate_dl / 1e3:.0f}k samples/s, '
                   f'lsim {rate_ls / 1e3:.0f}k samples/s', flush=True)
     print(table(['model', 'states', 'block', 'predictor samples/s', '× dlsim', '× lsim',
