@@ -6,8 +6,8 @@ The whole live graph at 4 IMUs × 1 kHz, one process per node, against a bare su
 Processes on one host (a claimed ROS_DOMAIN_ID, ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``):
 
 * **rig**: the simulated rig (``wbv_ros.core.rig.SimulatedRig``: platform + head, sternum,
-  pelvis at ``--rate`` Hz each, with the rig's clock offsets, drift and jitter): 20 s of it
-  generated at start and repeated (the stamps advance by 20 s a round), published sample by
+  pelvis at ``--rate`` Hz each, with the rig's clock offsets, drift and jitter): 10 s of it
+  generated at start and repeated (the stamps advance by 10 s a round), published sample by
   sample as ``sensor_msgs/Imu`` on ``/wbv/platform/imu`` and
   ``/wbv/body/<segment>/imu``. The rig node itself runs its IMUs at their 200–400 Hz
   defaults, hence this process. Stamps are the sampling instants on the system clock (the rig
@@ -57,7 +57,7 @@ BENCH = Path(__file__).resolve()
 REPO = BENCH.parent.parent
 STREAMS = ('platform', 'head', 'sternum', 'pelvis')
 TOPICS = {'platform': '/wbv/platform/imu', **{s: f'/wbv/body/{s}/imu' for s in STREAMS[1:]}}
-LOOP_S = 20.0
+LOOP_S = 10.0
 NODES = ('transmissibility', 'prediction', 'comfort', 'diagnosis', 'dashboard')
 TARGETS = {'total_cpu': 1.00, 'prediction_cpu': 0.10, 'latency_median_ms': 5.0}
 
@@ -105,6 +105,7 @@ def child_rig(args: argparse.Namespace) -> int:
     rec = {name: list(zip(c.t_ns.tolist(), c.acc.tolist()))
            for name, c in rig.step(LOOP_S).items()}
     loop_ns = round(LOOP_S * 1e9)
+    print(json.dumps({'ready': True}), flush=True)
     start = time.time_ns()
     pos = {s: 0 for s in STREAMS}
     rounds = {s: 0 for s in STREAMS}
@@ -359,6 +360,8 @@ class Graph:
         time.sleep(args.startup)
         self.rig = Child('rig', [py, str(BENCH), '--child', 'rig', *common,
                                  '--seed', str(args.seed)], env, log_dir)
+        if self.rig.wait_json(0, 600.0) is None:  # the rig's signal is generated first
+            raise RuntimeError(f'the rig did not start (log in {log_dir})')
 
     def children(self) -> dict[str, Child]:
         return {**self.nodes, 'bare': self.bare, 'rig': self.rig}
