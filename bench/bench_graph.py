@@ -221,7 +221,11 @@ def child_bare(args: argparse.Namespace) -> int:
         with lock:
             out = {'received': dict(counts), 'lat_platform_ms': _stats_ms(lat_plat),
                    'lat_predicted_ms': _stats_ms(lat_pred), 'lat_added_ms': _stats_ms(lat_added),
-                   'diag': json.loads(json.dumps(diag, default=str))}
+                   'diag': json.loads(json.dumps(diag, default=str)),
+                   # Who publishes the rig's topics: anything but bench_rig spoils the counts.
+                   'publishers': {name: sorted(i.node_name for i in
+                                               node.get_publishers_info_by_topic(topic))
+                                  for name, topic in TOPICS.items()}}
             lat_plat.clear()
             lat_pred.clear()
             lat_added.clear()
@@ -356,15 +360,21 @@ class Graph:
             if name != 'diagnosis' and name != 'dashboard':
                 cmd += ['--executor', args.executor]
             self.nodes[name] = Child(name, [*cmd, '--ros-args', *params[name]], env, log_dir)
-        self.bare.wait_json(0, 60.0)
+        self.bare.wait_json(0, 120.0)
         time.sleep(args.startup)
+        foreign = {k: v for k, v in (self.bare.json_line() or {}).get('publishers', {}).items()
+                   if v}
+        if foreign:
+            self.close()
+            raise RuntimeError(f'domain {args.domain_id} is in use: publishers {foreign}')
         self.rig = Child('rig', [py, str(BENCH), '--child', 'rig', *common,
                                  '--seed', str(args.seed)], env, log_dir)
         if self.rig.wait_json(0, 600.0) is None:  # the rig's signal is generated first
             raise RuntimeError(f'the rig did not start (log in {log_dir})')
 
     def children(self) -> dict[str, Child]:
-        return {**self.nodes, 'bare': self.bare, 'rig': self.rig}
+        rig = {'rig': self.rig} if hasattr(self, 'rig') else {}
+        return {**self.nodes, 'bare': self.bare, **rig}
 
     def dead(self) -> list[str]:
         return [n for n, c in self.children().items() if c.proc.poll() is not None]
@@ -421,6 +431,7 @@ def run_graph(args: argparse.Namespace, log_dir: Path) -> dict[str, Any]:
         time.sleep(1.5)  # one more /diagnostics period: the nodes' final counts
         end_diag = (g.bare.json_line() or end).get('diag', {})
         dead = [n for n in g.dead() if n != 'rig']
+        pubs = {k: v for k, v in snap.get('publishers', {}).items() if v != ['bench_rig']}
     finally:
         g.close()
     wall = w1 - w0
@@ -430,7 +441,7 @@ def run_graph(args: argparse.Namespace, log_dir: Path) -> dict[str, Any]:
     loss = {s: published.get(s, 0) - received.get(s, 0) for s in STREAMS}
     return dict(cpu=cpu, wall_s=wall, loss=loss, published=published, received=received,
                 latency=snap, node_counters=node_counters(end_diag), rig_behind_s=rig_last.get(
-                    'behind_s'), dead=dead, diag=end_diag)
+                    'behind_s'), dead=dead, diag=end_diag, foreign_publishers=pubs)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -492,6 +503,9 @@ def main(argv: list[str] | None = None) -> int:
           f'{verdict(pred <= 0.10)}')
     if res['dead']:
         print(f'processes that died: {res["dead"]}')
+    if res['foreign_publishers']:
+        print(f'WARNING: other publishers on the rig topics (counts spoilt): '
+              f'{res["foreign_publishers"]}')
     run.write(args.json)
     return 0
 

@@ -107,6 +107,8 @@ def main(argv: list[str] | None = None) -> int:
                        'rig_behind_s': pub.get('behind_s'),
                        'estimates': estimates(snap.get('diag', {})),
                        'counters': node_counters(snap.get('diag', {})),
+                       'foreign_publishers': {k: v for k, v in snap.get('publishers', {}).items()
+                                              if v and v != ['bench_rig']},
                        'dead': g.dead() if not last else [n for n in g.dead() if n != 'rig']}
                 rows.append(row)
                 c_prev, w_prev = c, w
@@ -136,7 +138,8 @@ def _print_row(row: dict[str, Any], first: dict[str, Any], args: argparse.Namesp
                       'rig_behind_s': row['rig_behind_s'],
                       'estimates': e,
                       'drift': {k: _drift(e.get(k), e0.get(k)) for k in e if k != 'channel'},
-                      'dead': row['dead']}), flush=True)
+                      'dead': row['dead'], 'foreign_publishers': row['foreign_publishers']}),
+          flush=True)
 
 
 def _drift(v: Any, v0: Any) -> float:
