@@ -179,27 +179,40 @@ def child_bare(args: argparse.Namespace) -> int:
     probe = f'predicted/{segs[0]}'
     now_ns = time.time_ns
 
+    last: dict[str, int] = {}
+    stale: dict[str, int] = {}
+
+    def fresh(name: str, s: int) -> bool:
+        # Only increasing stamps count as received: a duplicate or an old message is
+        # counted apart (it would hide a loss).
+        if s <= last[name]:
+            stale[name] += 1
+            return False
+        last[name] = s
+        counts[name] += 1
+        return True
+
     def make_cb(name: str) -> Any:
-        counts[name] = 0
+        counts[name] = stale[name] = last[name] = 0
         if name == 'platform':
             def cb(raw: bytes) -> None:
                 t = now_ns()
                 s = imu_sample(raw)[0]
-                counts[name] += 1
-                plat_recv[s] = t
-                lat_plat.append(t - s)
+                if fresh(name, s):
+                    plat_recv[s] = t
+                    lat_plat.append(t - s)
         elif name == probe:
             def cb(raw: bytes) -> None:
                 t = now_ns()
                 s = imu_sample(raw)[0]
-                counts[name] += 1
-                lat_pred.append(t - s)
-                r = plat_recv.pop(s, None)
-                if r is not None:
-                    lat_added.append(t - r)
+                if fresh(name, s):
+                    lat_pred.append(t - s)
+                    r = plat_recv.pop(s, None)
+                    if r is not None:
+                        lat_added.append(t - r)
         else:
             def cb(raw: bytes) -> None:
-                counts[name] += 1
+                fresh(name, imu_sample(raw)[0])
         return cb
 
     subs = [node.create_subscription(Imu, topic, make_cb(name), IMU_QOS, raw=True)
@@ -219,7 +232,8 @@ def child_bare(args: argparse.Namespace) -> int:
 
     def snapshot() -> dict[str, Any]:
         with lock:
-            out = {'received': dict(counts), 'lat_platform_ms': _stats_ms(lat_plat),
+            out = {'received': dict(counts), 'stale': dict(stale),
+                   'lat_platform_ms': _stats_ms(lat_plat),
                    'lat_predicted_ms': _stats_ms(lat_pred), 'lat_added_ms': _stats_ms(lat_added),
                    'diag': json.loads(json.dumps(diag, default=str)),
                    # Who publishes the rig's topics: anything but bench_rig spoils the counts.
@@ -440,6 +454,7 @@ def run_graph(args: argparse.Namespace, log_dir: Path) -> dict[str, Any]:
     received = end.get('received', {})
     loss = {s: published.get(s, 0) - received.get(s, 0) for s in STREAMS}
     return dict(cpu=cpu, wall_s=wall, loss=loss, published=published, received=received,
+                stale=end.get('stale', {}),
                 latency=snap, node_counters=node_counters(end_diag), rig_behind_s=rig_last.get(
                     'behind_s'), dead=dead, diag=end_diag, foreign_publishers=pubs)
 
@@ -477,12 +492,13 @@ def main(argv: list[str] | None = None) -> int:
           f'{args.latency_s:g}, executor {args.executor}, window {res["wall_s"]:.1f} s, '
           f'domain {args.domain_id}')
     print(table(['process', 'CPU % of one core'], rows))
-    lrows = [[s, res['published'].get(s, 0), res['received'].get(s, 0), res['loss'][s]]
-             for s in STREAMS]
+    stale = res['stale']
+    lrows = [[s, res['published'].get(s, 0), res['received'].get(s, 0), stale.get(s, 0),
+              res['loss'][s]] for s in STREAMS]
     for k, v in res['received'].items():
         if k.startswith('predicted/'):
-            lrows.append([k, '(node)', v, '-'])
-    print(table(['topic', 'published', 'received (bare)', 'lost'], lrows))
+            lrows.append([k, '(node)', v, stale.get(k, 0), '-'])
+    print(table(['topic', 'published', 'received (bare)', 'duplicate/old', 'lost'], lrows))
     for k, v in sorted(res['node_counters'].items()):
         print(f'  {k} = {v}')
     lat = res['latency']
