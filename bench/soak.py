@@ -90,7 +90,9 @@ def main(argv: list[str] | None = None) -> int:
                 last = time.monotonic() + args.every >= end + 1e-6
                 time.sleep(max(0.0, min(t0 + k * args.every, end) - time.monotonic()))
                 c, w = g.cpu(), time.monotonic()
-                pub = (g.rig.json_line() if not last else g.rig.quit()) or {}
+                pub = g.rig.json_line() or {}
+                if last:  # the exact count once the rig has stopped (a starved rig is slow)
+                    pub = g.rig.quit(timeout=60.0) or pub
                 if last:
                     time.sleep(2.0)
                 snap = g.bare.json_line() or {}
