@@ -92,6 +92,7 @@ def test_prediction_output_matches_core_on_aligned_input(ros):
         for i, a in enumerate(_tilted(acc)):
             node._on_raw(rclpy.serialization.serialize_message(
                 imu_msg(int(t[i]), a, 'platform_imu')))
+        node._drain()  # what the latency_s timer does
         vals = {p.name: p.default for p in PREDICTION_PARAMS}
         vals['model'] = 'seated_headneck_2dof_passive'
         ref = predictor_from_params(vals).predict(t, acc)['head'].acc

@@ -63,7 +63,9 @@ def test_predicted_samples_over_dds_match_the_core_predictor(ros, batching):
     ex.add_node(node)
     ex.add_node(io)
     try:
-        pub = io.create_publisher(Imu, '/wbv/platform/imu', QoSProfile(depth=200))
+        # Writer history > everything sent: reliable delivery cannot overwrite unacknowledged
+        # samples on a loaded box.
+        pub = io.create_publisher(Imu, '/wbv/platform/imu', QoSProfile(depth=1000))
         got: dict[str, list] = {s: [] for s in ('head', 'sternum', 'pelvis')}
         msgs: list[Imu] = []
         for seg in got:
@@ -84,7 +86,9 @@ def test_predicted_samples_over_dds_match_the_core_predictor(ros, batching):
         for i0 in range(0, t.size, 20):  # bursts, with time for the node between them
             for i in range(i0, min(i0 + 20, t.size)):
                 pub.publish(imu_msg(int(t[i]), acc[i], 'platform_imu'))
-            spin_until(ex, lambda: False, 0.03)
+            # The node has the burst before the next goes (a loaded box is slow to take it).
+            spin_until(ex, lambda: node.predictor.counters.received + len(node._buf)
+                       >= min(i0 + 20, t.size), 10.0)
         assert spin_until(ex, lambda: all(len(v) >= t.size for v in got.values()), 15.0), \
             ({k: len(v) for k, v in got.items()}, node.predictor.counters, len(node._buf))
         ref = predictor_from_params({p.name: p.default for p in PREDICTION_PARAMS}).predict(
@@ -129,7 +133,9 @@ def test_latency_bound_predicts_a_lone_sample_without_more_input(ros):
     ex.add_node(node)
     ex.add_node(io)
     try:
-        pub = io.create_publisher(Imu, '/wbv/platform/imu', QoSProfile(depth=200))
+        # Writer history > everything sent: reliable delivery cannot overwrite unacknowledged
+        # samples on a loaded box.
+        pub = io.create_publisher(Imu, '/wbv/platform/imu', QoSProfile(depth=1000))
         got: list[tuple[int, float]] = []
         io.create_subscription(
             Imu, '/wbv/predicted/head/imu',
