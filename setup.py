@@ -47,8 +47,10 @@ setup(
         # dask: the test suite also runs identification on a local dask.distributed cluster.
         # playwright: the browser tests drive Debian's /usr/bin/chromium (never its own download).
         # ruff and mypy: test_tooling.py runs them (ruff.toml, mypy.ini).
+        # atheris: bench/fuzz.py, the bounded coverage-guided run of the input readers.
         'test': ['pytest>=7', 'hypothesis>=6', 'colcon-core', 'colcon-ros', 'flake8>=6',
-                 'dask[distributed]>=2024.1', 'playwright>=1.40', 'ruff>=0.6', 'mypy>=1.10'],
+                 'dask[distributed]>=2024.1', 'playwright>=1.40', 'ruff>=0.6', 'mypy>=1.10',
+                 'atheris>=2.3'],
         'dask': ['dask[distributed]>=2024.1'],
     },
     zip_safe=True,
