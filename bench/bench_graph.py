@@ -78,10 +78,11 @@ def serve_snapshots(snapshot: Any) -> threading.Event:
 
 
 def child_rig(args: argparse.Namespace) -> int:
-    """The simulated rig at ``args.rate`` Hz per IMU, stepped and published every 1 ms."""
+    """Run the simulated rig at ``args.rate`` Hz per IMU, stepped and published every 1 ms."""
     import rclpy
     from rclpy.qos import QoSProfile
     from sensor_msgs.msg import Imu
+
     from wbv_ros.core.rig import ImuSpec, RigConfig, SimulatedRig
     from wbv_ros.nodes.messages import imu_msg
 
@@ -156,10 +157,11 @@ def _values(st: Any) -> dict[str, str]:
 
 def child_bare(args: argparse.Namespace) -> int:
     """Bare subscriber and probe: counts, stamps and receive times; /diagnostics."""
-    import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
+    import rclpy
     from sensor_msgs.msg import Imu
-    from wbv_ros.core.predict import predictor_from_params, PREDICTION_PARAMS
+
+    from wbv_ros.core.predict import PREDICTION_PARAMS, predictor_from_params
     from wbv_ros.nodes.messages import imu_sample
     from wbv_ros.nodes.transmissibility import IMU_QOS, make_executor
 
@@ -342,7 +344,7 @@ def stop(proc: subprocess.Popen, timeout: float = 5.0) -> None:
 
 
 def claim_domain() -> int:
-    """A free ROS_DOMAIN_ID from the tests' lock-file allocator (held by this process)."""
+    """Claim a free ROS_DOMAIN_ID from the tests' lock-file allocator (held by this process)."""
     sys.path.insert(0, str(REPO / 'test'))
     from conftest import claim_domains  # noqa: E402
     return claim_domains(1)

@@ -150,7 +150,7 @@ def _drift(v: Any, v0: Any) -> float:
 
 
 def summary_table(rows: list[dict[str, Any]], nodes: list[str]) -> str:
-    """The rows as a Markdown table."""
+    """Format the rows as a Markdown table."""
     head = ['t [min]', *(f'{n} RSS MB' for n in nodes), 'nodes CPU %', 'max loss',
             'latency med ms', 'added med ms', 'rig behind s', 'peak Hz', 'peak |H|',
             'coherence', 'comfort a_v']

@@ -40,6 +40,14 @@ from numpy.typing import ArrayLike, NDArray
 
 from wbv_ros.core.errors import ConfigError, DataError
 
+__all__ = ['AdditionalMethodFlags', 'combined_daily_exposure', 'COMFORT_BANDS', 'comfort_label',
+           'comfort_labels', 'CREST_FACTOR_LIMIT', 'custom_preset', 'daily_exposure',
+           'DEFAULT_LOCATION', 'EAV_A8', 'EAV_VDV', 'ELV_A8', 'ELV_VDV', 'ExposureLimits',
+           'FloatArray', 'health_exposure', 'HealthExposure', 'K_MOTION_SICKNESS',
+           'LocationPreset', 'MSDV_MIN_DURATION_S', 'MTVV_RATIO_LIMIT', 'preset', 'PRESETS',
+           'RUNNING_TAUS_S', 'T0_S', 'time_to_a8', 'time_to_vdv', 'Triple', 'vdv_for_exposure',
+           'VDV_RATIO_LIMIT', 'vector_sum']
+
 FloatArray = NDArray[np.float64]
 Triple = tuple[float, float, float]
 

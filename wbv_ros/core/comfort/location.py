@@ -40,6 +40,9 @@ from wbv_ros.core.comfort.running import RunningMethod
 from wbv_ros.core.errors import ConfigError
 from wbv_ros.core.pipeline import AXES
 
+__all__ = ['FloatArray', 'GAP_FACTOR', 'LocationMeter', 'MeterSettings', 'RATE_INTERVALS',
+           'RATE_TOLERANCE', 'StreamCounters']
+
 FloatArray = NDArray[np.float64]
 
 RATE_INTERVALS = 64

@@ -66,6 +66,9 @@ from wbv_ros.core.comfort.running import RunningExtremes, RunningMethod, Running
 from wbv_ros.core.errors import ConfigError, DataError
 from wbv_ros.core.weighting import Bandwidth, WeightingFilter
 
+__all__ = ['additional_methods_reasons', 'CHUNK', 'combine_metrics', 'ComfortMeter',
+           'ComfortMetrics', 'FloatArray', 'metrics_from_values', 'split_exposure']
+
 FloatArray = NDArray[np.float64]
 
 CHUNK = 32768

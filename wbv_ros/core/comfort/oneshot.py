@@ -27,6 +27,9 @@ from wbv_ros.core.comfort.running import RunningMethod, RunningRms
 from wbv_ros.core.errors import ConfigError, DataError
 from wbv_ros.core.weighting import analog_response, band_edges, third_octave_bands, WeightingFilter
 
+__all__ = ['comfort_history', 'comfort_metrics', 'DcMode', 'FloatArray', 'msdv', 'mtvv',
+           'running_rms', 'third_octave_spectrum', 'ThirdOctaveSpectrum', 'vdv', 'weighted_rms']
+
 FloatArray = NDArray[np.float64]
 DcMode = Literal['mean', 'first', 'zero']
 

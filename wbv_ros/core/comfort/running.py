@@ -25,6 +25,8 @@ import scipy.signal
 
 from wbv_ros.core.errors import ConfigError
 
+__all__ = ['FloatArray', 'RunningExtremes', 'RunningMethod', 'RunningRms']
+
 FloatArray = NDArray[np.float64]
 RunningMethod = Literal['linear', 'exponential']
 

@@ -21,6 +21,9 @@ from wbv_ros.core.errors import ConfigError
 from wbv_ros.core.files import json_safe
 from wbv_ros.core.pipeline import AXES
 
+__all__ = ['alarm', 'AXIS_METRICS', 'BODY_METRICS', 'ComfortConfig', 'exposure_values',
+           'ExposureValues', 'location_values', 'metrics_dict', 'NUMERIC_KEYS', 'SCALAR_METRICS']
+
 if TYPE_CHECKING:  # seat.py builds on the meters; only its type is needed here
     from wbv_ros.core.seat import SeatValues
 
