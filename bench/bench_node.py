@@ -76,7 +76,7 @@ def child_pub(args: argparse.Namespace) -> int:
     from sensor_msgs.msg import Imu
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     from bench_spectral import make_record
-    from wbv_ros.nodes.transmissibility import IMU_QOS
+    from wbv_ros.nodes.runtime import IMU_QOS
 
     rate = args.rate
     n = int(math.ceil(args.duration * rate)) + 1
@@ -143,7 +143,7 @@ def child_bare(args: argparse.Namespace) -> int:
     import rclpy
     from rclpy.executors import ExternalShutdownException
     from sensor_msgs.msg import Imu
-    from wbv_ros.nodes.transmissibility import IMU_QOS, make_executor
+    from wbv_ros.nodes.runtime import IMU_QOS, make_executor
 
     counts = [0, 0, 0, 0]
     serve_snapshots(lambda: {'t': time.monotonic(), 'received': dict(zip(STREAMS, counts))})

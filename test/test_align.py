@@ -240,3 +240,88 @@ def test_epoch_stamps_give_scipy_csd_of_the_same_arrays():
     tol = 1e-12 * np.abs(gxx).max()
     np.testing.assert_allclose(cs.gxy, gxy, rtol=0, atol=tol)
     np.testing.assert_allclose(cs.gxx, gxx, rtol=0, atol=tol)
+
+
+def _shifted(streams: dict, shift_ns: int, start: int = 0) -> dict:
+    return {n: (t[start:] + shift_ns, a[start:]) for n, (t, a) in streams.items()}
+
+
+@pytest.mark.parametrize('jump_s', [10.0, 1e4, 1e6, 1e8])
+def test_forward_stamp_jump_of_any_size_is_a_break_with_bounded_memory(jump_s):
+    import tracemalloc
+    clean = _pair(20.0)
+    ref = _pipeline()
+    _feed(ref, clean)
+    pl = _pipeline()
+    _feed(pl, clean)
+    tracemalloc.start()
+    _feed(pl, _shifted(clean, int(jump_s * 1e9) + 20 * 10 ** 9))
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert peak < 20e6  # bytes: bounded by the data (2000 samples), not by the jump
+    for name in ('platform', 'head'):
+        assert _counters(pl, name)['breaks'] == 1
+    # The clean part's averages are kept and the part after the jump adds to them.
+    assert pl.n_averages >= 2 * ref.n_averages - 2
+    np.testing.assert_allclose(np.abs(pl.estimate().h1), np.abs(ref.estimate().h1), rtol=0.2)
+
+
+@pytest.mark.parametrize('back_s', [10.0, 55.0, 1e6])
+def test_stamps_jumping_back_are_dropped_then_a_break_not_a_splice(back_s):
+    clean = _pair(20.0)
+    ref = _pipeline()
+    _feed(ref, clean)
+    seg_clean = ref.n_segments
+    pl = _pipeline()
+    _feed(pl, clean)
+    restarted = _pair(80.0)  # a rig restarted back in time: its stamps pass the old ones
+    _feed(pl, _shifted(restarted, 20 * 10 ** 9 - int(back_s * 1e9)))
+    for name in ('platform', 'head'):
+        c = _counters(pl, name)
+        assert c['jumps_back'] == 1
+        assert c['out_of_order'] > 0
+        if back_s < 60:  # the restarted stream passes the old stamps: rejoined by a break
+            assert c['breaks'] == 1
+    assert pl.n_segments >= seg_clean  # the clean part's averages are kept
+    if back_s > 60:  # never passes the old stamps: the estimate is the clean part's
+        np.testing.assert_array_equal(pl.estimate().h1, ref.estimate().h1)
+
+
+def _wandering(duration: float, rate: float, wander: float, jitter: float, seed: int
+               ) -> np.ndarray:
+    """Stamps whose rate is rate·(1 + u), u uniform in ±wander, new every second."""
+    rng = np.random.default_rng(seed)
+    out, t = [], 0.0
+    while t < duration:
+        r = rate * (1 + rng.uniform(-wander, wander))
+        n = int(r)
+        out.append(t + np.arange(n) / r)
+        t += n / r
+    ts = np.concatenate(out)
+    ts = ts + jitter / rate * rng.uniform(-1, 1, ts.size)
+    ts.sort()
+    return T0 + np.round(ts * 1e9).astype(np.int64)
+
+
+def test_rate_jitter_and_wander_do_not_restart_but_a_sustained_change_does():
+    rng = np.random.default_rng(4)
+    tp = _wandering(90.0, 100.0, 0.3, 0.3, seed=1)
+    th = _wandering(90.0, 100.0, 0.3, 0.3, seed=2)
+    pl = _pipeline()
+    up, uh = rng.standard_normal((tp.size, 3)), rng.standard_normal((th.size, 3))
+    for s in range(91):  # interleaved second by second, as live
+        lo, hi = T0 + s * 10 ** 9, T0 + (s + 1) * 10 ** 9
+        ip, ih = (tp >= lo) & (tp < hi), (th >= lo) & (th < hi)
+        pl.push('platform', tp[ip], up[ip])
+        pl.push('head', th[ih], uh[ih])
+    for name in ('platform', 'head'):
+        c = _counters(pl, name)
+        assert c['rate_changes'] == 0 and c['breaks'] == 0 and c['overflow'] == 0, c
+        assert c['rate_hz'] == pytest.approx(100.0, rel=0.1)
+    assert pl.health()['restarts'] == 0 and pl.n_averages > 250  # (90 s · 100 Hz - 64) / 32
+    # A sustained 100 → 70 Hz change (beyond the 20 % tolerance) is still a rate change.
+    t2 = tp[-1] + np.round(np.arange(1, 2001) / 70.0 * 1e9).astype(np.int64)
+    pl.push('platform', t2, rng.standard_normal((t2.size, 3)))
+    c = _counters(pl, 'platform')
+    assert c['missing'] == 0  # a slower rate is no loss
+    assert c['rate_changes'] == 1 and c['rate_hz'] == pytest.approx(70.0, rel=1e-3)

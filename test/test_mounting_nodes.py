@@ -169,7 +169,8 @@ def test_comfort_node_meters_a_mounted_tilted_imu_like_the_aligned_one(ros):
         acc[:, 2] += GRAVITY
         cb = node._callback('head')
         for k, a in enumerate(_tilted(acc)):
-            cb(imu_msg(int(t[k]), a, 'head_imu'))
+            # raw subscription: the callback gets the serialized message
+            cb(rclpy.serialization.serialize_message(imu_msg(int(t[k]), a, 'head_imu')))
         node.drain()
         got = node.locations['head'].meter.metrics()
         ref = LocationMeter('head', node.config.meter)

@@ -125,14 +125,12 @@ def _validators() -> dict[str, tuple]:
            'dashboard': (tuple(params.Param(k, v, '') for k, v in dash.items()),
                          lambda v: v if v['host'] == '127.0.0.1' and 0 < int(v['port']) < 65536
                          else None)}
+    out['diagnosis'] = (params.DIAGNOSIS_PARAMS, params.diagnosis_config)
     try:  # node modules import rclpy
-        from wbv_ros.nodes.diagnosis import DIAGNOSIS_DEFAULTS
-        from wbv_ros.nodes.rig import RIG_PARAMS, rig_config_from_params
+        from wbv_ros.nodes.rig import rig_config_from_params
     except ImportError:
         return out
-    out['simulated'] = (RIG_PARAMS, rig_config_from_params)
-    out['diagnosis'] = (tuple(params.Param(k, v, '') for k, v in DIAGNOSIS_DEFAULTS.items()),
-                        lambda v: v if set(v) == set(DIAGNOSIS_DEFAULTS) else None)
+    out['simulated'] = (params.RIG_PARAMS, rig_config_from_params)
     return out
 
 

@@ -22,10 +22,19 @@ saturated value        **drop** the sample (``saturated``: any axis at or beyond
                        ``saturation_mps2``); the hole is a gap
 gap <= max_bridge_s    **bridge**: interpolate across it (``bridged_gaps``)
 gap > max_bridge_s     **break**: no grid samples inside it, the partial Welch
-                       segment is discarded, averages kept (``breaks``)
+                       segment is discarded, averages kept (``breaks``); a forward
+                       stamp jump of any size is such a gap (nothing is allocated for
+                       the grid instants inside it)
+jump back in stamps    **drop** the samples until the stamps pass the newest one seen
+                       (``out_of_order``), then **break** (``jumps_back``, ``breaks``):
+                       a sensor or rig restarted back in time is not spliced
+missing samples        **count** them (``missing``): a gap (over ``gap_factor`` nominal
+                       periods, up to ``MISSING_MAX_S``) of n periods lost n - 1 samples
 rate change            **restart the averages** from that stamp on (``rate_changes``):
                        the interpolation error changes with the rate, so old and new
-                       segments would not average to one estimate
+                       segments would not average to one estimate. Judged with
+                       hysteresis (see :data:`RATE_SPAN_S`): per-sample jitter and
+                       second-to-second wander are no change, a sustained one is
 buffer overflow        **drop** the oldest buffered samples when one stream runs more
                        than ``max_lag_s`` ahead of a silent one (``overflow``)
 =====================  ==========================================================
@@ -33,7 +42,7 @@ buffer overflow        **drop** the oldest buffered samples when one stream runs
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from fractions import Fraction
 import math
 from typing import Iterator, Sequence
@@ -41,10 +50,22 @@ from typing import Iterator, Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from wbv_ros.core.counters import Counters
 from wbv_ros.core.errors import ConfigError, DataError
 
 RATE_WINDOW = 64
-"""Intervals per rate estimate (the median of each consecutive group of 64)."""
+"""Intervals per rate group (the median interval of each consecutive group of 64)."""
+RATE_SPAN_S = 10.0
+"""The nominal rate is the median of the group medians of the last 10 s of a stream [s]:
+per-sample jitter and rates that wander from second to second (±30 %) average out in it."""
+RATE_CONFIRM_S = 3.0
+"""Hysteresis: a rate change is declared only once that median has stayed beyond
+``rate_tolerance`` for 3 s of samples in a row [s]; a sustained change is declared after
+about RATE_SPAN_S / 2 + RATE_CONFIRM_S."""
+RATE_MAX_GROUPS = 4096
+"""Bound of the groups kept for the median (a fast stream's 10 s)."""
+MISSING_MAX_S = 5.0
+"""Intervals up to this long count their missing samples; longer is a pause, not a loss [s]."""
 SATURATION_MPS2 = 156.9
 """Default clipping level of every consumer's sample screen: 16 g, the range of common MEMS
 IMUs [m/s²]. A sample with any axis at or beyond it is an overload (ISO 8041-1)."""
@@ -96,7 +117,7 @@ class AlignConfig:
 
 
 @dataclass
-class StreamCounters:
+class StreamCounters(Counters):
     """What happened to one stream's samples (every reaction of the module docstring)."""
 
     received: int = 0
@@ -109,11 +130,9 @@ class StreamCounters:
     breaks: int = 0
     rate_changes: int = 0
     overflow: int = 0
+    missing: int = 0
+    jumps_back: int = 0
     rate_hz: float = math.nan
-
-    def as_dict(self) -> dict[str, float]:
-        """Counters by name."""
-        return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
 @dataclass(frozen=True)
@@ -201,6 +220,58 @@ def screen_samples(stream: str, t_ns: ArrayLike, acc: ArrayLike, last_t: int | N
                     saturated, int(np.count_nonzero(dup)), int(np.count_nonzero(ooo)), sat_axes)
 
 
+class LossCounter:
+    """
+    Samples missing from one stream, told from its stamps: the aligner's ``missing`` rule.
+
+    For a consumer without an aligner (the comfort meters): every gap of more than
+    ``gap_factor`` nominal periods (up to :data:`MISSING_MAX_S`) of n periods lost n - 1
+    samples; the nominal period is the median interval of the last :data:`RATE_SPAN_S`
+    (group medians, as the aligner's, so rate wander does not count as loss).
+
+    Parameters
+    ----------
+    gap_factor : float
+        As :class:`AlignConfig`.
+    """
+
+    def __init__(self, gap_factor: float = 2.5) -> None:
+        self.gap_factor = float(gap_factor)
+        self.missing = 0
+        self._last: int | None = None
+        self._nominal: float | None = None
+        self._pending: list[NDArray[np.int64]] = []
+        self._n = 0
+        self._rate = _RateTracker()
+
+    def push(self, t_ns: ArrayLike) -> None:
+        """Add the (screened or raw) stamps of one block [ns]; out-of-order ones are skipped."""
+        t = np.asarray(t_ns, dtype=np.int64).reshape(-1)
+        if t.size == 0:
+            return
+        full = t if self._last is None else np.concatenate([[self._last], t])
+        dt = np.diff(full)
+        dt = dt[dt > 0]
+        self._last = int(max(full[-1], self._last if self._last is not None else full[-1]))
+        if self._nominal is not None and dt.size:
+            lost = (dt > self.gap_factor * self._nominal) & (dt <= MISSING_MAX_S * 1e9)
+            if lost.any():
+                self.missing += int(np.sum(np.rint(dt[lost] / self._nominal))
+                                    - np.count_nonzero(lost))
+        self._pending.append(dt)
+        self._n += dt.size
+        if self._n >= RATE_WINDOW:
+            allv = np.concatenate(self._pending)
+            k = allv.size // RATE_WINDOW
+            groups = allv[:k * RATE_WINDOW].reshape(k, RATE_WINDOW)
+            rest = allv[k * RATE_WINDOW:]
+            self._pending, self._n = [rest], rest.size
+            for g in groups:
+                # the aligner's default tolerance: a sustained change moves the nominal
+                self._nominal, _ = self._rate.add(float(np.median(g)), int(g.sum()),
+                                                  self._nominal, 0.2)
+
+
 @dataclass(frozen=True)
 class Event:
     """A break (discard the partial segment) or a restart (reset the averages) at a stamp."""
@@ -221,7 +292,56 @@ class _Stream:
     nominal_dt: float | None = None  # ns
     rate_buf: list[NDArray[np.int64]] = field(default_factory=list)
     rate_n: int = 0
+    rate: '_RateTracker' = field(default_factory=lambda: _RateTracker())
+    rejoin_after: int | None = None  # newest stamp before a jump back: the next is a break
     counters: StreamCounters = field(default_factory=StreamCounters)
+
+
+@dataclass
+class _RateTracker:
+    """
+    Nominal interval of one stream from its group medians, with hysteresis.
+
+    Settling (the first RATE_SPAN_S): the nominal follows the median of the groups so far,
+    without restarts. Then a change is declared when the median of the last RATE_SPAN_S
+    differs from the nominal by more than the tolerance for RATE_CONFIRM_S in a row.
+    """
+
+    meds: list[float] = field(default_factory=list)
+    durs: list[int] = field(default_factory=list)
+    span_ns: int = 0
+    settled: bool = False
+    off_ns: int = 0  # consecutive time the window median has been off the nominal
+    off_groups: int = 0
+
+    def add(self, med: float, dur: int, nominal: float | None, tol: float
+            ) -> tuple[float, bool]:
+        """Add one group; return the nominal interval [ns] and whether the rate changed."""
+        self.meds.append(med)
+        self.durs.append(dur)
+        self.span_ns += dur
+        span = int(RATE_SPAN_S * 1e9)
+        while len(self.meds) > 1 and (self.span_ns - self.durs[0] >= span
+                                      or len(self.meds) > RATE_MAX_GROUPS):
+            self.span_ns -= self.durs.pop(0)
+            self.meds.pop(0)
+        wmed = float(np.median(self.meds))
+        if nominal is None or not self.settled:
+            self.settled = self.span_ns >= span and len(self.meds) >= 3
+            return wmed, False
+        if abs(wmed / nominal - 1.0) <= tol:
+            self.off_ns = self.off_groups = 0
+            return nominal, False
+        self.off_ns += dur
+        self.off_groups += 1
+        if self.off_ns < RATE_CONFIRM_S * 1e9:
+            return nominal, False
+        # Sustained: the new rate is that of the groups since it went off the nominal.
+        keep = max(1, self.off_groups)
+        self.meds, self.durs = self.meds[-keep:], self.durs[-keep:]
+        self.span_ns = sum(self.durs)
+        self.off_ns = self.off_groups = 0
+        return float(np.median(self.meds)), True
 
 
 @dataclass(frozen=True)
@@ -296,20 +416,49 @@ class StreamAligner:
         if st is None:
             raise DataError(f'unknown stream {stream!r}; configured: {list(self.names)}')
         sc = screen_samples(stream, t_ns, acc, st.last_t, self.config.saturation_mps2)
+        self._note_jumps_back(st, t_ns)
         sc.count(st.counters)
         st.last_t = sc.last_t
         if sc.t.size == 0:
             return
         t, v = sc.t, sc.v
-        self._append(st, t, v)
+        rejoin = None
+        if st.rejoin_after is not None and t[-1] > st.rejoin_after:
+            # The first kept sample after a jump back starts a new piece (a break).
+            rejoin = int(np.searchsorted(t, st.rejoin_after, side='right'))
+            st.rejoin_after = None
+        self._append(st, t, v, rejoin)
 
-    def _append(self, st: _Stream, t: NDArray[np.int64], v: NDArray[np.float64]) -> None:
+    def _note_jumps_back(self, st: _Stream, t_ns: ArrayLike) -> None:
+        # A stamp further back than max_bridge_s behind the newest one: a clock step or a
+        # restarted sensor. Remember the newest stamp before it: the samples are dropped as
+        # out of order until they pass it, and the first one after is a break, not a splice.
+        t = np.asarray(t_ns, dtype=np.int64).reshape(-1)
+        if t.size == 0:
+            return
+        start = st.last_t if st.last_t is not None else int(t[0])
+        run = np.maximum.accumulate(np.concatenate([[start], t]))[:-1]
+        back = t < run - int(self.config.max_bridge_s * 1e9)
+        if back.any():
+            # each jump counts once: a sample back after one that was not
+            st.counters.jumps_back += int(np.count_nonzero(back[1:] & ~back[:-1])
+                                          + (1 if back[0] and st.rejoin_after is None else 0))
+            first = int(np.argmax(back))
+            st.rejoin_after = int(run[first]) if st.rejoin_after is None \
+                else max(st.rejoin_after, int(run[first]))
+
+    def _append(self, st: _Stream, t: NDArray[np.int64], v: NDArray[np.float64],
+                rejoin: int | None = None) -> None:
         cfg = self.config
         c = st.counters
         prev_t = st.t[-1] if st.t.size else None
         full_t = t if prev_t is None else np.concatenate([[prev_t], t])
         dt = np.diff(full_t)
         new_piece = dt > cfg.max_bridge_s * 1e9
+        if rejoin is not None:
+            i = rejoin if prev_t is not None else rejoin - 1  # interval ending at t[rejoin]
+            if 0 <= i < new_piece.size:
+                new_piece[i] = True
         self._rate_check(st, full_t[1:], dt, new_piece)
         nominal = st.nominal_dt
         if nominal is None and dt.size >= 8:
@@ -317,6 +466,11 @@ class StreamAligner:
         if nominal is not None:
             gaps = dt > cfg.gap_factor * nominal
             c.bridged_gaps += int(np.count_nonzero(gaps & ~new_piece))
+            # Samples lost (DDS queue overflow, a dropped burst): whole periods missing in
+            # a gap (shorter holes are not told apart from jitter and wander).
+            lost = gaps & (dt <= MISSING_MAX_S * 1e9)
+            if lost.any():
+                c.missing += int(np.sum(np.rint(dt[lost] / nominal)) - np.count_nonzero(lost))
         c.breaks += int(np.count_nonzero(new_piece))
         inc = np.cumsum(new_piece)
         if prev_t is None:
@@ -351,17 +505,17 @@ class StreamAligner:
         st.rate_buf = [rest]
         st.rate_n = rest.shape[1]
         meds = np.median(groups[0], axis=1)  # every complete group at once (same values)
+        durs = groups[0].sum(axis=1)
         for g in range(k):
-            med = float(meds[g])
-            if st.nominal_dt is None:
-                st.nominal_dt = med
-            elif abs(med / st.nominal_dt - 1.0) > self.config.rate_tolerance:
+            nominal, changed = st.rate.add(float(meds[g]), int(durs[g]), st.nominal_dt,
+                                           self.config.rate_tolerance)
+            st.nominal_dt = nominal
+            if changed:
                 c.rate_changes += 1
-                st.nominal_dt = med
                 # Restart at the group's last stamp: it arrived in this push, so no grid
                 # sample after it has been emitted yet, whatever the block split was.
                 self._events.append(Event(int(groups[1, g, -1]), 'restart', st.name))
-            c.rate_hz = 1e9 / st.nominal_dt
+            c.rate_hz = 1e9 / nominal
 
     def _trim_overflow(self, st: _Stream) -> None:
         # A stream far ahead of a silent one would grow without bound: drop its oldest samples.
@@ -420,7 +574,18 @@ class StreamAligner:
         k_end += 1
         if k_end <= self._next_k:
             return
-        k = np.arange(self._next_k, k_end, dtype=np.int64)
+        # Only the grid instants where every stream has a piece: a stamp jump of any size
+        # is a gap that costs nothing (no instant inside it is computed).
+        ranges = self._covered(self._next_k, k_end)
+        k = np.concatenate([np.arange(a, b, dtype=np.int64) for a, b in ranges]) \
+            if ranges else np.empty(0, np.int64)
+        events = sorted((e for e in self._events if e.t_ns < horizon), key=lambda e: e.t_ns)
+        self._events = [e for e in self._events if e.t_ns >= horizon]
+        self._next_k = k_end
+        if k.size == 0:
+            yield from events
+            self._last_was_break = self._last_was_break or bool(events)
+            return
         tk = self._grid_t(k)
         cols = []
         valid = np.ones(k.size, dtype=bool)
@@ -429,13 +594,47 @@ class StreamAligner:
             cols.append(vals)
             valid &= ok
         values = np.concatenate(cols, axis=1)
-        # Split the run at invalid samples and at events.
-        events = sorted((e for e in self._events if e.t_ns < horizon), key=lambda e: e.t_ns)
-        self._events = [e for e in self._events if e.t_ns >= horizon]
+        # Split the run at invalid samples, at events and where the grid skips a gap.
         cut_at = np.searchsorted(tk, [e.t_ns for e in events]) if events else np.empty(0, int)
-        yield from self._runs(k, values, valid, list(zip(cut_at.tolist(), events)))
-        self._next_k = k_end
+        cuts = list(zip(cut_at.tolist(), events))
+        pos = 0
+        for a, b in ranges[:-1]:
+            pos += b - a
+            cuts.append((pos, Event(int(tk[pos]), 'break', '')))
+        yield from self._runs(k, values, valid, cuts)
         self._trim(tk[-1])
+
+    def _covered(self, k0: int, k1: int) -> list[tuple[int, int]]:
+        """
+        Grid index ranges within [k0, k1) where every stream has samples of one piece.
+
+        The ranges are one index wider than the pieces on each side (the interpolation
+        marks the instants at the edges valid or not); their number is bounded by the
+        number of pieces, whatever the stamps.
+        """
+        period = self.config.period_ns
+        spans: list[tuple[float, float]] | None = None
+        for st in self._streams.values():
+            if st.t.size == 0:
+                return []
+            cut = np.flatnonzero(np.diff(st.piece)) + 1
+            starts = np.concatenate([[0], cut])
+            ends = np.concatenate([cut, [st.t.size]]) - 1
+            mine = [(float(st.t[a]), float(st.t[b])) for a, b in zip(starts, ends) if b > a]
+            spans = mine if spans is None else _intersect(spans, mine)
+            if not spans:
+                return []
+        out: list[tuple[int, int]] = []
+        for lo, hi in spans or []:
+            a = max(k0, int(math.floor(lo / period)) - 1)
+            b = min(k1, int(math.ceil(hi / period)) + 2)
+            if b <= a:
+                continue
+            if out and a <= out[-1][1]:
+                out[-1] = (out[-1][0], max(out[-1][1], b))
+            else:
+                out.append((a, b))
+        return out
 
     def _runs(self, k: NDArray[np.int64], values: NDArray[np.float64],
               valid: NDArray[np.bool_], cuts: list[tuple[int, Event]]
@@ -476,6 +675,22 @@ class StreamAligner:
             i = int(np.searchsorted(st.t, t_last, side='right')) - 2
             if i > 0:
                 st.t, st.v, st.piece = st.t[i:], st.v[i:], st.piece[i:]
+
+
+def _intersect(a: list[tuple[float, float]], b: list[tuple[float, float]]
+               ) -> list[tuple[float, float]]:
+    """Intersection of two sorted lists of disjoint closed intervals."""
+    out = []
+    i = j = 0
+    while i < len(a) and j < len(b):
+        lo, hi = max(a[i][0], b[j][0]), min(a[i][1], b[j][1])
+        if lo <= hi:
+            out.append((lo, hi))
+        if a[i][1] < b[j][1]:
+            i += 1
+        else:
+            j += 1
+    return out
 
 
 def _interp(st: _Stream, tk: NDArray[np.int64]) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:

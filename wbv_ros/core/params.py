@@ -18,6 +18,7 @@ from typing import Any, Mapping, Sequence
 from wbv_ros.core.errors import ConfigError
 from wbv_ros.core.pipeline import PipelineConfig
 from wbv_ros.core.plotbins import plot_settings
+from wbv_ros.core.spectral import WelchConfig
 
 
 @dataclass(frozen=True)
@@ -73,6 +74,8 @@ TRANSMISSIBILITY_PARAMS: tuple[Param, ...] = (
     Param('publish_period_s', 0.5,
           'Minimum time between transmissibility updates [s]; an update goes out as soon as '
           'a new segment is averaged and this much time has passed', 0.0, 3600.0),
+    Param('stale_s', 3.0, 'A stream silent for longer than this is WARN (stale) on '
+          '/diagnostics [s]', 0.01, 3600.0),
     Param('diagnostics_period_s', 1.0, 'Period of /diagnostics health reports [s]', 0.05,
           3600.0),
     # Plotting topics for Foxglove / PlotJuggler (wbv_ros/core/plotbins.py).
@@ -219,6 +222,8 @@ def pipeline_config(vals: Mapping[str, Any]) -> PipelineConfig:
     ConfigError
         Naming the parameter and the reason.
     """
+    if vals['segments'] is None:  # 'segments:=[]': rcl cannot type an empty list
+        raise ConfigError('segments=[] must name at least one body segment')
     check_ranges(TRANSMISSIBILITY_PARAMS, vals)
     plot_settings(vals)  # the plotting topics' parameters are refused like the others
     nperseg = int(vals['welch.nperseg'])
@@ -297,6 +302,9 @@ COMFORT_PARAMS: tuple[Param, ...] = (
     Param('transmissibility.fs_hz', 200.0, 'Grid rate of the weighted transmissibility [Hz]',
           10.0, 10000.0),
     Param('transmissibility.nperseg', 1024, 'Welch segment length [samples]', 16, 1 << 20),
+    Param('stale_s', 3.0, 'A stream silent for longer than this is WARN (stale) on '
+          '/diagnostics and its comfort values are marked stale, not current [s]', 0.01,
+          3600.0),
     Param('diagnostics_period_s', 1.0, 'Period of /diagnostics and comfort/alarms [s]', 0.05,
           3600.0),
     *MOUNTING_PARAMS,
@@ -369,3 +377,105 @@ def comfort_config(vals: Mapping[str, Any]) -> Any:
                          state_period_s=float(vals['exposure.state_period_s']),
                          max_age_s=float(vals['exposure.max_age_s']),
                          reset_enabled=bool(vals['reset_enabled']))
+
+
+RIG_PARAMS: tuple[Param, ...] = (
+    Param('segments', ['head', 'sternum', 'pelvis'],
+          'Body IMUs to simulate (with a model: those of its segments that are listed)'),
+    Param('model', '', "Body model: '' or 'rig' = the seated chain, else a catalog name or a "
+          'model file path', read_only=True),
+    Param('mass_kg', 0.0, 'Subject body mass [kg] (0 = the model default)', 0.0, 500.0,
+          read_only=True),
+    Param('height_m', 0.0, 'Subject stature [m] (0 = the model default)', 0.0, 3.0,
+          read_only=True),
+    Param('posture', '', "Seated posture ('' = the model default)", read_only=True),
+    Param('set', '', 'Model parameter/option overrides, name=value separated by commas',
+          read_only=True),
+    Param('seed', 0, 'Random seed of excitation and noise', 0, 2 ** 31 - 1),
+    Param('rms_mps2', [0.5, 0.5, 1.0], 'Platform acceleration r.m.s. x, y, z [m/s^2]'),
+    Param('step_s', 0.02, 'Publishing period: samples of this much time go out at once [s]',
+          0.001, 1.0),
+    Param('speed', 1.0, 'Rig time per wall-clock time (stamps run ahead when > 1)', 0.01,
+          100.0),
+    Param('platform_topic', 'platform/imu', 'Platform IMU topic', read_only=True),
+    Param('body_topic', 'body/{segment}/imu', 'Body IMU topic pattern', read_only=True),
+)
+"""Parameters of the simulated rig node (validated by ``nodes.rig.rig_config_from_params``,
+which builds the model)."""
+
+DIAGNOSIS_PARAMS: tuple[Param, ...] = (
+    Param('model', 'supine_planar_rigid', 'The model the prediction node runs (catalog name '
+          'or model file)', read_only=True),
+    Param('mass_kg', 0.0, 'Subject body mass [kg] (0 = the model default)', 0.0, 500.0,
+          read_only=True),
+    Param('height_m', 0.0, 'Subject stature [m] (0 = the model default)', 0.0, 3.0,
+          read_only=True),
+    Param('posture', '', "Posture ('' = the model default)", read_only=True),
+    Param('input_prefix', 'transmissibility', 'Prefix of the transmissibility topics '
+          '(<prefix>/{frequency,h1,coherence,multiple_coherence,summary})', read_only=True),
+    Param('output_topic', 'diagnosis', 'DiagnosticArray of the mismatch alerts',
+          read_only=True),
+    Param('band_hz', [0.5, 20.0], 'Band of the check [Hz]', read_only=True),
+    Param('alpha', 0.01, 'Family-wise error rate of the band scan', 1e-9, 0.5,
+          read_only=True),
+    Param('min_averages', 20.0, 'Averages needed before deciding', 2.0, 1e9, read_only=True),
+    Param('min_coherence', 0.3, 'Bins below this coherence are not used', 0.0, 1.0,
+          read_only=True),
+    Param('nperseg', 512, 'Welch segment length of the transmissibility node [samples] '
+          '(the variance of its estimate)', 8, 1 << 20, read_only=True),
+    Param('window', 'hann', 'Welch window of the transmissibility node', read_only=True),
+    Param('diagnostics_period_s', 1.0, 'Period of /diagnostics health reports [s]', 0.05,
+          3600.0, read_only=True),
+)
+"""Parameters of the diagnosis node (config/diagnosis.yaml)."""
+
+
+@dataclass(frozen=True)
+class DiagnosisConfig:
+    """Validated settings of the diagnosis node (see :data:`DIAGNOSIS_PARAMS`)."""
+
+    model: str
+    mass_kg: float
+    height_m: float
+    posture: str
+    input_prefix: str
+    output_topic: str
+    band_hz: tuple[float, float]
+    alpha: float
+    min_averages: float
+    min_coherence: float
+    nperseg: int
+    window: str
+    diagnostics_period_s: float
+
+
+def diagnosis_config(vals: Mapping[str, Any]) -> DiagnosisConfig:
+    """
+    Build and validate the diagnosis node's configuration from parameter values.
+
+    Raises
+    ------
+    ConfigError
+        Naming the parameter and the reason.
+    """
+    check_ranges(DIAGNOSIS_PARAMS, vals)
+    band = list(vals['band_hz']) if vals['band_hz'] is not None else []
+    if len(band) != 2 or not all(isinstance(b, (int, float)) for b in band) \
+            or not 0 <= band[0] < band[1]:
+        raise ConfigError(f'band_hz={band!r} must be [lo, hi] with 0 <= lo < hi')
+    if not str(vals['model']).strip():
+        raise ConfigError("model='' must name a catalog model or a model file")
+    for key in ('input_prefix', 'output_topic'):
+        if not str(vals[key]).strip('/'):
+            raise ConfigError(f'{key}={vals[key]!r} must name a topic')
+    nperseg = int(vals['nperseg'])
+    WelchConfig(fs=1.0, nperseg=nperseg, noverlap=nperseg // 2,
+                window=str(vals['window']))  # ConfigError names the window
+    return DiagnosisConfig(
+        model=str(vals['model']), mass_kg=float(vals['mass_kg']),
+        height_m=float(vals['height_m']), posture=str(vals['posture']),
+        input_prefix=str(vals['input_prefix']), output_topic=str(vals['output_topic']),
+        band_hz=(float(band[0]), float(band[1])), alpha=float(vals['alpha']),
+        min_averages=float(vals['min_averages']), min_coherence=float(vals['min_coherence']),
+        nperseg=nperseg, window=str(vals['window']),
+        diagnostics_period_s=float(vals['diagnostics_period_s']))

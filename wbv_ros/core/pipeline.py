@@ -249,6 +249,22 @@ class TransmissibilityPipeline:
         """True once one segment has been averaged."""
         return self._acc.n_averages > 0
 
+    @property
+    def underdetermined(self) -> bool:
+        """
+        True while there are fewer averages than inputs.
+
+        The input cross-spectral matrix Gxx (p × p) of fewer than p segments is singular, so
+        H1, H2 and the coherences are not determined (NaN) until then.
+        """
+        return self.ready and self._acc.n_averages < len(self.config.input_axes)
+
+    def estimate_note(self) -> str:
+        """Why the current estimate is not usable yet ('' when it is, or before any)."""
+        if not self.underdetermined:
+            return ''
+        return underdetermined_note(self._acc.n_averages, len(self.config.input_axes))
+
     def cross_spectra(self) -> CrossSpectra:
         """The averaged cross-spectral matrices (raises DataError before the first segment)."""
         return self._acc.estimate()
@@ -273,7 +289,23 @@ class TransmissibilityPipeline:
             'restarts': self.restarts,
             'n_averages': self.n_averages,
             'n_segments': self._acc.n_segments,
+            'underdetermined': self.underdetermined,
         }
+
+
+def underdetermined_note(n_averages: float, n_inputs: int) -> str:
+    """
+    The message of an estimate with fewer averages than inputs (its values are NaN).
+
+    Parameters
+    ----------
+    n_averages : float
+        Averages of the estimate.
+    n_inputs : int
+        Inputs (columns of Gxx).
+    """
+    return (f'undetermined: {n_averages:g} average(s) for {n_inputs} inputs (Gxx singular); '
+            f'needs at least {n_inputs} averages (a longer recording or a shorter nperseg)')
 
 
 def summarize(tr: Transmissibility, band_hz: Sequence[float],

@@ -58,7 +58,7 @@ rate change              **re-discretise** (``rate_changes``) when the median in
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 import math
 import os
 from pathlib import Path
@@ -69,6 +69,7 @@ from numpy.typing import ArrayLike, NDArray
 import scipy.signal
 
 from wbv_ros.core.align import SATURATION_MPS2
+from wbv_ros.core.counters import Counters
 from wbv_ros.core.errors import ConfigError, DataError, ModelError
 from wbv_ros.core.models import BiodynamicModel, build_model, list_models, StateSpace
 from wbv_ros.core.params import MOUNTING_PARAMS, Param
@@ -266,7 +267,7 @@ class PredictorConfig:
 
 
 @dataclass
-class PredictorCounters:
+class PredictorCounters(Counters):
     """What happened to the platform samples (reactions of the module docstring)."""
 
     received: int = 0
@@ -281,10 +282,6 @@ class PredictorCounters:
     resets: int = 0
     rate_changes: int = 0
     rate_hz: float = math.nan
-
-    def as_dict(self) -> dict[str, float]:
-        """Counters by name."""
-        return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
 @dataclass(frozen=True)

@@ -47,6 +47,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from wbv_ros.core.align import AlignedBlock, SATURATION_MPS2, screen_samples
+from wbv_ros.core.counters import Counters
 from wbv_ros.core.comfort import (additional_methods_reasons, ComfortMeter, ComfortMetrics,
                                   EAV_A8, EAV_VDV, ELV_A8, ELV_VDV, ExposureLimits,
                                   LocationPreset, preset,
@@ -244,7 +245,7 @@ class InputSpectrum:
 
 
 @dataclass
-class StreamCounters:
+class MeterCounters(Counters):
     """Sample counters of a :class:`LocationMeter`."""
 
     received: int = 0
@@ -350,7 +351,7 @@ class LocationMeter:
 
     def reset(self) -> None:
         """Start a new measurement (the rate is measured again unless configured)."""
-        self.counters = StreamCounters()
+        self.counters = MeterCounters()
         self.meter: ComfortMeter | None = None
         self.refused: str | None = None
         self.fs: float | None = self.settings.fs_hz

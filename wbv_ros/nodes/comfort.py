@@ -52,7 +52,6 @@ from typing import Any, Callable
 
 from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
-from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from rclpy.qos_overriding_options import QoSOverridingOptions
@@ -61,6 +60,7 @@ from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
 from wbv_ros.core import params as P
+from wbv_ros.core.align import LossCounter
 from wbv_ros.core.comfort import combine_metrics, ComfortMetrics
 from wbv_ros.core.errors import ConfigError, DataError
 from wbv_ros.core.exposure_record import read_record, record_doc, RecordError, write_record
@@ -68,16 +68,14 @@ from wbv_ros.core.pipeline import TransmissibilityPipeline
 from wbv_ros.core.seat import (alarm, ComfortConfig, exposure_values, InputSpectrum,
                                LocationMeter, location_values, seat_values,
                                weighted_transmissibilities)
-from wbv_ros.nodes.messages import status, time_msg
+from wbv_ros.nodes.messages import imu_sample, status, time_msg
 from wbv_ros.nodes.mounting import NodeMounting
-from wbv_ros.nodes.params import declare, values
-from wbv_ros.nodes.runtime import (ALARMS_SUFFIX, DIAGNOSTICS_TOPIC, hardware_id, node_kwargs,
-                                   status_name)
-from wbv_ros.nodes.transmissibility import IMU_QOS, spin_node
-
-OK, WARN, ERROR = 0, 1, 2
+from wbv_ros.nodes.runtime import (ALARMS_SUFFIX, declare, DIAGNOSTICS_TOPIC, ERROR,
+                                   hardware_id, IMU_QOS, imu_frame_id, InputGuard, node_kwargs,
+                                   OK, spin_node, status_name, validating_callback, values,
+                                   WARN)
 PLATFORM = 'platform'
-COUNTERS_WARN = ('duplicates', 'out_of_order', 'non_finite')
+COUNTERS_WARN = ('duplicates', 'out_of_order', 'non_finite', 'malformed', 'missing')
 _REBUILD_FIELDS = ('meter', 'segments', 'predicted', 'transmissibility')
 ALARM_KEYS = ('label', 'vector_sum', 'a8', 'exposure_reference_s', 'time_to_eav_s',
               'time_to_elv_s', 'vdv_exposure', 'time_to_vdv_eav_s', 'time_to_vdv_elv_s',
@@ -121,9 +119,12 @@ class ComfortNode(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('wbv_comfort', **node_kwargs(kwargs))
-        declare(self, P.COMFORT_PARAMS)
+        declare(self, P.COMFORT_PARAMS)  # ConfigError (rcl's check): refuse
         self._vals = values(self, P.COMFORT_PARAMS)
         self.config: ComfortConfig = P.comfort_config(self._vals)  # ConfigError: refuse
+        self.guard = InputGuard(self.get_logger())
+        self._heard: dict[str, float] = {}  # location -> monotonic time of its last message
+        self._loss: dict[str, LossCounter] = {}  # location -> samples missing in its stamps
         self._prefix = str(self._vals['output_prefix']).rstrip('/')
         qos = QoSProfile(depth=10)
         self._comfort_pub = self.create_publisher(DiagnosticArray, self._prefix, qos)
@@ -144,7 +145,8 @@ class ComfortNode(Node):
                                      lambda v: [PLATFORM, *v['segments']],
                                      lambda v: float(v.get('saturation_mps2', 156.9)))
         self._load_record()
-        self.add_on_set_parameters_callback(self._on_set)
+        self.add_on_set_parameters_callback(
+            validating_callback(self, P.COMFORT_PARAMS, P.comfort_config))
         self.add_post_set_parameters_callback(self._post_set)
         self._reset_srv = self.create_service(Trigger, '~/reset', self._on_reset) \
             if self.config.reset_enabled else None
@@ -240,17 +242,11 @@ class ComfortNode(Node):
                 self.destroy_subscription(self._subs.pop(name))
         for name in wanted:
             if name not in self._subs:
+                # raw: a malformed message fails in the guarded callback, not the executor
                 self._subs[name] = self.create_subscription(
-                    Imu, self._topic(name), self._callback(name), IMU_QOS,
+                    Imu, self._topic(name), self.guard.wrap(name, self._callback(name)),
+                    IMU_QOS, raw=True,
                     qos_overriding_options=QoSOverridingOptions.with_default_policies())
-
-    def _on_set(self, changes: list[Any]) -> SetParametersResult:
-        pending = {p.name: p.value for p in changes}
-        try:
-            P.comfort_config(values(self, P.COMFORT_PARAMS, pending))
-        except (ConfigError, KeyError, TypeError, ValueError) as err:
-            return SetParametersResult(successful=False, reason=str(err))
-        return SetParametersResult(successful=True)
 
     def _post_set(self, changes: list[Any]) -> None:
         self._vals = values(self, P.COMFORT_PARAMS)
@@ -291,14 +287,20 @@ class ComfortNode(Node):
         return response
 
     # -- hot path ------------------------------------------------------------------------------
-    def _callback(self, name: str) -> Callable[[Imu], None]:
-        def cb(msg: Imu) -> None:
-            st = msg.header.stamp
-            a = msg.linear_acceleration
-            loc = self.locations[name]
-            loc.buf.append((st.sec * 1_000_000_000 + st.nanosec, a.x, a.y, a.z))
+    def _callback(self, name: str) -> Callable[[bytes], None]:
+        # Raw subscription: stamp and acceleration straight from the CDR bytes (a malformed
+        # message raises here, and the guard drops and counts it).
+        heard = self._heard
+
+        def cb(raw: bytes) -> None:
+            sample = imu_sample(raw)
+            loc = self.locations.get(name)
+            if loc is None:
+                return  # a location just removed by a segments change: already queued
+            loc.buf.append(sample)
+            heard[name] = time.monotonic()
             if not loc.frame_id:
-                loc.frame_id = msg.header.frame_id
+                loc.frame_id = imu_frame_id(raw)
         return cb
 
     def drain(self) -> None:
@@ -314,6 +316,7 @@ class ComfortNode(Node):
             if not name.startswith('predicted/'):  # predictions are in ISO axes already
                 acc = self.mounting.apply(name, t, acc)
             arrays[name] = (t, acc)
+            self._loss.setdefault(name, LossCounter()).push(t)  # samples lost on the way
             try:
                 loc.meter.push(t, acc)
             except DataError as err:  # never raise out of a callback: report it
@@ -387,6 +390,14 @@ class ComfortNode(Node):
             return
         msg.header.stamp = time_msg(max(stamps))
         for name, loc in self.locations.items():
+            silent = self.silent_s(name)
+            if loc.values is not None and silent is not None:
+                # Frozen values are not current: say so, and keep them off the Float64 topics.
+                msg.status.append(status(name, WARN, f'stale: no message for {silent:.1f} s; '
+                                         'values are those of the last sample',
+                                         {**loc.values, 'stale': 'yes'},
+                                         self._hardware_id(name)))
+                continue
             if loc.values is None:
                 if loc.meter.counters.received == 0 and name.startswith('predicted/'):
                     continue
@@ -420,6 +431,14 @@ class ComfortNode(Node):
         self._problems.append(problem)
         self.get_logger().warning(problem, throttle_duration_sec=5.0)
 
+    def silent_s(self, name: str) -> float | None:
+        """Seconds since location ``name``'s last message when over ``stale_s``, else None."""
+        heard = self._heard.get(name)
+        if heard is None:
+            return None
+        silent = time.monotonic() - heard
+        return silent if silent > float(self._vals['stale_s']) else None
+
     def _hardware_id(self, name: str) -> str:
         sub = self._subs.get(name)
         return hardware_id(self.locations[name].frame_id,
@@ -430,17 +449,22 @@ class ComfortNode(Node):
         msg = DiagnosticArray()
         msg.header.stamp = self.get_clock().now().to_msg()
         for name, loc in self.locations.items():
-            c = loc.meter.counters.as_dict()
-            if c['received'] == 0 and name.startswith('predicted/'):
+            loss = self._loss.get(name)
+            c = {**loc.meter.counters.as_dict(), 'malformed': self.guard.malformed.get(name, 0),
+                 'missing': loss.missing if loss is not None else 0}
+            if c['received'] == 0 and name.startswith('predicted/') and not c['malformed']:
                 continue
-            grew = [k for k in COUNTERS_WARN if c[k] > loc.last_counters.get(k, 0)]
+            grew = [k for k in COUNTERS_WARN if c.get(k, 0) > loc.last_counters.get(k, 0)]
             loc.last_counters = dict(c)
+            silent = self.silent_s(name)
             # Health only: the person's exposure (loc.level) goes on the alarms topic.
             level, text = OK, loc.meter.status()
             if loc.meter.refused:
                 level = ERROR
             elif c['received'] == 0:
                 level, text = WARN, 'no data yet'
+            elif silent is not None:
+                level, text = WARN, f'stale: no message for {silent:.1f} s'
             elif c['accepted'] == 0:
                 level, text = WARN, (f"every sample dropped ({c['non_finite']} non-finite, "
                                      f"{c['saturated']} clipped)")

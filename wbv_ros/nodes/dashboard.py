@@ -37,7 +37,6 @@ from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
 import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
@@ -49,7 +48,8 @@ from wbv_ros.core.dashboard import (channel_names, DASHBOARD_PARAMS, finite, gau
                                     json_safe, model_response, spectrum_view)
 from wbv_ros.core.errors import ConfigError, WbvError
 from wbv_ros.nodes.messages import from_multiarray, stamp_ns
-from wbv_ros.nodes.params import declare, values
+from wbv_ros.nodes.runtime import (declare, DEFAULT_NAMESPACE, DIAGNOSTICS_TOPIC, deserializing,
+                                   spin_node, values)
 
 WEB = Path(__file__).resolve().parent / 'web'
 MODEL_KEYS = ('model', 'mass_kg', 'height_m', 'posture', 'set')
@@ -127,7 +127,7 @@ class DashboardNode(Node):
     """Subscribes to the live topics of its namespace and keeps :attr:`state` current."""
 
     def __init__(self, **kwargs: Any) -> None:
-        kwargs.setdefault('namespace', '/wbv')
+        kwargs.setdefault('namespace', DEFAULT_NAMESPACE)
         super().__init__('wbv_dashboard', **kwargs)
         declare(self, DASHBOARD_PARAMS)
         self.vals = values(self, DASHBOARD_PARAMS)
@@ -136,19 +136,26 @@ class DashboardNode(Node):
         self.state = LiveState(float(self.vals['history_s']), float(self.vals['trace_window_s']))
         qos = QoSProfile(depth=10)
         prefix = str(self.vals['transmissibility_prefix']).rstrip('/')
+        # raw subscriptions: a malformed message fails in the guarded callback (counted),
+        # not in the executor's deserialization (which would end the spin thread)
         for key in ('frequency', 'h1', 'coherence', 'multiple_coherence'):
-            self.create_subscription(Float64MultiArray, f'{prefix}/{key}',
-                                     self._guard(lambda m, key=key: self._on_array(key, m)),
-                                     qos)
+            self.create_subscription(
+                Float64MultiArray, f'{prefix}/{key}',
+                self._guard(deserializing(Float64MultiArray,
+                                          lambda m, key=key: self._on_array(key, m))),
+                qos, raw=True)
         subs = ((f'{prefix}/summary', self._on_summary),
                 (self.vals['comfort_topic'], self._on_comfort),
                 (self.vals['alarms_topic'], self._on_alarms),
                 (self.vals['diagnosis_topic'], self._on_diagnosis),
-                ('/diagnostics', self._on_diagnostics))
+                (DIAGNOSTICS_TOPIC, self._on_diagnostics))
         for topic, cb in subs:
-            self.create_subscription(DiagnosticArray, topic, self._guard(cb), QoSProfile(depth=50))
+            self.create_subscription(DiagnosticArray, topic,
+                                     self._guard(deserializing(DiagnosticArray, cb)),
+                                     QoSProfile(depth=50), raw=True)
         self.create_subscription(Float64MultiArray, self.vals['trace_topic'],
-                                 self._guard(self._on_trace), qos)
+                                 self._guard(deserializing(Float64MultiArray, self._on_trace)),
+                                 qos, raw=True)
         self.reset_client = self.create_client(Trigger,
                                                f"{self.vals['comfort_node']}/reset")
         self._param_client = AsyncParameterClient(self, str(self.vals['prediction_node']))
@@ -545,42 +552,15 @@ async def serve(node: DashboardNode, spinning: threading.Thread) -> None:
         await runner.cleanup()
 
 
+def _serve(node: DashboardNode, spinning: threading.Thread) -> None:
+    # The asyncio loop (web) in the main thread; spin_node spins the ROS side in its own.
+    asyncio.run(serve(node, spinning))
+
+
 def main(args: list[str] | None = None) -> None:
     """Entry point of ``ros2 run wbv_ros dashboard_node``."""
-    argv = sys.argv if args is None else args
-    rclpy.init(args=argv)
-    node = None
-    code = 0
-    stop = threading.Event()
-    thread: threading.Thread | None = None
-    try:
-        node = DashboardNode()
-        executor = SingleThreadedExecutor(context=node.context)
-        executor.add_node(node)
-
-        def spin() -> None:
-            # The ROS side in its own thread; the asyncio loop (web) stays in the main one.
-            while not stop.is_set() and rclpy.ok(context=node.context):
-                try:
-                    executor.spin_once(timeout_sec=0.1)
-                except (ExternalShutdownException, KeyboardInterrupt):
-                    break
-        thread = threading.Thread(target=spin, name='rclpy-spin', daemon=True)
-        thread.start()
-        asyncio.run(serve(node, thread))
-    except ConfigError as err:
-        print(f'error: invalid parameter: {err}', file=sys.stderr)
-        code = 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        stop.set()
-        if thread is not None:
-            thread.join(timeout=2.0)
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    sys.exit(code)
+    sys.exit(spin_node(DashboardNode, args, 'wbv_ros dashboard node', executor='single',
+                       serve=_serve))
 
 
 if __name__ == '__main__':

@@ -42,8 +42,8 @@ def run_demo(args: argparse.Namespace) -> int:
     from wbv_ros.nodes.messages import imu_sample
     from wbv_ros.nodes.prediction import PredictionNode
     from wbv_ros.nodes.rig import SimulatedRigNode
-    from wbv_ros.nodes.runtime import DEFAULT_NAMESPACE, DIAGNOSTICS_TOPIC
-    from wbv_ros.nodes.transmissibility import IMU_QOS, make_executor, TransmissibilityNode
+    from wbv_ros.nodes.runtime import DEFAULT_NAMESPACE, DIAGNOSTICS_TOPIC, IMU_QOS, make_executor
+    from wbv_ros.nodes.transmissibility import TransmissibilityNode
 
     rclpy.init(args=None)
     nodes: list[Any] = []

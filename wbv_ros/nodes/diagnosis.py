@@ -14,42 +14,38 @@ health on ``/diagnostics``. Naming the missing physics needs the offline
 
 from __future__ import annotations
 
+from pathlib import Path
 import sys
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
-import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from std_msgs.msg import Float64MultiArray
 
+from wbv_ros.core import params as P
 from wbv_ros.core.diagnose import LiveMonitor
-from wbv_ros.core.errors import ConfigError, WbvError
+from wbv_ros.core.errors import ConfigError, ModelError, WbvError
 from wbv_ros.core.identify import FrfData
+from wbv_ros.core.models import build_model, load_model_file
 from wbv_ros.nodes.messages import from_multiarray, status
-from wbv_ros.nodes.runtime import DIAGNOSTICS_TOPIC, hardware_id, node_kwargs, status_name
+from wbv_ros.nodes.runtime import (declare, DIAGNOSTICS_TOPIC, guarded_subscription,
+                                   hardware_id, InputGuard, node_kwargs, OK, spin_node,
+                                   status_name, values, WARN)
 
-OK, WARN, ERROR = 0, 1, 2
-# Parameters and defaults (config/diagnosis.yaml); topics relative to the node namespace.
-DIAGNOSIS_DEFAULTS: dict[str, Any] = {
-    'model': 'supine_planar_rigid', 'mass_kg': 0.0, 'height_m': 0.0, 'posture': '',
-    'input_prefix': 'transmissibility', 'output_topic': 'diagnosis',
-    'band_hz': [0.5, 20.0], 'alpha': 0.01, 'min_averages': 20.0,
-    'min_coherence': 0.3, 'nperseg': 512, 'window': 'hann',
-    'diagnostics_period_s': 1.0,
-}
+__all__ = ['DiagnosisNode', 'main']
 
 
-def _model(spec: str, mass: float, height: float, posture: str) -> Any:
-    from pathlib import Path
-
-    from wbv_ros.core.models import build_model, load_model_file
-    if spec.endswith(('.yaml', '.yml')) or Path(spec).is_file():
-        return load_model_file(spec)
-    return build_model(spec, mass if mass > 0 else None, height if height > 0 else None,
-                       posture or None)
+def _model(cfg: P.DiagnosisConfig) -> Any:
+    """The running model named by the parameters (ConfigError when it cannot be built)."""
+    try:
+        if cfg.model.endswith(('.yaml', '.yml')) or Path(cfg.model).is_file():
+            return load_model_file(cfg.model)
+        return build_model(cfg.model, cfg.mass_kg if cfg.mass_kg > 0 else None,
+                           cfg.height_m if cfg.height_m > 0 else None, cfg.posture or None)
+    except (ModelError, WbvError, OSError) as err:
+        raise ConfigError(f'model {cfg.model!r}: {err}') from None
 
 
 class DiagnosisNode(Node):
@@ -57,31 +53,30 @@ class DiagnosisNode(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('wbv_diagnosis', **node_kwargs(kwargs))
-        p = DIAGNOSIS_DEFAULTS
-        for k, v in p.items():
-            self.declare_parameter(k, v)
-        val = {k: self.get_parameter(k).value for k in p}
-        self.model = _model(str(val['model']), float(val['mass_kg']), float(val['height_m']),
-                            str(val['posture']))
-        self.monitor = LiveMonitor(self.model, list(val['band_hz']), float(val['alpha']),
-                                   float(val['min_averages']), float(val['min_coherence']))
-        self._nperseg = int(val['nperseg'])
-        self._window = str(val['window'])
-        prefix = str(val['input_prefix']).rstrip('/')
+        declare(self, P.DIAGNOSIS_PARAMS)  # every parameter is read-only: no on-set check
+        cfg = P.diagnosis_config(values(self, P.DIAGNOSIS_PARAMS))  # ConfigError: refuse
+        self.config = cfg
+        self.model = _model(cfg)
+        self.monitor = LiveMonitor(self.model, cfg.band_hz, cfg.alpha, cfg.min_averages,
+                                   cfg.min_coherence)
+        self._nperseg = cfg.nperseg
+        self._window = cfg.window
+        prefix = cfg.input_prefix.rstrip('/')
         qos = QoSProfile(depth=10)
+        self.guard = InputGuard(self.get_logger())
         self._latest: dict[str, Any] = {}
         for key in ('frequency', 'h1', 'coherence', 'multiple_coherence'):
-            self.create_subscription(Float64MultiArray, f'{prefix}/{key}',
-                                     lambda msg, key=key: self._latest.__setitem__(key, msg),
-                                     qos)
-        self._summary_sub = self.create_subscription(DiagnosticArray, f'{prefix}/summary',
-                                                     self._on_summary, qos)
-        self._pub = self.create_publisher(DiagnosticArray, str(val['output_topic']), qos)
+            guarded_subscription(self, self.guard, key, Float64MultiArray, f'{prefix}/{key}',
+                                 lambda msg, key=key: self._latest.__setitem__(key, msg), qos)
+        self._summary_sub = guarded_subscription(self, self.guard, 'summary', DiagnosticArray,
+                                                 f'{prefix}/summary', self._on_summary, qos)
+        self._pub = self.create_publisher(DiagnosticArray, cfg.output_topic, qos)
         self._diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, qos)
-        self.create_timer(float(val['diagnostics_period_s']), self._publish_health)
+        self.create_timer(cfg.diagnostics_period_s, self._publish_health)
         self.last: dict[str, Any] | None = None
         self.checks = 0
         self.problems: list[str] = []
+        self._malformed_seen = 0
 
     def _frf(self, summary: DiagnosticArray) -> FrfData | None:
         if not all(k in self._latest for k in ('frequency', 'h1', 'coherence')):
@@ -119,7 +114,7 @@ class DiagnosisNode(Node):
             if data is None:
                 return
             res = self.monitor.update(data)
-        except (WbvError, ValueError, np.linalg.LinAlgError) as err:
+        except (WbvError, ValueError, IndexError, np.linalg.LinAlgError) as err:
             self.problems.append(str(err))
             self.get_logger().warning(f'diagnosis skipped: {err}', throttle_duration_sec=5.0)
             return
@@ -161,32 +156,21 @@ class DiagnosisNode(Node):
             level = max(level, WARN)
             msg = self.problems[-1]
             self.problems.clear()
+        malformed = sum(self.guard.malformed.values())
+        if malformed > self._malformed_seen:
+            level, msg = max(level, WARN), self.guard.last_problem
+        self._malformed_seen = malformed
         arr = DiagnosticArray()
         arr.header.stamp = self.get_clock().now().to_msg()
         arr.status.append(status(status_name(self, self.model.name), level, msg,
-                                 {'checks': self.checks},
+                                 {'checks': self.checks, 'malformed': malformed},
                                  hardware_id(None, self._summary_sub.topic_name)))
         self._diag_pub.publish(arr)
 
 
-def main(argv: list[str] | None = None) -> None:
-    """Entry point ``diagnosis_node``."""
-    rclpy.init(args=argv if argv is not None else sys.argv)
-    try:
-        node = DiagnosisNode()
-    except (ConfigError, WbvError) as err:
-        print(f'diagnosis_node: error: {err}', file=sys.stderr)
-        rclpy.try_shutdown()
-        sys.exit(2)
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    try:
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+def main(args: list[str] | None = None) -> None:
+    """Entry point of ``ros2 run wbv_ros diagnosis_node``."""
+    sys.exit(spin_node(DiagnosisNode, args, 'wbv_ros diagnosis node'))
 
 
 if __name__ == '__main__':

@@ -125,13 +125,19 @@ def key_values(d: Mapping[str, Any]) -> list[KeyValue]:
 
 
 def summary_msg(summaries: Iterable[ChannelSummary], n_averages: float, t_ns: int,
-                node_name: str) -> DiagnosticArray:
-    """One DiagnosticStatus per channel (name ``output/input``) with the summary values."""
+                node_name: str, note: str = '') -> DiagnosticArray:
+    """
+    One DiagnosticStatus per channel (name ``output/input``) with the summary values.
+
+    ``note`` (e.g. fewer averages than inputs: the values are undetermined) makes every
+    status WARN with the note as its message instead of 'transmissibility'.
+    """
     msg = DiagnosticArray()
     msg.header.stamp = time_msg(t_ns)
+    level = DiagnosticStatus.WARN if note else DiagnosticStatus.OK
     for s in summaries:
-        st = DiagnosticStatus(level=DiagnosticStatus.OK, name=f'{s.output}/{s.input}',
-                              hardware_id=node_name, message='transmissibility')
+        st = DiagnosticStatus(level=level, name=f'{s.output}/{s.input}',
+                              hardware_id=node_name, message=note or 'transmissibility')
         st.values = key_values({'peak_frequency_hz': s.peak_frequency_hz,
                                 'peak_magnitude': s.peak_magnitude,
                                 'mean_coherence': s.mean_coherence,

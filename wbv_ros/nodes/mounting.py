@@ -22,7 +22,7 @@ from rcl_interfaces.msg import SetParametersResult
 from wbv_ros.core.errors import ConfigError
 from wbv_ros.core.mounting import GravityTracker, Mounting, parse_mountings
 from wbv_ros.core.params import Param
-from wbv_ros.nodes.params import values
+from wbv_ros.nodes.runtime import values
 
 KEYS = ('mounting', 'gravity.window_s')
 
@@ -106,7 +106,7 @@ class NodeMounting:
             return SetParametersResult(successful=True)
         try:
             mounting_config(self._vals(pending), self._known(self._vals(pending)))
-        except ConfigError as err:
+        except (ConfigError, TypeError, ValueError) as err:  # TypeError: an untyped value
             return SetParametersResult(successful=False, reason=str(err))
         return SetParametersResult(successful=True)
 

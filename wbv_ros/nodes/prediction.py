@@ -41,12 +41,10 @@ from wbv_ros.core.errors import ConfigError
 from wbv_ros.core.predict import PREDICTION_PARAMS, Predictor, predictor_from_params
 from wbv_ros.nodes.messages import imu_sample, multiarray, status
 from wbv_ros.nodes.mounting import NodeMounting
-from wbv_ros.nodes.params import declare, values
-from wbv_ros.nodes.runtime import (DIAGNOSTICS_TOPIC, hardware_id, imu_frame_id, node_kwargs,
-                                   status_name)
-from wbv_ros.nodes.transmissibility import IMU_QOS, spin_node
+from wbv_ros.nodes.runtime import (declare, DIAGNOSTICS_TOPIC, hardware_id, IMU_QOS,
+                                   imu_frame_id, node_kwargs, OK, spin_node, status_name,
+                                   values, WARN)
 
-OK, WARN = 0, 1
 MODEL_KEYS = ('model', 'mass_kg', 'height_m', 'posture', 'set', 'method', 'rate_window',
               'rate_tolerance', 'gap_factor')
 COUNTERS_WARN = ('duplicates', 'out_of_order', 'non_finite', 'saturated', 'gaps',

@@ -17,36 +17,16 @@ from rclpy.qos import QoSProfile
 from sensor_msgs.msg import Imu
 
 from wbv_ros.core.errors import ConfigError, ModelError
+from wbv_ros.core.params import RIG_PARAMS
 from wbv_ros.core.predict import parse_overrides, prediction_system, RIG_MODEL
 from wbv_ros.core.rig import ImuChunk, model_segments, RigConfig, SimulatedRig
 from wbv_ros.nodes.messages import imu_msg
-from wbv_ros.core.params import Param
-from wbv_ros.nodes.params import declare, values
-from wbv_ros.nodes.runtime import node_kwargs
-from wbv_ros.nodes.transmissibility import spin_node
+from wbv_ros.nodes.runtime import (declare, node_kwargs, spin_node, validating_callback,
+                                   values)
+
+__all__ = ['RIG_PARAMS', 'SimulatedRigNode', 'main', 'rig_config_from_params']
 
 MAX_STEPS_PER_TICK = 15
-RIG_PARAMS = (
-    Param('segments', ['head', 'sternum', 'pelvis'],
-          'Body IMUs to simulate (with a model: those of its segments that are listed)'),
-    Param('model', '', "Body model: '' or 'rig' = the seated chain, else a catalog name or a "
-          'model file path', read_only=True),
-    Param('mass_kg', 0.0, 'Subject body mass [kg] (0 = the model default)', 0.0, 500.0,
-          read_only=True),
-    Param('height_m', 0.0, 'Subject stature [m] (0 = the model default)', 0.0, 3.0,
-          read_only=True),
-    Param('posture', '', "Seated posture ('' = the model default)", read_only=True),
-    Param('set', '', 'Model parameter/option overrides, name=value separated by commas',
-          read_only=True),
-    Param('seed', 0, 'Random seed of excitation and noise', 0, 2 ** 31 - 1),
-    Param('rms_mps2', [0.5, 0.5, 1.0], 'Platform acceleration r.m.s. x, y, z [m/s^2]'),
-    Param('step_s', 0.02, 'Publishing period: samples of this much time go out at once [s]',
-          0.001, 1.0),
-    Param('speed', 1.0, 'Rig time per wall-clock time (stamps run ahead when > 1)', 0.01,
-          100.0),
-    Param('platform_topic', 'platform/imu', 'Platform IMU topic', read_only=True),
-    Param('body_topic', 'body/{segment}/imu', 'Body IMU topic pattern', read_only=True),
-)
 
 
 class SimulatedRigNode(Node):
@@ -61,6 +41,8 @@ class SimulatedRigNode(Node):
         declare(self, RIG_PARAMS)
         v = values(self, RIG_PARAMS)
         self.rig_config = rig_config_from_params(v)  # ConfigError: refuse
+        self.add_on_set_parameters_callback(
+            validating_callback(self, RIG_PARAMS, rig_config_from_params))
         self.rig = SimulatedRig(self.rig_config,
                                 start_ns=self.get_clock().now().nanoseconds)
         qos = QoSProfile(depth=200)
@@ -117,6 +99,8 @@ def rig_config_from_params(v: dict[str, Any]) -> RigConfig:
         Unknown or unstable model, no listed segment in the model, bad values.
     """
     model = None
+    if v['segments'] is None:  # 'segments:=[]': rcl cannot type an empty list
+        raise ConfigError('segments=[] must name at least one body IMU')
     segments = tuple(v['segments'])
     if v['model'] not in ('', RIG_MODEL):
         try:

@@ -12,40 +12,32 @@ time. A slow timer also drains the buffers so they stay small when no segment is
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 from typing import Any, Callable
 
 from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
-from rcl_interfaces.msg import SetParametersResult
-import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import qos_profile_sensor_data, QoSProfile
+from rclpy.qos import QoSProfile
 from rclpy.qos_overriding_options import QoSOverridingOptions
 from sensor_msgs.msg import Imu
 from std_msgs.msg import Float64MultiArray
 
-from wbv_ros.core.errors import ConfigError, DataError
-from wbv_ros.core.pipeline import PipelineConfig, TransmissibilityPipeline
 from wbv_ros.core import params as P
-from wbv_ros.nodes.mounting import NodeMounting
-from wbv_ros.nodes.params import declare, values
+from wbv_ros.core.errors import DataError
+from wbv_ros.core.pipeline import PipelineConfig, TransmissibilityPipeline
 from wbv_ros.nodes.messages import imu_sample, status, summary_msg, transmissibility_msgs
+from wbv_ros.nodes.mounting import NodeMounting
 from wbv_ros.nodes.plotting_msgs import PlotPublishers
-from wbv_ros.nodes.runtime import (DIAGNOSTICS_TOPIC, hardware_id, imu_frame_id, node_kwargs,
-                                   status_name)
+from wbv_ros.nodes.runtime import (declare, DIAGNOSTICS_TOPIC, ERROR, hardware_id, IMU_QOS,
+                                   imu_frame_id, InputGuard, make_executor, node_kwargs, OK,
+                                   spin_node, status_name, validating_callback, values, WARN)
 
-OK, WARN, ERROR = 0, 1, 2
-# Sensor-data QoS (best effort, volatile) with room for bursts: drivers and bag players send
-# several samples at once, and keep-last-5 would drop them. Overridable from YAML.
-IMU_QOS = QoSProfile(depth=200, reliability=qos_profile_sensor_data.reliability,
-                     durability=qos_profile_sensor_data.durability,
-                     history=qos_profile_sensor_data.history)
+__all__ = ['TransmissibilityNode', 'main', 'IMU_QOS', 'make_executor', 'spin_node']
+
 COUNTERS_WARN = ('duplicates', 'out_of_order', 'non_finite', 'saturated', 'breaks',
-                 'rate_changes', 'overflow')
+                 'rate_changes', 'overflow', 'missing')
 
 
 class TransmissibilityNode(Node):
@@ -53,9 +45,12 @@ class TransmissibilityNode(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('wbv_transmissibility', **node_kwargs(kwargs))
-        declare(self, P.TRANSMISSIBILITY_PARAMS)
+        declare(self, P.TRANSMISSIBILITY_PARAMS)  # ConfigError (rcl's check): refuse
         self._vals = values(self, P.TRANSMISSIBILITY_PARAMS)
         self.config: PipelineConfig = P.pipeline_config(self._vals)  # ConfigError: refuse
+        self.guard = InputGuard(self.get_logger())
+        self._last_malformed: dict[str, int] = {}
+        self._heard: dict[str, float] = {}  # stream -> monotonic time of its last message
         prefix = self._vals['output_prefix'].rstrip('/')
         qos = QoSProfile(depth=10)
         self._pubs = {k: self.create_publisher(Float64MultiArray, f'{prefix}/{k}', qos)
@@ -73,7 +68,8 @@ class TransmissibilityNode(Node):
         self.mounting = NodeMounting(
             self, P.TRANSMISSIBILITY_PARAMS, lambda v: ['platform', *v['segments']],
             lambda v: float(v['align.saturation_mps2']))
-        self.add_on_set_parameters_callback(self._on_set)
+        self.add_on_set_parameters_callback(
+            validating_callback(self, P.TRANSMISSIBILITY_PARAMS, P.pipeline_config))
         self.add_post_set_parameters_callback(self._post_set)
         self._drain_timer = self.create_timer(0.25, self._drain)
         self._diag_timer = self.create_timer(float(self._vals['diagnostics_period_s']),
@@ -101,16 +97,8 @@ class TransmissibilityNode(Node):
                 topic = self._vals['platform_topic'] if name == 'platform' else \
                     self._vals['body_topic'].replace('{segment}', name)
                 self._subs[name] = self.create_subscription(
-                    Imu, topic, self._callback(name), IMU_QOS, raw=True,
+                    Imu, topic, self.guard.wrap(name, self._callback(name)), IMU_QOS, raw=True,
                     qos_overriding_options=QoSOverridingOptions.with_default_policies())
-
-    def _on_set(self, changes: list[Any]) -> SetParametersResult:
-        pending = {p.name: p.value for p in changes}
-        try:
-            P.pipeline_config(values(self, P.TRANSMISSIBILITY_PARAMS, pending))
-        except ConfigError as err:
-            return SetParametersResult(successful=False, reason=str(err))
-        return SetParametersResult(successful=True)
 
     def _post_set(self, changes: list[Any]) -> None:
         self._vals = values(self, P.TRANSMISSIBILITY_PARAMS)
@@ -129,12 +117,17 @@ class TransmissibilityNode(Node):
         # Raw subscription: the stamp and acceleration are picked out of the CDR bytes,
         # cheaper than rclpy building a whole Imu message per sample.
         frames = self._frames
+        heard = self._heard
 
         def cb(raw: bytes) -> None:
-            sample = imu_sample(raw)
+            sample = imu_sample(raw)  # a malformed message raises: the guard counts it
+            buf = self._buf.get(name)
+            if buf is None:
+                return  # a stream just removed by a segments change: already queued
             if name not in frames:
                 frames[name] = imu_frame_id(raw)
-            self._buf[name].append(sample)
+            buf.append(sample)
+            heard[name] = time.monotonic()
             t = sample[0]
             latest = self._latest
             if t > latest[name]:
@@ -180,7 +173,8 @@ class TransmissibilityNode(Node):
         t_last = max(self._latest.values())
         self._summary_pub.publish(summary_msg(self.pipeline.summaries(tr, all_peaks=False),
                                               self.pipeline.n_averages, t_last,
-                                              hardware_id(None, self._summary_pub.topic_name)))
+                                              hardware_id(None, self._summary_pub.topic_name),
+                                              self.pipeline.estimate_note()))
         self._plot.publish(tr, t_last, self._vals)
         self._published_segments = seg
         self._last_pub = now
@@ -196,12 +190,18 @@ class TransmissibilityNode(Node):
         h = self.pipeline.health()
         msg = DiagnosticArray()
         msg.header.stamp = self.get_clock().now().to_msg()
+        now = time.monotonic()
+        stale_s = float(self._vals['stale_s'])
         for name, c in h['streams'].items():
             last = self._last_counters.get(name, {})
-            grew = [k for k in COUNTERS_WARN if c[k] > last.get(k, 0)]
+            c = {**c, 'malformed': self.guard.malformed.get(name, 0)}
+            grew = [k for k in (*COUNTERS_WARN, 'malformed') if c.get(k, 0) > last.get(k, 0)]
             level, text = OK, 'ok'
-            if c['received'] == 0:
+            silent = now - self._heard[name] if name in self._heard else None
+            if c['received'] == 0 and not c['malformed']:
                 level, text = WARN, 'no data yet'
+            elif silent is not None and silent > stale_s:
+                level, text = WARN, f'stale: no message for {silent:.1f} s'
             elif grew:
                 level, text = WARN, 'bad input: ' + ', '.join(grew)
             gravity = self.mounting.warnings(name)
@@ -216,6 +216,9 @@ class TransmissibilityNode(Node):
         level = ERROR if self._problems else OK
         text = '; '.join(self._problems[-3:]) if self._problems else 'ok'
         self._problems.clear()
+        note = self.pipeline.estimate_note()
+        if note and level == OK:
+            level, text = WARN, note
         msg.status.append(status(
             status_name(self, 'estimate'), level, text,
             {'n_averages': h['n_averages'], 'n_segments': h['n_segments'],
@@ -223,61 +226,6 @@ class TransmissibilityNode(Node):
              'discarded_samples': h['discarded_samples'], 'restarts': h['restarts'],
              'updates': self.updates}, hardware_id(None, self._summary_pub.topic_name)))
         self._diag_pub.publish(msg)
-
-
-def make_executor(kind: str) -> Any:
-    """
-    Make an executor: 'events' (``rclpy.experimental.EventsExecutor``) or 'single'.
-
-    'events' costs ≈2–3× less per message (bench/README.md). Drive either with ``spin_once``
-    in a loop: ``EventsExecutor.spin()`` of rclpy 7.1.6 dispatches nothing.
-    """
-    if kind == 'events':
-        try:
-            from rclpy.experimental import EventsExecutor
-            return EventsExecutor()
-        except ImportError:
-            pass
-    return SingleThreadedExecutor()
-
-
-def spin_node(factory: Callable[[], Node], args: list[str] | None = None,
-              description: str = '') -> int:
-    """
-    Run one node with the Jazzy ``main()`` pattern; return the exit code.
-
-    A ConfigError at start-up (an invalid parameter) ends the node with a one-line reason
-    and exit code 2.
-    """
-    argv = sys.argv if args is None else args
-    parser = argparse.ArgumentParser(description=description)
-    # EventsExecutor is ≈2–3× cheaper per message; its spin() delivers nothing in rclpy 7.1.6,
-    # so every executor is driven by spin_once in a loop (services and timers work that way).
-    parser.add_argument('--executor', choices=('events', 'single'), default='events',
-                        help="'events' (rclpy.experimental.EventsExecutor, default) or "
-                             "'single' (SingleThreadedExecutor)")
-    opts = parser.parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
-    rclpy.init(args=argv)
-    node = None
-    code = 0
-    try:
-        node = factory()
-        executor = make_executor(opts.executor)
-        executor.add_node(node)
-        # spin_once in a loop: EventsExecutor.spin() of rclpy 7.1.6 runs no timers and takes
-        # no messages here, while spin_once does (the demo runs on it).
-        while rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
-    except ConfigError as err:
-        print(f'error: invalid parameter: {err}', file=sys.stderr)
-        code = 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
 
 
 def main(args: list[str] | None = None) -> None:
