@@ -253,10 +253,13 @@ class LossCounter:
         dt = np.diff(full)
         dt = dt[dt > 0]
         self._last = int(max(full[-1], self._last if self._last is not None else full[-1]))
-        if self._nominal is not None and dt.size:
-            lost = (dt > self.gap_factor * self._nominal) & (dt <= MISSING_MAX_S * 1e9)
+        nominal = self._nominal
+        if nominal is None and dt.size >= 8:
+            nominal = float(np.median(dt))  # before the first group: this block's (as align)
+        if nominal is not None and dt.size:
+            lost = (dt > self.gap_factor * nominal) & (dt <= MISSING_MAX_S * 1e9)
             if lost.any():
-                self.missing += int(np.sum(np.rint(dt[lost] / self._nominal))
+                self.missing += int(np.sum(np.rint(dt[lost] / nominal))
                                     - np.count_nonzero(lost))
         self._pending.append(dt)
         self._n += dt.size

@@ -42,8 +42,8 @@ from wbv_ros.core.predict import PREDICTION_PARAMS, Predictor, predictor_from_pa
 from wbv_ros.nodes.messages import imu_sample, multiarray, status
 from wbv_ros.nodes.mounting import NodeMounting
 from wbv_ros.nodes.runtime import (declare, DIAGNOSTICS_TOPIC, hardware_id, IMU_QOS,
-                                   imu_frame_id, node_kwargs, OK, spin_node, status_name,
-                                   values, WARN)
+                                   imu_frame_id, InputGuard, node_kwargs, OK, spin_node,
+                                   status_name, values, WARN)
 
 MODEL_KEYS = ('model', 'mass_kg', 'height_m', 'posture', 'set', 'method', 'rate_window',
               'rate_tolerance', 'gap_factor')
@@ -67,8 +67,11 @@ class PredictionNode(Node):
         self.mounting = NodeMounting(self, PREDICTION_PARAMS, lambda v: ['platform'])
         self._buf: list[tuple[int, float, float, float]] = []
         self._platform_frame = ''
+        self.guard = InputGuard(self.get_logger())  # malformed messages: dropped, counted
+        self._malformed_seen = 0
         self._sub = self.create_subscription(
-            Imu, self._vals['platform_topic'], self._on_raw, IMU_QOS, raw=True,
+            Imu, self._vals['platform_topic'], self.guard.wrap('platform', self._on_raw),
+            IMU_QOS, raw=True,
             qos_overriding_options=QoSOverridingOptions.with_default_policies())
         self._diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC,
                                                QoSProfile(depth=10))
@@ -190,7 +193,7 @@ class PredictionNode(Node):
             for seg in measured:
                 self._trace.subs.append(self.create_subscription(
                     Imu, self._vals['body_topic'].replace('{segment}', seg),
-                    self._trace.buf[seg].append, IMU_QOS, raw=True,
+                    self.guard.wrap(seg, self._trace.buf[seg].append), IMU_QOS, raw=True,
                     qos_overriding_options=QoSOverridingOptions.with_default_policies()))
             return
         rows = self._trace.rows()
@@ -214,13 +217,17 @@ class PredictionNode(Node):
             level, text = OK, f'{p.model_name} at {rate:.2f} Hz ({p.config.method}), stable'
         if grew:
             level, text = WARN, f'{text}; platform input: {", ".join(grew)}'
+        malformed = sum(self.guard.malformed.values())
+        if malformed > self._malformed_seen:
+            level, text = WARN, f'{text}; {self.guard.last_problem}'
+        self._malformed_seen = malformed
         if self._refusals:
             level, text = WARN, f'{text}; {self._refusals[-1]}'
         gravity = self.mounting.warnings('platform')
         if gravity:
             level, text = WARN, f'{text}; {gravity[0]}'
         st.update(self.mounting.values('platform'))
-        st.update(swaps=self.swaps, published=self.published,
+        st.update(swaps=self.swaps, published=self.published, malformed=malformed,
                   segments=','.join(p.segments), refusals=len(self._refusals))
         self._refusals.clear()
         msg = DiagnosticArray()
@@ -251,8 +258,11 @@ class _Trace:
         for name, buf in self.buf.items():
             if buf:
                 # Cleared in place: the body subscriptions append to these very lists.
-                smp = [b if isinstance(b, tuple) else imu_sample(b) for b in buf]
+                smp = [b if isinstance(b, tuple) else _sample_or_none(b) for b in buf]
+                smp = [b for b in smp if b is not None]  # a malformed body message: dropped
                 buf.clear()
+                if not smp:
+                    continue
                 # Stamps stay integers (float64 would round an epoch stamp).
                 d.push(name, np.fromiter((b[0] for b in smp), np.int64, len(smp)),
                        np.array([b[1:] for b in smp], dtype=np.float64))
@@ -262,6 +272,14 @@ class _Trace:
                 d.push(f'predicted/{seg}', np.concatenate([b[0] for b in blocks]),
                        np.concatenate([b[1] for b in blocks]))
         return d.pop()
+
+
+def _sample_or_none(raw: bytes) -> tuple[int, float, float, float] | None:
+    """:func:`imu_sample`, or None for a message that cannot be parsed (trace only)."""
+    try:
+        return imu_sample(raw)
+    except Exception:  # noqa: BLE001 -- any participant may send anything
+        return None
 
 
 def _predicted_msg(segment: str) -> Imu:
