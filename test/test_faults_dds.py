@@ -460,7 +460,7 @@ def test_loop_replay_is_dropped_as_out_of_order_and_keeps_the_first_pass(ros):
         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, cwd=REPO)
     try:
         assert g.wait(lambda: g.tr.pipeline.health()['streams']['platform']['jumps_back'] >= 1,
-                      60.0), player.poll()
+                      60.0), (player.poll(), g.tr.pipeline.health()['streams'])
         g.tr._drain()
         first_pass = g.tr.pipeline.n_averages
         assert first_pass > 0
