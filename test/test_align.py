@@ -325,3 +325,17 @@ def test_rate_jitter_and_wander_do_not_restart_but_a_sustained_change_does():
     c = _counters(pl, 'platform')
     assert c['missing'] == 0  # a slower rate is no loss
     assert c['rate_changes'] == 1 and c['rate_hz'] == pytest.approx(70.0, rel=1e-3)
+
+
+def test_fewer_averages_than_inputs_say_so_instead_of_nan():
+    from wbv_ros.core.pipeline import underdetermined_note
+    s = _pair(1.0)  # 100 samples: (100 - 64) / 32 + 1 = 2 averages for 3 inputs
+    pl = _pipeline()
+    assert pl.estimate_note() == '' and not pl.underdetermined  # nothing yet: no note
+    _feed(pl, s)
+    assert pl.n_averages == 2 and pl.underdetermined
+    assert pl.health()['underdetermined'] is True
+    assert pl.estimate_note() == underdetermined_note(2, 3)
+    assert 'undetermined: 2 average(s) for 3 inputs' in pl.estimate_note()
+    _feed(pl, _shifted(s, 10 ** 9))
+    assert pl.n_averages >= 3 and not pl.underdetermined and pl.estimate_note() == ''

@@ -104,12 +104,13 @@ class Graph:
                                                >= 1 + comfort for n in want), 20.0)
 
     def _on_diag(self, msg: DiagnosticArray) -> None:
+        stamp = msg.header.stamp.sec * 10 ** 9 + msg.header.stamp.nanosec
         for st in msg.status:
-            self.diag[st.name] = st
+            self.diag[st.name] = (stamp, st)
 
     def status(self, name: str) -> tuple[int, str, dict[str, str]]:
         """Level, message and values of the newest /diagnostics status ``name``."""
-        st = self.diag[name]
+        st = self.diag[name][1]
         return st.level[0], st.message, {kv.key: kv.value for kv in st.values}
 
     def send(self, streams: dict, spin_every: int = 100) -> int:
@@ -144,9 +145,11 @@ class Graph:
 
     def fresh_diagnostics(self, timeout: float = 10.0) -> None:
         """Wait for a /diagnostics round of every node published after now."""
-        self.diag.clear()
+        # Stamped after now: a round published before (still queued) does not count.
+        t0 = self.tr.get_clock().now().nanoseconds
         keys = ['wbv_transmissibility: estimate'] + (['wbv_comfort: node'] if self.cf else [])
-        assert self.wait(lambda: all(k in self.diag for k in keys), timeout), list(self.diag)
+        assert self.wait(lambda: all(k in self.diag and self.diag[k][0] >= t0 for k in keys),
+                         timeout), list(self.diag)
 
     def close(self) -> None:
         self.ex.shutdown()
@@ -402,8 +405,7 @@ def test_silent_stream_goes_stale_and_comfort_stops_presenting_it_as_current(ros
         g.fresh_diagnostics()
         for node in ('wbv_transmissibility', 'wbv_comfort'):
             level, text, _ = g.status(f'{node}: head')
-            assert level == 1 and text.startswith('stale'), (node, text, g.tr._vals['stale_s'],
-                                                             time.monotonic() - g.tr._heard['head'])
+            assert level == 1 and text.startswith('stale'), (node, text)
         g.comfort_msgs.clear()
         assert g.wait(lambda: bool(g.comfort_msgs))
         head = [st for st in g.comfort_msgs[-1].status if st.name == 'head'][0]
@@ -490,6 +492,7 @@ def test_descriptor_errors_become_config_errors_naming_the_parameter(ros, node, 
         getattr(mod, cls)(context=ros, parameter_overrides=[Parameter(name, value=value)])
 
 
+@pytest.mark.slow
 def test_descriptor_errors_at_start_up_exit_2_with_one_line():
     cases = [('transmissibility', 'fs_hz:=5', 'fs_hz'),
              ('transmissibility', 'segments:=[]', 'segments'),
