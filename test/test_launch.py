@@ -170,3 +170,28 @@ def test_parameter_files_exist_and_are_valid(description: LaunchDescription) -> 
         if kind in validators:
             table, validate = validators[kind]
             assert validate(load_params_file(path, table, (node.kwargs['name'],))) is not None
+
+
+NODE_MODULES = ('transmissibility', 'comfort', 'prediction', 'diagnosis', 'dashboard', 'rig')
+NODE_HELPERS = {'runtime', 'messages', 'mounting', 'plotting_msgs'}
+
+
+@pytest.mark.parametrize('name', NODE_MODULES)
+def test_every_node_runs_on_the_runtime_and_imports_no_other_node(name):
+    """One runtime (spin, levels, parameter glue); nodes share only its helpers."""
+    import ast
+    path = REPO / 'wbv_ros' / 'nodes' / f'{name}.py'
+    tree = ast.parse(path.read_text())
+    imported = set()
+    for node in ast.walk(tree):  # inside functions too
+        if isinstance(node, ast.ImportFrom) and (node.module or '').startswith('wbv_ros.nodes'):
+            imported.add((node.module or '').split('.')[-1])
+    assert imported <= NODE_HELPERS, imported - NODE_HELPERS
+    names = {n.id for n in ast.walk(tree) if isinstance(n, ast.Name)}
+    assert 'spin_node' in names  # main() runs through runtime.spin_node
+    assigned = {t.id for n in ast.walk(tree) if isinstance(n, ast.Assign)
+                for t in ast.walk(n) if isinstance(t, ast.Name) and isinstance(t.ctx, ast.Store)}
+    assert not assigned & {'OK', 'WARN', 'ERROR', 'IMU_QOS'}  # defined once, in runtime
+    text = path.read_text()
+    assert 'declare(self, P.' in text or 'declare(self, RIG_PARAMS' in text \
+        or 'declare(self, DASHBOARD_PARAMS' in text or 'declare(self, PREDICTION_PARAMS' in text
