@@ -34,10 +34,11 @@ from wbv_ros.nodes.runtime import (declare, DIAGNOSTICS_TOPIC, ERROR, hardware_i
                                    imu_frame_id, InputGuard, make_executor, node_kwargs, OK,
                                    spin_node, status_name, validating_callback, values, WARN)
 
+# IMU_QOS, make_executor and spin_node live in nodes/runtime.py (re-exported for old callers)
 __all__ = ['TransmissibilityNode', 'main', 'IMU_QOS', 'make_executor', 'spin_node']
 
 COUNTERS_WARN = ('duplicates', 'out_of_order', 'non_finite', 'saturated', 'breaks',
-                 'rate_changes', 'overflow', 'missing')
+                 'rate_changes', 'overflow', 'missing', 'jumps_back')
 
 
 class TransmissibilityNode(Node):
@@ -49,7 +50,6 @@ class TransmissibilityNode(Node):
         self._vals = values(self, P.TRANSMISSIBILITY_PARAMS)
         self.config: PipelineConfig = P.pipeline_config(self._vals)  # ConfigError: refuse
         self.guard = InputGuard(self.get_logger())
-        self._last_malformed: dict[str, int] = {}
         self._heard: dict[str, float] = {}  # stream -> monotonic time of its last message
         prefix = self._vals['output_prefix'].rstrip('/')
         qos = QoSProfile(depth=10)
