@@ -112,8 +112,8 @@ def load_params_file(path: Path, table: Sequence[Param],
         if node not in ('/**', *node_names) and not any(str(node).endswith('/' + n)
                                                         for n in node_names):
             continue
-        if not isinstance(body, dict) or 'ros__parameters' not in body:
-            raise ConfigError(f'{path}: {node} has no ros__parameters')
+        if not isinstance(body, dict) or not isinstance(body.get('ros__parameters'), dict):
+            raise ConfigError(f'{path}: {node} has no ros__parameters mapping')
         for key, value in _flatten(body['ros__parameters']).items():
             if key in known:
                 out[key] = value
@@ -168,8 +168,8 @@ def load_node_params(path: Path, tables: Mapping[str, Sequence[Param]]
             notes.append(f'{path}: section {section!r} ignored (not one of '
                          f'{", ".join(tables)})')
             continue
-        if not isinstance(body, dict) or 'ros__parameters' not in body:
-            raise ConfigError(f'{path}: {section} has no ros__parameters')
+        if not isinstance(body, dict) or not isinstance(body.get('ros__parameters'), dict):
+            raise ConfigError(f'{path}: {section} has no ros__parameters mapping')
         items = {k: v for k, v in _flatten(body['ros__parameters']).items()
                  if not k.startswith('qos_overrides.') and k not in _IGNORED_KEYS}
         if section == '/**':
@@ -213,6 +213,29 @@ def check_ranges(table: Sequence[Param], vals: Mapping[str, Any]) -> None:
                 raise ConfigError(f'{p.name}={v!r} must be within [{p.lo}, {p.hi}]')
 
 
+def check_band(band: Any, name: str | None = None) -> tuple[float, float]:
+    """
+    A band ``[lo, hi]`` [Hz]: two finite numbers with ``0 <= lo < hi``.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``name`` (default ``band_hz=<value>``): not two numbers (``[a, b]``, one
+        value, three values), not finite, or not ``0 <= lo < hi``.
+    """
+    import math
+    from numbers import Real
+    ok = (isinstance(band, Sequence) and not isinstance(band, str) and len(band) == 2
+          and all(isinstance(b, Real) and not isinstance(b, bool) for b in band))
+    lo = hi = math.nan
+    if ok:
+        lo, hi = float(band[0]), float(band[1])
+    if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 <= lo < hi):
+        what = name or f'band_hz={list(band) if isinstance(band, Sequence) else band!r}'
+        raise ConfigError(f'{what} must be [lo, hi] [Hz]: two numbers with 0 <= lo < hi')
+    return lo, hi
+
+
 def pipeline_config(vals: Mapping[str, Any]) -> PipelineConfig:
     """
     Build and validate the pipeline configuration from parameter values.
@@ -228,9 +251,7 @@ def pipeline_config(vals: Mapping[str, Any]) -> PipelineConfig:
     plot_settings(vals)  # the plotting topics' parameters are refused like the others
     nperseg = int(vals['welch.nperseg'])
     noverlap = int(round(float(vals['welch.overlap']) * nperseg))
-    band = list(vals['band_hz'])
-    if len(band) != 2:
-        raise ConfigError(f'band_hz={band!r} must be [lo, hi]')
+    band = check_band(vals['band_hz'])
     return PipelineConfig(
         fs=float(vals['fs_hz']), segments=tuple(vals['segments']),
         input_axes=tuple(vals['input_axes']), output_axes=tuple(vals['output_axes']),
@@ -317,14 +338,14 @@ def comfort_config(vals: Mapping[str, Any]) -> Any:
 
     Returns
     -------
-    wbv_ros.core.seat.ComfortConfig
+    wbv_ros.core.comfort.ComfortConfig
 
     Raises
     ------
     ConfigError
         Naming the parameter and the reason.
     """
-    from wbv_ros.core.seat import ComfortConfig, MeterSettings, NUMERIC_KEYS
+    from wbv_ros.core.comfort import ComfortConfig, MeterSettings, NUMERIC_KEYS
     if vals['segments'] is None:  # 'segments: []' in a params file: rcl cannot type it
         vals = dict(vals, segments=[])
     check_ranges(COMFORT_PARAMS, vals)

@@ -25,6 +25,8 @@ from numpy.typing import ArrayLike, NDArray
 from wbv_ros.core.errors import ModelError
 from wbv_ros.core.models.model import Parameter
 
+__all__ = ['Assembly', 'FloatArray', 'GRAVITY', 'ParamSet', 'planar_point', 'skew', 'unit']
+
 FloatArray = NDArray[np.float64]
 
 #: Standard gravity [m/s^2].
@@ -242,7 +244,7 @@ def _as_square(val: ArrayLike, q: int) -> FloatArray:
 
 
 def unit(n: int, i: int) -> FloatArray:
-    """The i-th unit vector of length n."""
+    """Return the i-th unit vector of length n."""
     out = np.zeros(n)
     out[i] = 1.0
     return out
