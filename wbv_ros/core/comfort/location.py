@@ -37,6 +37,7 @@ from wbv_ros.core.align import SATURATION_MPS2, screen_samples
 from wbv_ros.core.comfort.iso import LocationPreset, preset
 from wbv_ros.core.comfort.meter import ComfortMeter, ComfortMetrics
 from wbv_ros.core.comfort.running import RunningMethod
+from wbv_ros.core.counters import Counters
 from wbv_ros.core.errors import ConfigError
 from wbv_ros.core.pipeline import AXES
 
@@ -56,7 +57,7 @@ nanosecond rounding of a steady stream's stamps)."""
 
 
 @dataclass
-class StreamCounters:
+class StreamCounters(Counters):
     """Sample counters of a :class:`LocationMeter`."""
 
     received: int = 0
