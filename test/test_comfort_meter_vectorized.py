@@ -282,7 +282,7 @@ def test_public_names_from_the_package() -> None:
                    'weighted_rms', 'vdv', 'running_rms', 'mtvv', 'msdv',
                    'ThirdOctaveSpectrum', 'third_octave_spectrum', 'T0_S', 'EAV_A8', 'ELV_A8',
                    'EAV_VDV', 'ELV_VDV', 'COMFORT_BANDS', 'DEFAULT_LOCATION')
-    from_seat = ('LocationMeter', 'MeterSettings', 'StreamCounters', 'comfort_history',
+    from_seat = ('LocationMeter', 'MeterSettings', 'MeterCounters', 'comfort_history',
                  'metrics_dict', 'location_values', 'exposure_values', 'ExposureValues', 'alarm',
                  'ComfortConfig', 'NUMERIC_KEYS')
     for name in old_comfort + from_seat:

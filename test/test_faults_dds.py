@@ -236,8 +236,8 @@ def test_malformed_message_reaction_is_warn_on_diagnostics(ros):
 
 # -- segments changed at run time ---------------------------------------------------------------
 def test_segments_changed_at_run_time_are_swapped_safely(ros):
-    from rclpy.parameter import Parameter as P
     from rcl_interfaces.msg import Parameter as ParamMsg, ParameterType, ParameterValue
+    from rclpy.parameter import Parameter as P
     g = Graph(ros, comfort=True)
     try:
         clean = _streams(3.0)
@@ -484,6 +484,7 @@ def test_loop_replay_is_dropped_as_out_of_order_and_keeps_the_first_pass(ros):
     ('diagnosis', 1.5, 'nperseg'), ('rig', 'fast', 'speed')])
 def test_descriptor_errors_become_config_errors_naming_the_parameter(ros, node, value, name):
     import importlib
+
     from wbv_ros.core.errors import ConfigError
     mod = importlib.import_module(f'wbv_ros.nodes.{node}')
     cls = {'transmissibility': 'TransmissibilityNode', 'comfort': 'ComfortNode',

@@ -26,5 +26,6 @@ Models
     it lacks).
 Infrastructure
     ``params`` (parameter tables of the nodes and their validation), ``files`` (safe atomic
-    output files, bounded YAML input), ``errors`` (the exception hierarchy).
+    output files, bounded YAML input), ``errors`` (the exception hierarchy), ``counters``
+    (the one base of the sample counters).
 """

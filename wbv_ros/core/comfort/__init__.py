@@ -58,10 +58,10 @@ from wbv_ros.core.comfort.iso import (
 from wbv_ros.core.comfort.location import (
                                       GAP_FACTOR,
                                       LocationMeter,
+                                      MeterCounters,
                                       MeterSettings,
                                       RATE_INTERVALS,
                                       RATE_TOLERANCE,
-                                      StreamCounters,
 )
 from wbv_ros.core.comfort.meter import (
                                       additional_methods_reasons,
@@ -116,7 +116,7 @@ __all__ = [
     'third_octave_spectrum', 'ThirdOctaveSpectrum', 'vdv', 'weighted_rms',
     # location
     'GAP_FACTOR', 'LocationMeter', 'MeterSettings', 'RATE_INTERVALS', 'RATE_TOLERANCE',
-    'StreamCounters',
+    'MeterCounters',
     # values
     'alarm', 'AXIS_METRICS', 'BODY_METRICS', 'ComfortConfig', 'exposure_values',
     'ExposureValues', 'location_values', 'metrics_dict', 'NUMERIC_KEYS', 'SCALAR_METRICS',

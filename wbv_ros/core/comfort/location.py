@@ -42,7 +42,7 @@ from wbv_ros.core.errors import ConfigError
 from wbv_ros.core.pipeline import AXES
 
 __all__ = ['FloatArray', 'GAP_FACTOR', 'LocationMeter', 'MeterSettings', 'RATE_INTERVALS',
-           'RATE_TOLERANCE', 'StreamCounters']
+           'RATE_TOLERANCE', 'MeterCounters']
 
 FloatArray = NDArray[np.float64]
 
@@ -57,7 +57,7 @@ nanosecond rounding of a steady stream's stamps)."""
 
 
 @dataclass
-class StreamCounters(Counters):
+class MeterCounters(Counters):
     """Sample counters of a :class:`LocationMeter`."""
 
     received: int = 0
@@ -68,10 +68,6 @@ class StreamCounters(Counters):
     saturated: int = 0
     gaps: int = 0
     rate_changes: int = 0
-
-    def as_dict(self) -> dict[str, int]:
-        """Plain values."""
-        return dict(self.__dict__)
 
 
 @dataclass(frozen=True)
@@ -165,7 +161,7 @@ class LocationMeter:
 
     def reset(self) -> None:
         """Start a new measurement (the rate is measured again unless configured)."""
-        self.counters = StreamCounters()
+        self.counters = MeterCounters()
         self.meter: ComfortMeter | None = None
         self.refused: str | None = None
         self.fs: float | None = self.settings.fs_hz
