@@ -40,7 +40,7 @@ import scipy
 import scipy.signal
 
 from wbv_ros.core.comfort import ComfortMeter, LocationMeter, MeterSettings
-from wbv_ros.core.weighting import design_sos, WEIGHTINGS, WeightingFilter
+from wbv_ros.core.weighting import design_sos, WeightingFilter, WEIGHTINGS
 
 FS = 1000.0
 N_IMU = 4

@@ -29,7 +29,6 @@ import scipy.signal
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import Run, table, verdict  # noqa: E402
-
 from wbv_ros.core.models import build_model  # noqa: E402
 from wbv_ros.core.predict import Predictor, PredictorConfig  # noqa: E402
 

@@ -14,11 +14,12 @@ stays absolute.
 import os
 
 from ament_index_python.packages import get_package_share_directory
-from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument
 from launch.conditions import IfCondition
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
+
+from launch import LaunchDescription
 
 # (launch name prefix, executable, node name, parameter file in config/, on by default)
 NODES = (

@@ -219,6 +219,7 @@ def test_unknown_stream_and_shape_errors():
 def test_epoch_stamps_give_scipy_csd_of_the_same_arrays():
     """2023-era stamps on the grid: the pipeline's spectra equal scipy.signal.csd (1e-12)."""
     import scipy.signal
+
     from wbv_ros.core.pipeline import PipelineConfig, TransmissibilityPipeline
     fs, n = 200.0, 8192
     t = 1_700_000_000_125_000_000 + np.arange(n, dtype=np.int64) * 5_000_000  # on the grid

@@ -16,8 +16,8 @@ from typing import Any
 import numpy as np
 import pytest
 
-from wbv_ros.core.comfort import comfort_metrics
 from wbv_ros.cli import main
+from wbv_ros.core.comfort import comfort_metrics
 
 REALDATA = Path(__file__).resolve().parents[1].parent / 'shared' / 'realdata'
 TRANSIT = REALDATA / 'bratislava_transit_500hz'

@@ -25,9 +25,9 @@ import numpy as np
 import pytest
 
 import iso_reference as R
+from wbv_ros.cli import main
 from wbv_ros.core.align import SATURATION_MPS2
 from wbv_ros.offline.bag import read_imu_streams
-from wbv_ros.cli import main
 
 REPO = Path(__file__).resolve().parents[1]
 XYZ = 'platform.x,platform.y,platform.z'

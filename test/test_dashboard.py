@@ -24,9 +24,14 @@ import numpy as np
 import pytest
 
 from conftest import claim_domains, dds_env, REPO
-
-from wbv_ros.core.dashboard import (finite, gauge, History, model_response, spectrum_view,
-                                    TraceDecimator)
+from wbv_ros.core.dashboard import (
+    finite,
+    gauge,
+    History,
+    model_response,
+    spectrum_view,
+    TraceDecimator,
+)
 
 DOMAIN = claim_domains()
 WEB = REPO / 'wbv_ros' / 'nodes' / 'web'
@@ -165,11 +170,10 @@ def _graph(ros) -> list:
 def test_dashboard_page_shows_the_live_topics(ros, page, tmp_path):
     rclpy = pytest.importorskip('rclpy')
     from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.experimental import EventsExecutor
     from rclpy.qos import DurabilityPolicy, QoSProfile
     from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
     from std_srvs.srv import Trigger
-
-    from rclpy.experimental import EventsExecutor
 
     # The dashboard as its own process (its real entry point); the graph and the probe here.
     env = dict(dds_env(DOMAIN), ROS_LOG_DIR=str(tmp_path), PYTHONUNBUFFERED='1')

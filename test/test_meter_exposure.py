@@ -16,9 +16,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from wbv_ros.core.align import SATURATION_MPS2, screen_samples, StreamAligner, AlignConfig
-from wbv_ros.core.comfort import (combine_metrics, ComfortMeter, health_exposure,
-                                  LocationMeter, MeterSettings, preset, split_exposure, T0_S)
+from wbv_ros.core.align import AlignConfig, SATURATION_MPS2, screen_samples, StreamAligner
+from wbv_ros.core.comfort import (
+    combine_metrics,
+    ComfortMeter,
+    health_exposure,
+    LocationMeter,
+    MeterSettings,
+    preset,
+    split_exposure,
+    T0_S,
+)
 from wbv_ros.core.errors import ConfigError
 from wbv_ros.core.exposure_record import read_record, record_doc, RecordError, write_record
 from wbv_ros.core.params import COMFORT_PARAMS, load_node_params, TRANSMISSIBILITY_PARAMS

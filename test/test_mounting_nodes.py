@@ -19,10 +19,10 @@ from conftest import claim_domains, spin_until
 rclpy = pytest.importorskip('rclpy')
 
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
-import rclpy.serialization  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.qos import QoSProfile  # noqa: E402
+from rclpy.serialization import serialize_message  # noqa: E402
 from sensor_msgs.msg import Imu  # noqa: E402
 
 from wbv_ros.core.errors import ConfigError  # noqa: E402
@@ -59,7 +59,7 @@ def test_prediction_node_mounting_gravity_and_refusals(ros):
     try:
         t, acc = _platform(400)
         for i, a in enumerate(_tilted(acc)):  # the node's raw (CDR) path, as from DDS
-            node._on_raw(rclpy.serialization.serialize_message(
+            node._on_raw(serialize_message(
                 imu_msg(int(t[i]), a, 'platform_imu')))
         assert node.predictor.counters.received == t.size
         st = node.mounting.values('platform')
@@ -90,7 +90,7 @@ def test_prediction_output_matches_core_on_aligned_input(ros):
             [m.linear_acceleration.x, m.linear_acceleration.y, m.linear_acceleration.z])),
             orig(m))
         for i, a in enumerate(_tilted(acc)):
-            node._on_raw(rclpy.serialization.serialize_message(
+            node._on_raw(serialize_message(
                 imu_msg(int(t[i]), a, 'platform_imu')))
         node._drain()  # what the latency_s timer does
         vals = {p.name: p.default for p in PREDICTION_PARAMS}
@@ -171,7 +171,7 @@ def test_comfort_node_meters_a_mounted_tilted_imu_like_the_aligned_one(ros):
         cb = node._callback('head')
         for k, a in enumerate(_tilted(acc)):
             # raw subscription: the callback gets the serialized message
-            cb(rclpy.serialization.serialize_message(imu_msg(int(t[k]), a, 'head_imu')))
+            cb(serialize_message(imu_msg(int(t[k]), a, 'head_imu')))
         node.drain()
         got = node.locations['head'].meter.metrics()
         ref = LocationMeter('head', node.config.meter)

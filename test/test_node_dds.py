@@ -18,13 +18,16 @@ import sys
 import numpy as np
 import pytest
 
-from conftest import claim_domains, REPO, dds_env, spin_until
+from conftest import claim_domains, dds_env, REPO, spin_until
 
 rclpy = pytest.importorskip('rclpy')
 
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
-from rcl_interfaces.msg import Parameter as ParameterMsg, ParameterType, \
-    ParameterValue  # noqa: E402
+from rcl_interfaces.msg import (  # noqa: E402
+    Parameter as ParameterMsg,
+    ParameterType,
+    ParameterValue,
+)
 from rcl_interfaces.srv import SetParameters  # noqa: E402
 from sensor_msgs.msg import Imu  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402

@@ -32,12 +32,19 @@ from sensor_msgs.msg import Imu, JointState  # noqa: E402
 
 from wbv_ros.core.params import defaults, TRANSMISSIBILITY_PARAMS  # noqa: E402
 from wbv_ros.core.pipeline import TransmissibilityPipeline  # noqa: E402
-from wbv_ros.core.plotbins import bin_labels, bin_spectrum  # noqa: E402
-from wbv_ros.core.plotbins import PLOTJUGGLER_DEFAULT_MAX_ARRAY  # noqa: E402
+from wbv_ros.core.plotbins import (  # noqa: E402
+    bin_labels,
+    bin_spectrum,
+    PLOTJUGGLER_DEFAULT_MAX_ARRAY,
+)
 from wbv_ros.core.rig import ImuSpec, record, RigConfig  # noqa: E402
 from wbv_ros.nodes.messages import imu_msg, stamp_ns  # noqa: E402
-from wbv_ros.nodes.plotting_msgs import (bins_topic, plot_messages, polygon_cdr,  # noqa: E402
-                                         spectrum_topic)
+from wbv_ros.nodes.plotting_msgs import (  # noqa: E402
+    bins_topic,
+    plot_messages,
+    polygon_cdr,
+    spectrum_topic,
+)
 from wbv_ros.offline.analyze import feed  # noqa: E402
 from wbv_ros.offline.bag import default_topics, ImuSeries  # noqa: E402
 

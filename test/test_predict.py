@@ -12,12 +12,12 @@ import pytest
 import scipy.signal
 
 from wbv_ros.core.errors import ConfigError, DataError, ModelError
-from wbv_ros.core.params import load_params_file
 from wbv_ros.core.models import build_model, save_model_file
+from wbv_ros.core.params import load_params_file
 from wbv_ros.core.predict import (
-    PREDICTION_PARAMS,
     load_model,
     parse_overrides,
+    PREDICTION_PARAMS,
     prediction_system,
     Predictor,
     predictor_from_params,

@@ -9,7 +9,6 @@ bounded in time.
 
 from __future__ import annotations
 
-
 import numpy as np
 import pytest
 

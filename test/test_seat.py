@@ -10,20 +10,33 @@ from __future__ import annotations
 
 import math
 
-from hypothesis import given, settings
-from hypothesis import strategies as st
+from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest
 import scipy.signal
 
 from wbv_ros.core import params as P
-from wbv_ros.core.comfort import (alarm, comfort_history, comfort_metrics, ComfortMeter,
-                                  exposure_values, LocationMeter, location_values,
-                                  MeterSettings, metrics_dict, NUMERIC_KEYS, weighted_rms)
+from wbv_ros.core.comfort import (
+    alarm,
+    comfort_history,
+    comfort_metrics,
+    ComfortMeter,
+    exposure_values,
+    location_values,
+    LocationMeter,
+    MeterSettings,
+    metrics_dict,
+    NUMERIC_KEYS,
+    weighted_rms,
+)
 from wbv_ros.core.errors import ConfigError, DataError
 from wbv_ros.core.pipeline import PipelineConfig, TransmissibilityPipeline
-from wbv_ros.core.seat import (InputSpectrum, seat_values, weighted_transmissibilities,
-                               weighted_transmissibility)
+from wbv_ros.core.seat import (
+    InputSpectrum,
+    seat_values,
+    weighted_transmissibilities,
+    weighted_transmissibility,
+)
 from wbv_ros.core.weighting import analog_response
 
 FS = 400.0

@@ -101,6 +101,7 @@ class AlignConfig:
     max_lag_s: float = 30.0
 
     def __post_init__(self) -> None:
+        """Check the values (ConfigError, one line)."""
         for name in ('fs', 'max_bridge_s', 'gap_factor', 'rate_tolerance', 'max_lag_s'):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):

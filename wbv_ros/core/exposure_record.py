@@ -46,7 +46,7 @@ class RecordError(DataError):
 
 def part_dict(m: ComfortMetrics) -> dict[str, Any]:
     """
-    The record entry of one partial exposure.
+    Build the record entry of one partial exposure.
 
     Parameters
     ----------
@@ -69,7 +69,7 @@ def part_dict(m: ComfortMetrics) -> dict[str, Any]:
 def record_doc(parts: Mapping[str, Sequence[ComfortMetrics]], written_unix_s: float
                ) -> dict[str, Any]:
     """
-    The record document.
+    Build the record document.
 
     Parameters
     ----------

@@ -14,7 +14,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-
 from wbv_ros.core.errors import ConfigError
 from wbv_ros.core.pipeline import PipelineConfig
 from wbv_ros.core.plotbins import plot_settings
@@ -215,7 +214,7 @@ def check_ranges(table: Sequence[Param], vals: Mapping[str, Any]) -> None:
 
 def check_band(band: Any, name: str | None = None) -> tuple[float, float]:
     """
-    A band ``[lo, hi]`` [Hz]: two finite numbers with ``0 <= lo < hi``.
+    Check a band ``[lo, hi]`` [Hz]: two finite numbers with ``0 <= lo < hi``.
 
     Raises
     ------

@@ -10,7 +10,7 @@ that turns messages into ``(t_ns, acc)`` arrays differs. Timing always comes fro
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field
 import math
 from typing import Any, Callable, Sequence
 
@@ -19,10 +19,17 @@ from numpy.typing import ArrayLike, NDArray
 
 from wbv_ros.core.align import AlignConfig, AlignedBlock, Event, StreamAligner
 from wbv_ros.core.errors import ConfigError
-from wbv_ros.core.spectral import (Averaging, CrossSpectra, CrossSpectralAccumulator,
-                                   find_peaks,
-                                   parse_averaging, Peak, transmissibility, Transmissibility,
-                                   WelchConfig)
+from wbv_ros.core.spectral import (
+    Averaging,
+    CrossSpectra,
+    CrossSpectralAccumulator,
+    find_peaks,
+    parse_averaging,
+    Peak,
+    Transmissibility,
+    transmissibility,
+    WelchConfig,
+)
 
 AXES = ('x', 'y', 'z')
 PLATFORM = 'platform'
@@ -68,6 +75,7 @@ class PipelineConfig:
     band_hz: tuple[float, float] = (0.5, 20.0)
 
     def __post_init__(self) -> None:
+        """Normalize the sequences to tuples and check the values (ConfigError, one line)."""
         object.__setattr__(self, 'segments', tuple(self.segments))
         object.__setattr__(self, 'input_axes', tuple(self.input_axes))
         object.__setattr__(self, 'output_axes', tuple(self.output_axes))
@@ -94,13 +102,13 @@ class PipelineConfig:
         self.align()
 
     def welch(self) -> WelchConfig:
-        """The Welch part of the configuration."""
+        """Return the Welch part of the configuration."""
         return WelchConfig(fs=self.fs, nperseg=self.nperseg, noverlap=self.noverlap,
                            window=self.window, detrend=self.detrend, averaging=self.averaging,
                            n_sliding=self.n_sliding, tau_segments=self.tau_segments)
 
     def align(self) -> AlignConfig:
-        """The alignment part of the configuration."""
+        """Return the alignment part of the configuration."""
         return AlignConfig(fs=self.fs, max_bridge_s=self.max_bridge_s,
                            gap_factor=self.gap_factor, saturation_mps2=self.saturation_mps2,
                            rate_tolerance=self.rate_tolerance, max_lag_s=self.max_lag_s)
@@ -119,10 +127,6 @@ class PipelineConfig:
     def output_labels(self) -> tuple[str, ...]:
         """Output channel names, e.g. ``head.z``."""
         return tuple(f'{s}.{a}' for s in self.segments for a in self.output_axes)
-
-    def with_changes(self, **changes: Any) -> 'PipelineConfig':
-        """A validated copy with some fields changed."""
-        return replace(self, **changes)
 
     def as_dict(self) -> dict[str, Any]:
         """Plain values (for JSON)."""
@@ -172,10 +176,6 @@ class TransmissibilityPipeline:
         self._aligner.reset()
         self._acc.reset()
         self.samples = self.discarded_samples = self.restarts = 0
-
-    def reset_averages(self) -> None:
-        """Restart the averages, keep the stream state (used on rate changes and by users)."""
-        self._acc.reset()
 
     def push(self, stream: str, t_ns: ArrayLike, acc: ArrayLike) -> int:
         """
@@ -267,11 +267,11 @@ class TransmissibilityPipeline:
         return underdetermined_note(self._acc.n_averages, len(self.config.input_axes))
 
     def cross_spectra(self) -> CrossSpectra:
-        """The averaged cross-spectral matrices (raises DataError before the first segment)."""
+        """Return the averaged cross-spectral matrices (DataError before the first segment)."""
         return self._acc.estimate()
 
     def estimate(self) -> Transmissibility:
-        """Current H1, H2 and coherence (raises DataError before the first segment)."""
+        """Estimate the current H1, H2 and coherence (DataError before the first segment)."""
         cs = self._acc.estimate()
         return transmissibility(cs, self.config.input_labels, self.config.output_labels)
 
@@ -296,7 +296,7 @@ class TransmissibilityPipeline:
 
 def underdetermined_note(n_averages: float, n_inputs: int) -> str:
     """
-    The message of an estimate with fewer averages than inputs (its values are NaN).
+    Word the message of an estimate with fewer averages than inputs (its values are NaN).
 
     Parameters
     ----------

@@ -128,7 +128,7 @@ def _convert(text: str) -> Any:
 
 
 def is_model_file(spec: str) -> bool:
-    """True when ``spec`` names a model file rather than a catalog structure."""
+    """Tell whether ``spec`` names a model file rather than a catalog structure."""
     return spec.endswith(('.yaml', '.yml')) or os.sep in spec or Path(spec).is_file()
 
 
@@ -136,7 +136,7 @@ def load_model(spec: str, mass_kg: float | None = None, height_m: float | None =
                posture: str | None = None, overrides: Mapping[str, Any] | None = None
                ) -> BiodynamicModel:
     """
-    A model from a catalog name or a model file, for one subject.
+    Build a model from a catalog name or a model file, for one subject.
 
     Parameters
     ----------
@@ -199,7 +199,7 @@ def prediction_system(spec: str, mass_kg: float | None = None, height_m: float |
                       posture: str | None = None,
                       overrides: Mapping[str, Any] | None = None) -> StateSpace:
     """
-    The continuous system a :class:`Predictor` runs for a model name.
+    Build the continuous system a :class:`Predictor` runs for a model name.
 
     ``'rig'`` is the simulated rig's default chain (:func:`wbv_ros.core.rig.chain_state_space`,
     no subject options); anything else goes through :func:`load_model`.
@@ -250,6 +250,7 @@ class PredictorConfig:
     saturation_mps2: float = SATURATION_MPS2
 
     def __post_init__(self) -> None:
+        """Check the values (ConfigError, one line)."""
         if self.method not in METHODS:
             raise ConfigError(f'method={self.method!r} must be one of {METHODS}')
         if isinstance(self.rate_window, bool) or not isinstance(self.rate_window, int) \
@@ -334,7 +335,7 @@ class _Disc:
 
     def step(self, r: int) -> FloatArray:
         """
-        Combined matrix of ``r`` <= ``LIFT`` samples: ``[x, u_1..u_r] @ W = [y_1..y_r, x']``.
+        Return the matrix of ``r`` <= ``LIFT`` samples: ``[x, u_1..u_r] @ W = [y_1..y_r, x']``.
 
         One small product per short block (a live message or a few) instead of four products
         of sliced, strided matrices; built on first use (a live stream uses a few sizes).
@@ -686,7 +687,7 @@ class Predictor:
     def _push_block(self, t: NDArray[np.int64], v: FloatArray
                     ) -> dict[str, PredictedBlock] | None:
         """
-        A regular block with steady intervals: the cheap path of :meth:`push` (None: general).
+        Predict a block with steady intervals: the cheap path of :meth:`push` (None: general).
 
         Every sample finite and unclipped (one reduction: NaN fails the comparison too), every
         interval within the rate tolerance of the nominal one (so no group median can change
@@ -985,7 +986,7 @@ class Predictor:
 
     def predict(self, t_ns: ArrayLike, acc: ArrayLike) -> dict[str, PredictedBlock]:
         """
-        A whole record at once: :meth:`reset`, :meth:`push`, :meth:`flush`.
+        Predict a whole record at once: :meth:`reset`, :meth:`push`, :meth:`flush`.
 
         Returns
         -------
@@ -1033,7 +1034,7 @@ def _axis_index(label: str, prefix: str, what: str) -> int:
 
 
 def _foh_feedthrough(a: FloatArray, b: FloatArray, dt: float) -> FloatArray:
-    """The G of scipy's first-order-hold state ``xi = x - G u`` (its ``ms13`` block)."""
+    """Return the G of scipy's first-order-hold state ``xi = x - G u`` (its ``ms13`` block)."""
     import scipy.linalg
     n, m = b.shape
     em = np.zeros((n + 2 * m, n + 2 * m))

@@ -115,7 +115,7 @@ DEFAULT_CHAIN = {
 
 def chain_state_space(chain: Mapping[str, ChainAxis] | None = None) -> StateSpace:
     """
-    The rig's chain as one continuous ``StateSpace`` (the prediction node's model 'rig').
+    Build the rig's chain as one continuous ``StateSpace`` (the prediction node's model 'rig').
 
     Parameters
     ----------
@@ -222,6 +222,7 @@ class RigConfig:
     model: StateSpace | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
+        """Normalize the segments to a tuple and check the values (ConfigError, one line)."""
         object.__setattr__(self, 'segments', tuple(self.segments))
         allowed = CHAIN if self.model is None else model_segments(self.model)
         if any(s not in allowed for s in self.segments) or not self.segments:
@@ -414,7 +415,7 @@ class _ModalSim:
         self._x = np.zeros(lam.size, dtype=complex)
 
     def run(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Outputs (n, q) for inputs u (n,), continuing from the carried state."""
+        """Compute outputs (n, q) for inputs u (n,), continuing from the carried state."""
         modes = np.empty((self._lam.size, u.size), dtype=complex)
         for i, (lam, beta) in enumerate(zip(self._lam, self._beta)):
             # y_k = x_{k+1} = λ x_k + β u_k, started from zi = λ x_0.
@@ -471,7 +472,7 @@ class _LiftedSim:
         self.x = np.zeros(n)
 
     def run(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Outputs (n, p) for inputs (n, m), continuing from the carried state."""
+        """Compute outputs (n, p) for inputs (n, m), continuing from the carried state."""
         big_l, (m, p) = self._l, (self.sys.ninputs, self.sys.noutputs)
         nblk = u.shape[0] // big_l
         y = np.empty((u.shape[0], p))

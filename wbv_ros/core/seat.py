@@ -216,7 +216,7 @@ class InputSpectrum:
 
     def gxx(self) -> FloatArray:
         """
-        Current input auto-spectra.
+        Return the current input auto-spectra.
 
         Returns
         -------

@@ -61,18 +61,39 @@ from std_srvs.srv import Trigger
 
 from wbv_ros.core import params as P
 from wbv_ros.core.align import LossCounter
-from wbv_ros.core.comfort import (alarm, combine_metrics, ComfortConfig, ComfortMetrics,
-                                  exposure_values, LocationMeter, location_values)
+from wbv_ros.core.comfort import (
+    alarm,
+    combine_metrics,
+    ComfortConfig,
+    ComfortMetrics,
+    exposure_values,
+    location_values,
+    LocationMeter,
+)
 from wbv_ros.core.errors import ConfigError, DataError
 from wbv_ros.core.exposure_record import read_record, record_doc, RecordError, write_record
 from wbv_ros.core.pipeline import TransmissibilityPipeline
 from wbv_ros.core.seat import InputSpectrum, seat_values, weighted_transmissibilities
 from wbv_ros.nodes.messages import imu_sample, status, time_msg
 from wbv_ros.nodes.mounting import NodeMounting
-from wbv_ros.nodes.runtime import (ALARMS_SUFFIX, declare, DIAGNOSTICS_TOPIC, ERROR,
-                                   hardware_id, IMU_QOS, imu_frame_id, InputGuard, node_kwargs,
-                                   OK, spin_node, status_name, validating_callback, values,
-                                   WARN)
+from wbv_ros.nodes.runtime import (
+    ALARMS_SUFFIX,
+    declare,
+    DIAGNOSTICS_TOPIC,
+    ERROR,
+    hardware_id,
+    imu_frame_id,
+    IMU_QOS,
+    InputGuard,
+    node_kwargs,
+    OK,
+    spin_node,
+    status_name,
+    validating_callback,
+    values,
+    WARN,
+)
+
 PLATFORM = 'platform'
 COUNTERS_WARN = ('duplicates', 'out_of_order', 'non_finite', 'malformed', 'missing')
 _REBUILD_FIELDS = ('meter', 'segments', 'predicted', 'transmissibility')
@@ -498,7 +519,7 @@ class ComfortNode(Node):
 
     def publish_alarms(self) -> None:
         """
-        The exposure alarms on ``<output_prefix>/alarms``: one status per metered location.
+        Publish the exposure alarms on ``<output_prefix>/alarms``: one status per metered location.
 
         Level OK, WARN (EU action value, comfort warning threshold) or ERROR (EU limit value,
         comfort error threshold); message = the reasons, or 'no alarm'.

@@ -44,12 +44,26 @@ from rclpy.qos import DurabilityPolicy, QoSProfile
 from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
 
-from wbv_ros.core.dashboard import (channel_names, DASHBOARD_PARAMS, finite, gauge, History,
-                                    json_safe, model_response, spectrum_view)
+from wbv_ros.core.dashboard import (
+    channel_names,
+    DASHBOARD_PARAMS,
+    finite,
+    gauge,
+    History,
+    json_safe,
+    model_response,
+    spectrum_view,
+)
 from wbv_ros.core.errors import ConfigError, WbvError
 from wbv_ros.nodes.messages import from_multiarray, stamp_ns
-from wbv_ros.nodes.runtime import (declare, DEFAULT_NAMESPACE, DIAGNOSTICS_TOPIC, deserializing,
-                                   spin_node, values)
+from wbv_ros.nodes.runtime import (
+    declare,
+    DEFAULT_NAMESPACE,
+    deserializing,
+    DIAGNOSTICS_TOPIC,
+    spin_node,
+    values,
+)
 
 WEB = Path(__file__).resolve().parent / 'web'
 MODEL_KEYS = ('model', 'mass_kg', 'height_m', 'posture', 'set')
@@ -62,7 +76,7 @@ CONTENT = {'.html': 'text/html', '.js': 'text/javascript', '.css': 'text/css',
 
 
 def _parse(text: str) -> Any:
-    """A DiagnosticStatus value: float when it is one, else the text."""
+    """Parse a DiagnosticStatus value: float when it is one, else the text."""
     try:
         return float(text)
     except ValueError:
@@ -305,7 +319,7 @@ class DashboardNode(Node):
         self._param_client.set_parameters([Parameter('trace_segments', value=segment)])
 
     def reset_available(self) -> bool:
-        """True while the comfort node's ``~/reset`` service exists."""
+        """Tell whether the comfort node's ``~/reset`` service exists."""
         return bool(self.reset_client.service_is_ready())
 
 
@@ -321,7 +335,7 @@ class View:
         self._reset_seen = (0.0, False)
 
     def snapshot(self, location: str = '') -> dict[str, Any]:
-        """A copy of the state (the r.m.s. history of ``location`` or of the first body)."""
+        """Copy the state (the r.m.s. history of ``location`` or of the first body)."""
         st = self.state
         with st.lock:
             if location not in st.histories:
@@ -357,6 +371,7 @@ class View:
         return self._model
 
     def reset_available(self) -> bool:
+        """Tell whether the comfort node's reset service exists (asked at most once a second)."""
         t, ok = self._reset_seen
         if time.monotonic() - t > 1.0:
             ok = self.node.reset_available()
@@ -364,7 +379,7 @@ class View:
         return ok
 
     def state_json(self, q: dict[str, str]) -> dict[str, Any]:
-        """The page's data; ``q``: channel, version (the page's), location, segment, axis."""
+        """Build the page's data; ``q``: channel, version (the page's), location, segment, axis."""
         snap = self.snapshot(q.get('location') or '')
         out: dict[str, Any] = {'namespace': self.node.get_namespace(), 'url': self.node.url,
                                'reset_available': self.reset_available(),
@@ -471,7 +486,7 @@ class View:
 
 # -- aiohttp --------------------------------------------------------------------------------
 def make_app(node: DashboardNode) -> Any:
-    """The aiohttp application: the page, its static files, ``/api/state``, ``/api/reset``."""
+    """Build the aiohttp application: the page, static files, ``/api/state``, ``/api/reset``."""
     from aiohttp import web
     view = View(node)
 

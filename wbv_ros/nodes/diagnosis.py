@@ -30,15 +30,25 @@ from wbv_ros.core.errors import ConfigError, ModelError, WbvError
 from wbv_ros.core.identify import FrfData
 from wbv_ros.core.models import build_model, load_model_file
 from wbv_ros.nodes.messages import from_multiarray, status
-from wbv_ros.nodes.runtime import (declare, DIAGNOSTICS_TOPIC, guarded_subscription,
-                                   hardware_id, InputGuard, node_kwargs, OK, spin_node,
-                                   status_name, values, WARN)
+from wbv_ros.nodes.runtime import (
+    declare,
+    DIAGNOSTICS_TOPIC,
+    guarded_subscription,
+    hardware_id,
+    InputGuard,
+    node_kwargs,
+    OK,
+    spin_node,
+    status_name,
+    values,
+    WARN,
+)
 
 __all__ = ['DiagnosisNode', 'main']
 
 
 def _model(cfg: P.DiagnosisConfig) -> Any:
-    """The running model named by the parameters (ConfigError when it cannot be built)."""
+    """Build the running model named by the parameters (ConfigError when it cannot be)."""
     try:
         if cfg.model.endswith(('.yaml', '.yml')) or Path(cfg.model).is_file():
             return load_model_file(cfg.model)

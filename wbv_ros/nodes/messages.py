@@ -50,7 +50,7 @@ def time_msg(t_ns: int) -> Time:
 
 
 def imu_msg(t_ns: int, acc: Iterable[float], frame_id: str = 'imu') -> Imu:
-    """An Imu with only the linear acceleration filled in (orientation marked unknown)."""
+    """Build an Imu with only the linear acceleration filled in (orientation marked unknown)."""
     msg = Imu()
     msg.header.stamp = time_msg(t_ns)
     msg.header.frame_id = frame_id
@@ -63,7 +63,7 @@ def imu_msg(t_ns: int, acc: Iterable[float], frame_id: str = 'imu') -> Imu:
 
 
 def multiarray(data: NDArray[np.float64], labels: Iterable[str]) -> Float64MultiArray:
-    """A row-major ``Float64MultiArray`` with one labelled dimension per array axis."""
+    """Build a row-major ``Float64MultiArray`` with one labelled dimension per array axis."""
     data = np.ascontiguousarray(data, dtype=np.float64)
     msg = Float64MultiArray()
     dims = []
@@ -140,7 +140,7 @@ def summary_msg(summaries: Iterable[ChannelSummary], n_averages: float, t_ns: in
 
 def status(name: str, level: int, message: str, values: Mapping[str, Any],
            hardware_id: str = '') -> DiagnosticStatus:
-    """A DiagnosticStatus from plain values."""
+    """Build a DiagnosticStatus from plain values."""
     st = DiagnosticStatus(level=bytes([level]) if isinstance(level, int) else level,
                           name=name, message=message, hardware_id=hardware_id)
     st.values = key_values(values)

@@ -30,7 +30,7 @@ KEYS = ('mounting', 'gravity.window_s')
 def mounting_config(vals: dict[str, Any], known: Sequence[str] | None = None
                     ) -> tuple[dict[str, Mounting], float]:
     """
-    Validated mountings and gravity window from parameter values.
+    Validate the mountings and gravity window from parameter values.
 
     Raises
     ------
@@ -136,7 +136,7 @@ class NodeMounting:
         return out
 
     def warnings(self, name: str) -> list[str]:
-        """The gravity warnings of one sensor (upside down, tilted, gain)."""
+        """Return the gravity warnings of one sensor (upside down, tilted, gain)."""
         tr = self.trackers.get(name)
         est = tr.estimate() if tr is not None else None
         return list(est.warnings) if est is not None else []

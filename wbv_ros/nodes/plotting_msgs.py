@@ -78,7 +78,7 @@ def bins_topic(prefix: str, output: str, inp: str) -> str:
 
 
 def _cdr_string(offset: int, text: str) -> tuple[bytes, int]:
-    """A CDR string (uint32 length with the NUL, bytes, NUL) aligned at ``offset``."""
+    """Encode a CDR string (uint32 length with the NUL, bytes, NUL) aligned at ``offset``."""
     raw = text.encode() + b'\0'
     pad = (-offset) % 4
     return b'\0' * pad + struct.pack('<I', len(raw)) + raw, offset + pad + 4 + len(raw)
@@ -87,7 +87,7 @@ def _cdr_string(offset: int, text: str) -> tuple[bytes, int]:
 def polygon_cdr(t_ns: int, frame_id: str, x: NDArray[np.float64], y: NDArray[np.float64],
                 z: NDArray[np.float64]) -> bytes:
     """
-    Serialized ``geometry_msgs/PolygonStamped`` (little-endian CDR) with points (x, y, z).
+    Serialize a ``geometry_msgs/PolygonStamped`` (little-endian CDR) with points (x, y, z).
 
     Layout: encapsulation header, ``header.stamp`` (int32 sec, uint32 nanosec),
     ``header.frame_id``, then ``polygon.points`` as a uint32 count and float32 triples
@@ -106,7 +106,7 @@ def polygon_cdr(t_ns: int, frame_id: str, x: NDArray[np.float64], y: NDArray[np.
 
 def bins_msg(t_ns: int, frame_id: str, names: list[str], magnitude: NDArray[np.float64],
              phase_deg: NDArray[np.float64], coherence: NDArray[np.float64]) -> Any:
-    """The ``sensor_msgs/JointState`` of one channel's binned spectrum."""
+    """Build the ``sensor_msgs/JointState`` of one channel's binned spectrum."""
     from sensor_msgs.msg import JointState
 
     from wbv_ros.nodes.messages import time_msg
@@ -123,7 +123,7 @@ def bins_msg(t_ns: int, frame_id: str, names: list[str], magnitude: NDArray[np.f
 def plot_messages(tr: Transmissibility, t_ns: int,
                   vals: Mapping[str, Any]) -> dict[tuple[str, str], tuple[bytes, Any]]:
     """
-    The plotting messages of one update: (output, input) → (polygon CDR, JointState).
+    Build the plotting messages of one update: (output, input) → (polygon CDR, JointState).
 
     Empty when ``plot.enabled`` is false.
     """

@@ -45,9 +45,20 @@ from wbv_ros.core.errors import ConfigError
 from wbv_ros.core.predict import PREDICTION_PARAMS, Predictor, predictor_from_params
 from wbv_ros.nodes.messages import imu_sample, multiarray, status
 from wbv_ros.nodes.mounting import NodeMounting
-from wbv_ros.nodes.runtime import (declare, DIAGNOSTICS_TOPIC, hardware_id, IMU_QOS,
-                                   imu_frame_id, InputGuard, node_kwargs, OK, spin_node,
-                                   status_name, values, WARN)
+from wbv_ros.nodes.runtime import (
+    declare,
+    DIAGNOSTICS_TOPIC,
+    hardware_id,
+    imu_frame_id,
+    IMU_QOS,
+    InputGuard,
+    node_kwargs,
+    OK,
+    spin_node,
+    status_name,
+    values,
+    WARN,
+)
 
 MODEL_KEYS = ('model', 'mass_kg', 'height_m', 'posture', 'set', 'method', 'rate_window',
               'rate_tolerance', 'gap_factor')
@@ -149,7 +160,7 @@ class PredictionNode(Node):
 
     # -- hot path ------------------------------------------------------------------------------
     def _make_batch_timer(self) -> None:
-        """The timer that predicts what has arrived every ``latency_s`` (none for 0)."""
+        """Create the timer that predicts what has arrived every ``latency_s`` (none for 0)."""
         if self._batch_timer is not None:
             self.destroy_timer(self._batch_timer)
             self._batch_timer = None
@@ -302,7 +313,7 @@ def _sample_or_none(raw: bytes) -> tuple[int, float, float, float] | None:
 
 
 def _predicted_msg(segment: str) -> Imu:
-    """An Imu for one segment's predictions: frame ``<segment>_imu``, no orientation or rate."""
+    """Build an Imu for one segment's predictions: frame ``<segment>_imu``, no orientation/rate."""
     m = Imu()
     m.header.frame_id = f'{segment}_imu'
     m.orientation_covariance[0] = -1.0

@@ -17,13 +17,12 @@ from rclpy.qos import QoSProfile
 from sensor_msgs.msg import Imu
 
 from wbv_ros.core.errors import ConfigError, ModelError
+from wbv_ros.core.imu import ImuSeries
 from wbv_ros.core.params import RIG_PARAMS
 from wbv_ros.core.predict import parse_overrides, prediction_system, RIG_MODEL
-from wbv_ros.core.imu import ImuSeries
 from wbv_ros.core.rig import model_segments, RigConfig, SimulatedRig
 from wbv_ros.nodes.messages import imu_msg
-from wbv_ros.nodes.runtime import (declare, node_kwargs, spin_node, validating_callback,
-                                   values)
+from wbv_ros.nodes.runtime import declare, node_kwargs, spin_node, validating_callback, values
 
 __all__ = ['RIG_PARAMS', 'SimulatedRigNode', 'main', 'rig_config_from_params']
 
@@ -92,7 +91,7 @@ class SimulatedRigNode(Node):
 
 def rig_config_from_params(v: dict[str, Any]) -> RigConfig:
     """
-    The rig configuration of the node's parameter values.
+    Build the rig configuration of the node's parameter values.
 
     Raises
     ------

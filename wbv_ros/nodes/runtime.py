@@ -36,8 +36,12 @@ import sys
 import threading
 from typing import Any, Callable, Mapping, Sequence, TypeVar
 
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
-                                SetParametersResult)
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    SetParametersResult,
+)
 import rclpy
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -79,7 +83,7 @@ def node_kwargs(kwargs: dict[str, Any]) -> dict[str, Any]:
 
 
 def status_name(node: Any, task: str) -> str:
-    """A ``/diagnostics`` status name as ``diagnostic_updater`` makes it: ``node: task``."""
+    """Name a ``/diagnostics`` status as ``diagnostic_updater`` does: ``node: task``."""
     return f'{node.get_name()}: {task}'
 
 
@@ -103,7 +107,7 @@ def imu_frame_id(raw: bytes) -> str:
 # -- parameter tables ------------------------------------------------------------------------
 def descriptor(p: Param) -> ParameterDescriptor:
     """
-    The rcl descriptor (description, range) shown by ``ros2 param describe``.
+    Build the rcl descriptor (description, range) shown by ``ros2 param describe``.
 
     Parameters
     ----------
@@ -146,7 +150,7 @@ def declare(node: Node, table: Sequence[Param]) -> None:
 
 def values(node: Node, table: Sequence[Param],
            overrides: Mapping[str, Any] | None = None) -> dict[str, Any]:
-    """Current values by name, with ``overrides`` (a pending set) applied."""
+    """Return the current values by name, with ``overrides`` (a pending set) applied."""
     out = {p.name: node.get_parameter(p.name).value for p in table}
     out.update(overrides or {})
     return out
@@ -156,7 +160,7 @@ def validating_callback(node: Node, table: Sequence[Param],
                         validate: Callable[[dict[str, Any]], Any]
                         ) -> Callable[[list[Any]], SetParametersResult]:
     """
-    An on-set-parameters callback that refuses a change the table's validator refuses.
+    Build an on-set-parameters callback that refuses a change the table's validator refuses.
 
     Parameters
     ----------
@@ -232,7 +236,7 @@ class InputGuard:
 
 def deserializing(msg_type: Any, fn: Callable[[Any], None]) -> Callable[[bytes], None]:
     """
-    A raw-subscription callback that deserializes, then calls ``fn`` with the message.
+    Wrap ``fn`` as a raw-subscription callback that deserializes, then calls it with the message.
 
     Why: a typed subscription deserializes inside the executor, where a malformed message
     raises out of ``spin_once`` and ends the node; on a ``raw=True`` subscription with this

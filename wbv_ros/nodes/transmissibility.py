@@ -30,9 +30,23 @@ from wbv_ros.core.pipeline import PipelineConfig, TransmissibilityPipeline
 from wbv_ros.nodes.messages import imu_sample, status, summary_msg, transmissibility_msgs
 from wbv_ros.nodes.mounting import NodeMounting
 from wbv_ros.nodes.plotting_msgs import PlotPublishers
-from wbv_ros.nodes.runtime import (declare, DIAGNOSTICS_TOPIC, ERROR, hardware_id, IMU_QOS,
-                                   imu_frame_id, InputGuard, make_executor, node_kwargs, OK,
-                                   spin_node, status_name, validating_callback, values, WARN)
+from wbv_ros.nodes.runtime import (
+    declare,
+    DIAGNOSTICS_TOPIC,
+    ERROR,
+    hardware_id,
+    imu_frame_id,
+    IMU_QOS,
+    InputGuard,
+    make_executor,
+    node_kwargs,
+    OK,
+    spin_node,
+    status_name,
+    validating_callback,
+    values,
+    WARN,
+)
 
 # IMU_QOS, make_executor and spin_node live in nodes/runtime.py (re-exported for old callers)
 __all__ = ['TransmissibilityNode', 'main', 'IMU_QOS', 'make_executor', 'spin_node']
@@ -84,10 +98,8 @@ class TransmissibilityNode(Node):
             {s: [] for s in config.streams}
         self._latest: dict[str, int] = {s: -1 for s in config.streams}
         self._due: int = 0  # unknown until the grid starts: check on every message
-        self._margin = 0
         self._published_segments = -1
         self._last_pub = -float('inf')
-        self._t_last_update = 0
         wanted = set(config.streams)
         for name in list(self._subs):
             if name not in wanted:

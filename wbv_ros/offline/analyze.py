@@ -23,15 +23,20 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from wbv_ros.core.comfort import (combine_metrics, ComfortMetrics, LocationMeter,
-                                  MeterSettings, metrics_dict, split_exposure)
+from wbv_ros.core.comfort import (
+    combine_metrics,
+    ComfortMetrics,
+    LocationMeter,
+    MeterSettings,
+    metrics_dict,
+    split_exposure,
+)
 from wbv_ros.core.errors import BagError, ConfigError
 from wbv_ros.core.files import json_safe as _finite
 from wbv_ros.core.pipeline import AXES, PipelineConfig, summarize, TransmissibilityPipeline
 from wbv_ros.core.seat import InputSpectrum, seat_values, weighted_transmissibilities
 from wbv_ros.core.spectral import geometric_mean, Transmissibility
-from wbv_ros.offline.bag import bag_topics, default_topics, ImuSeries, IMU_TYPE, \
-    read_imu_streams
+from wbv_ros.offline.bag import bag_topics, default_topics, IMU_TYPE, ImuSeries, read_imu_streams
 
 SCHEMA = 'wbv_ros.analysis/1'
 
@@ -183,7 +188,7 @@ def auto_fs(streams: Mapping[str, ImuSeries]) -> float:
 def recording_config(vals: Mapping[str, Any], segments: Sequence[str],
                      streams: Mapping[str, ImuSeries]) -> PipelineConfig:
     """
-    Validated pipeline settings of one recording from parameter values.
+    Validate the pipeline settings of one recording from parameter values.
 
     ``fs_hz: 'auto'`` becomes the slowest stream's rate (:func:`auto_fs` over the platform and
     the segments) and the band's upper edge is clipped to 0.45 of it.
@@ -201,7 +206,7 @@ PLAIN_SUFFIXES_NOT = ('.bag', '.db3', '.mcap', '.yaml', '.yml')
 
 
 def is_plain_file(path: Path) -> bool:
-    """True for a plain accelerometer file (a regular file that is not a bag)."""
+    """Tell whether ``path`` is a plain accelerometer file (a regular file, not a bag)."""
     path = Path(path)
     return path.is_file() and path.suffix.lower() not in PLAIN_SUFFIXES_NOT
 
@@ -517,14 +522,6 @@ def analyze_streams(path: str, streams: Mapping[str, ImuSeries],
     return result
 
 
-def analyze_recording(path: Path, topics: Mapping[str, str], config: PipelineConfig | None,
-                      chunk_s: float = FEED_CHUNK_S, settings: MeterSettings | None = None
-                      ) -> RecordingResult:
-    """Read one bag and run the pipeline and the comfort meters over it."""
-    return analyze_streams(str(path), read_imu_streams(path, topics), config, chunk_s,
-                           settings)
-
-
 def combine(results: Sequence[RecordingResult], notes: list[str] | None = None
             ) -> Transmissibility | None:
     """
@@ -579,7 +576,7 @@ def combine(results: Sequence[RecordingResult], notes: list[str] | None = None
 
 
 def _locations(tr: Transmissibility | None) -> str:
-    """The body locations of an estimate's outputs ('head', 'sternum, pelvis')."""
+    """Name the body locations of an estimate's outputs ('head', 'sternum, pelvis')."""
     labels = tr.output_labels if tr is not None else ()
     return ', '.join(dict.fromkeys(o.rpartition('.')[0] for o in labels)) or 'none'
 
@@ -613,7 +610,7 @@ def _floats(a: np.ndarray) -> list[float | None]:
 
 def recording_comfort(r: RecordingResult, exposure_s: float | None = None) -> dict[str, Any]:
     """
-    The comfort block of one recording: metrics per location, SEAT and T_w per body location.
+    Build the comfort block of one recording: metrics per location, SEAT and T_w per body location.
 
     Parameters
     ----------
@@ -680,7 +677,7 @@ def _comfort_dicts(metrics: Mapping[str, ComfortMetrics | None],
 
 
 def _share(exposure_s: float, duration_s: float, recording_s: float) -> float:
-    """A location's share of its recording's exposure time (all of it when it ran throughout)."""
+    """Compute a location's share of its recording's exposure time (all when it ran throughout)."""
     return exposure_s if duration_s == recording_s else exposure_s * duration_s / recording_s
 
 
@@ -761,7 +758,7 @@ def analysis_json(results: Sequence[RecordingResult], tr: Transmissibility | Non
                   welch: Mapping[str, Any] | None = None,
                   exposure_s: float | Sequence[float] | None = None) -> dict[str, Any]:
     """
-    The ``wbv_ros.analysis/1`` document (DESIGN.md) for recordings and their estimate.
+    Build the ``wbv_ros.analysis/1`` document (DESIGN.md) for recordings and their estimate.
 
     ``comfort`` defaults to the comfort of the recordings (:func:`recording_comfort`,
     combined with :func:`combine_comfort`); ``comfort_by_recording`` holds each recording's
