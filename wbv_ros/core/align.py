@@ -551,7 +551,8 @@ class StreamAligner:
         """
         num, a_ns = self._grid_ratio
         a, b = np.divmod(k, num)
-        return a * a_ns + (b * a_ns + num // 2) // num
+        t: NDArray[np.int64] = a * a_ns + (b * a_ns + num // 2) // num
+        return t
 
     def pull(self) -> Iterator[AlignedBlock | Event]:
         """

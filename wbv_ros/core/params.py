@@ -17,7 +17,7 @@ from typing import Any, Mapping, Sequence
 from wbv_ros.core.errors import ConfigError
 from wbv_ros.core.pipeline import PipelineConfig
 from wbv_ros.core.plotbins import plot_settings
-from wbv_ros.core.spectral import WelchConfig
+from wbv_ros.core.spectral import parse_averaging, WelchConfig
 
 
 @dataclass(frozen=True)
@@ -255,7 +255,8 @@ def pipeline_config(vals: Mapping[str, Any]) -> PipelineConfig:
         fs=float(vals['fs_hz']), segments=tuple(vals['segments']),
         input_axes=tuple(vals['input_axes']), output_axes=tuple(vals['output_axes']),
         nperseg=nperseg, noverlap=min(noverlap, nperseg - 1), window=str(vals['welch.window']),
-        detrend=str(vals['welch.detrend']), averaging=str(vals['welch.averaging']),
+        detrend=str(vals['welch.detrend']),
+        averaging=parse_averaging(str(vals['welch.averaging'])),
         n_sliding=int(vals['welch.n_sliding']), tau_segments=float(vals['welch.tau_segments']),
         max_bridge_s=float(vals['align.max_bridge_s']),
         gap_factor=float(vals['align.gap_factor']),

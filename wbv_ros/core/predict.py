@@ -448,10 +448,10 @@ class Predictor:
         fix = target - h0
         self.static_gain = h0
         # Lifted outputs in segment-major x, y, z columns (missing axes: the zero column p).
-        cols = np.concatenate([self._out_idx[seg] for seg in self.segments])
-        self._out_cols = cols
-        self._q = int(cols.size)
-        miss = np.flatnonzero(cols == system.noutputs)
+        out_cols = np.concatenate([self._out_idx[seg] for seg in self.segments])
+        self._out_cols = out_cols
+        self._q = int(out_cols.size)
+        miss = np.flatnonzero(out_cols == system.noutputs)
         self._nan_cols = miss if miss.size else None
         self._seg_slices = tuple((seg, slice(3 * i, 3 * i + 3))
                                  for i, seg in enumerate(self.segments))
@@ -804,7 +804,8 @@ class Predictor:
         """
         if self._disc is not None or len(self._held_t) < 2:
             return self._assemble([], [])
-        self._set_nominal(np.diff(np.asarray(self._held_t, dtype=np.int64)))
+        held = np.asarray(self._held_t, dtype=np.int64)
+        self._set_nominal(held[1:] - held[:-1])  # np.diff, typed as int64
         out_t: list[int] = []
         out_y: list[FloatArray] = []
         run = self._release(None, out_t, out_y)
@@ -856,9 +857,10 @@ class Predictor:
         disc = self._disc
         assert disc is not None and self._nominal is not None
         c = self.counters
-        reset = self._dyn_t is None
-        if not reset:
-            d = ti - self._dyn_t
+        last = self._dyn_t
+        reset = last is None
+        if last is not None:
+            d = ti - last
             reset = d >= self.config.gap_factor * self._nominal
             if reset:
                 c.gaps += 1
@@ -1042,7 +1044,8 @@ def _foh_feedthrough(a: FloatArray, b: FloatArray, dt: float) -> FloatArray:
     em[:n, n:n + m] = b * dt
     em[n:n + m, n + m:] = np.eye(m)
     ms = scipy.linalg.expm(em)
-    return ms[:n, n + m:]
+    g: FloatArray = ms[:n, n + m:]
+    return g
 
 
 # ---------------------------------------------------------------------------- node parameters

@@ -240,7 +240,8 @@ class RigConfig:
                 raise ConfigError(f'IMU rate {spec.rate_hz} Hz must exceed twice the band '
                                   f'edge {hi} Hz')
 
-    def transmissibility(self, f_hz: NDArray[np.float64]) -> dict[tuple[str, str], NDArray]:
+    def transmissibility(self, f_hz: NDArray[np.float64]
+                         ) -> dict[tuple[str, str], NDArray[np.complex128]]:
         """
         Analytic transmissibility ``{('head.z', 'platform.z'): H(f), ...}``.
 
@@ -304,7 +305,8 @@ class SimulatedRig:
                               for lab in cfg.model.input_labels]
         self.start_ns = int(start_ns)
         self._n_internal = 0
-        self._prev = None  # last internal sample (time s, values) for interpolation
+        # the last internal sample (time s, values) for interpolation
+        self._prev: tuple[float, NDArray[np.float64]] | None = None
         specs = [cfg.platform] + list(cfg.body[:len(cfg.segments)])
         self._names = ('platform',) + cfg.segments
         self._specs = dict(zip(self._names, specs))
@@ -406,7 +408,8 @@ def cont2discrete_bilinear(abcd: tuple[NDArray[np.float64], ...], fs: float
 class _ModalSim:
     """A discrete single-input system run as decoupled complex modes with carried state."""
 
-    def __init__(self, a: NDArray, b: NDArray, c: NDArray, d: NDArray) -> None:
+    def __init__(self, a: NDArray[np.float64], b: NDArray[np.float64], c: NDArray[np.float64],
+                 d: NDArray[np.float64]) -> None:
         lam, v = scipy.linalg.eig(a)
         self._lam = lam
         self._beta = np.linalg.solve(v, b[:, 0].astype(complex))
@@ -424,7 +427,8 @@ class _ModalSim:
             modes[i, 0] = self._x[i]
             modes[i, 1:] = nxt[:-1]
             self._x[i] = nxt[-1]
-        return np.real(self._cv @ modes).T + u[:, None] * self._d[None, :]
+        y: NDArray[np.float64] = np.real(self._cv @ modes).T + u[:, None] * self._d[None, :]
+        return y
 
 
 def _check_model(model: StateSpace) -> None:

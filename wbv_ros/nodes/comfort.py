@@ -120,7 +120,7 @@ class _Location:
             self.spectrum = InputSpectrum(self.pipeline)
         self.level = OK
         self.reasons: list[str] = []
-        self.last_counters: dict[str, int] = {}
+        self.last_counters: dict[str, float] = {}
         self.values: dict[str, Any] | None = None
         self.frame_id = ''  # header.frame_id of the stream's first message
 

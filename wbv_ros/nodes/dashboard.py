@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import asyncio
 import copy
+from functools import partial
 import json
 import math
 from pathlib import Path
@@ -155,8 +156,7 @@ class DashboardNode(Node):
         for key in ('frequency', 'h1', 'coherence', 'multiple_coherence'):
             self.create_subscription(
                 Float64MultiArray, f'{prefix}/{key}',
-                self._guard(deserializing(Float64MultiArray,
-                                          lambda m, key=key: self._on_array(key, m))),
+                self._guard(deserializing(Float64MultiArray, partial(self._on_array, key))),
                 qos, raw=True)
         subs = ((f'{prefix}/summary', self._on_summary),
                 (self.vals['comfort_topic'], self._on_comfort),
@@ -471,7 +471,7 @@ class View:
                     if c.startswith('predicted/') and c.endswith('.z')]
         measured = {c[:-2] for c in cols[1:] if c.endswith('.z') and c[:-2] != 'platform'
                     and not c.startswith('predicted/')}
-        seg = q.get('segment') if q.get('segment') in segments else \
+        seg = q['segment'] if q.get('segment') in segments else \
             (segments[0] if segments else '')
         self.node.want_trace(seg, measured)
         axis = q.get('axis') if q.get('axis') in ('x', 'y', 'z') else 'z'

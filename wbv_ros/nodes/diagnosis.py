@@ -14,6 +14,7 @@ health on ``/diagnostics``. Naming the missing physics needs the offline
 
 from __future__ import annotations
 
+from functools import partial
 from pathlib import Path
 import sys
 from typing import Any
@@ -77,7 +78,7 @@ class DiagnosisNode(Node):
         self._latest: dict[str, Any] = {}
         for key in ('frequency', 'h1', 'coherence', 'multiple_coherence'):
             guarded_subscription(self, self.guard, key, Float64MultiArray, f'{prefix}/{key}',
-                                 lambda msg, key=key: self._latest.__setitem__(key, msg), qos)
+                                 partial(self._latest.__setitem__, key), qos)
         self._summary_sub = guarded_subscription(self, self.guard, 'summary', DiagnosticArray,
                                                  f'{prefix}/summary', self._on_summary, qos)
         self._pub = self.create_publisher(DiagnosticArray, cfg.output_topic, qos)

@@ -288,8 +288,8 @@ class _Trace:
         for name, buf in self.buf.items():
             if buf:
                 # Cleared in place: the body subscriptions append to these very lists.
-                smp = [b if isinstance(b, tuple) else _sample_or_none(b) for b in buf]
-                smp = [b for b in smp if b is not None]  # a malformed body message: dropped
+                got = [b if isinstance(b, tuple) else _sample_or_none(b) for b in buf]
+                smp = [b for b in got if b is not None]  # a malformed body message: dropped
                 buf.clear()
                 if not smp:
                     continue

@@ -10,7 +10,7 @@ the same subject options as the prediction node.
 from __future__ import annotations
 
 import sys
-from typing import Any, Callable
+from typing import Any, Callable, cast
 
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
@@ -114,8 +114,9 @@ def rig_config_from_params(v: dict[str, Any]) -> RigConfig:
         if not segments:
             raise ConfigError(f"model {v['model']!r} has segments {list(have)}, none of "
                               f"segments={list(v['segments'])}")
-    return RigConfig(segments=segments, seed=int(v['seed']),
-                     rms_mps2=tuple(float(x) for x in v['rms_mps2']), model=model)
+    # x, y, z [m/s^2] (typed as RigConfig's three; the count is not checked here)
+    rms = cast('tuple[float, float, float]', tuple(float(x) for x in v['rms_mps2']))
+    return RigConfig(segments=segments, seed=int(v['seed']), rms_mps2=rms, model=model)
 
 
 def main(args: list[str] | None = None) -> None:

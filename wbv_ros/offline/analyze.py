@@ -807,8 +807,8 @@ def analysis_json(results: Sequence[RecordingResult], tr: Transmissibility | Non
         comfort = combine_comfort(results, exposure_s) if results else {}
     doc['comfort'] = dict(comfort)
     if len(results) > 1:
-        durations = [max((m.metrics().duration_s for m in r.meters.values()
-                          if m.metrics() is not None), default=0.0) for r in results]
+        durations = [max((cm.duration_s for cm in (m.metrics() for m in r.meters.values())
+                          if cm is not None), default=0.0) for r in results]
         e = split_exposure(durations, exposure_s)
         doc['comfort_by_recording'] = {r.path: recording_comfort(r, ei if ei > 0 else None)
                                        for r, ei in zip(results, e)}
