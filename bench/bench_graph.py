@@ -163,7 +163,7 @@ def child_bare(args: argparse.Namespace) -> int:
 
     from wbv_ros.core.predict import PREDICTION_PARAMS, predictor_from_params
     from wbv_ros.nodes.messages import imu_sample
-    from wbv_ros.nodes.transmissibility import IMU_QOS, make_executor
+    from wbv_ros.nodes.runtime import IMU_QOS, make_executor
 
     vals = {p.name: p.default for p in PREDICTION_PARAMS}
     vals['model'] = args.model

@@ -53,6 +53,10 @@ from numpy.typing import ArrayLike, NDArray
 from wbv_ros.core.counters import Counters
 from wbv_ros.core.errors import ConfigError, DataError
 
+__all__ = ['AlignConfig', 'AlignedBlock', 'Event', 'LossCounter', 'MISSING_MAX_S',
+           'RATE_CONFIRM_S', 'RATE_MAX_GROUPS', 'RATE_SPAN_S', 'RATE_WINDOW', 'SATURATION_MPS2',
+           'screen_samples', 'Screened', 'StreamAligner', 'StreamCounters']
+
 RATE_WINDOW = 64
 """Intervals per rate group (the median interval of each consecutive group of 64)."""
 RATE_SPAN_S = 10.0

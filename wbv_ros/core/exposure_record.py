@@ -37,6 +37,9 @@ from wbv_ros.core.comfort import ComfortMetrics, LocationPreset, metrics_from_va
 from wbv_ros.core.errors import DataError
 from wbv_ros.core.files import atomic_write
 
+__all__ = ['parse_part', 'part_dict', 'read_record', 'record_doc', 'RecordError', 'SCHEMA',
+           'write_record']
+
 SCHEMA = 'wbv_ros.exposure_record/1'
 
 

@@ -19,6 +19,11 @@ from wbv_ros.core.pipeline import PipelineConfig
 from wbv_ros.core.plotbins import plot_settings
 from wbv_ros.core.spectral import parse_averaging, WelchConfig
 
+__all__ = ['check_band', 'check_ranges', 'comfort_config', 'COMFORT_PARAMS',
+           'DEFAULT_FLOAT_TOPICS', 'defaults', 'diagnosis_config', 'DIAGNOSIS_PARAMS',
+           'DiagnosisConfig', 'load_node_params', 'load_params_file', 'MOUNTING_PARAMS', 'Param',
+           'pipeline_config', 'RIG_PARAMS', 'TRANSMISSIBILITY_PARAMS']
+
 
 @dataclass(frozen=True)
 class Param:

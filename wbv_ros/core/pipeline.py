@@ -31,6 +31,9 @@ from wbv_ros.core.spectral import (
     WelchConfig,
 )
 
+__all__ = ['analytic_peaks', 'AXES', 'ChannelSummary', 'PipelineConfig', 'PLATFORM', 'summarize',
+           'TransmissibilityPipeline', 'underdetermined_note']
+
 AXES = ('x', 'y', 'z')
 PLATFORM = 'platform'
 

@@ -74,6 +74,11 @@ from wbv_ros.core.errors import ConfigError, DataError, ModelError
 from wbv_ros.core.models import BiodynamicModel, build_model, list_models, StateSpace
 from wbv_ros.core.params import MOUNTING_PARAMS, Param
 
+__all__ = ['AXES', 'FloatArray', 'is_model_file', 'LIFT', 'load_model', 'METHODS',
+           'parse_overrides', 'PredictedBlock', 'PREDICTION_PARAMS', 'prediction_system',
+           'Predictor', 'predictor_from_params', 'PredictorConfig', 'PredictorCounters',
+           'RIG_MODEL']
+
 FloatArray = NDArray[np.float64]
 AXES = ('x', 'y', 'z')
 METHODS = ('foh', 'zoh')

@@ -31,6 +31,10 @@ from wbv_ros.core.errors import ConfigError
 from wbv_ros.core.imu import ImuSeries
 from wbv_ros.core.models.statespace import BlockSimulator, StateSpace
 
+__all__ = ['AXES', 'CHAIN', 'chain_state_space', 'ChainAxis', 'cont2discrete_bilinear',
+           'DEFAULT_CHAIN', 'GRAVITY', 'ImuSpec', 'model_segments', 'record', 'RigConfig',
+           'SimulatedRig']
+
 GRAVITY = 9.80665
 AXES = ('x', 'y', 'z')
 CHAIN = ('pelvis', 'sternum', 'head')

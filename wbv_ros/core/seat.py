@@ -44,6 +44,9 @@ from wbv_ros.core.pipeline import AXES, TransmissibilityPipeline
 from wbv_ros.core.spectral import CrossSpectralAccumulator, Transmissibility
 from wbv_ros.core.weighting import analog_response
 
+__all__ = ['FloatArray', 'InputSpectrum', 'seat_values', 'SeatValues', 'WEIGHTED_BAND_HZ',
+           'weighted_transmissibilities', 'weighted_transmissibility']
+
 FloatArray = NDArray[np.float64]
 
 WEIGHTED_BAND_HZ = (0.5, 80.0)

@@ -82,6 +82,12 @@ import scipy.signal
 
 from wbv_ros.core.errors import ConfigError, DataError
 
+__all__ = ['analog_response', 'analog_sections', 'analog_zpk', 'band_edges', 'Bandwidth',
+           'check_bandwidth', 'ComplexArray', 'core_band_hz', 'design_sos', 'digital_response',
+           'FloatArray', 'INF', 'minimum_fs', 'Q_BAND', 'REFERENCE_FREQUENCY_HZ',
+           'REFERENCE_FREQUENCY_WF_HZ', 'third_octave_bands', 'tolerance_limits', 'weight',
+           'weighting_parameters', 'WeightingFilter', 'WeightingParameters', 'WEIGHTINGS']
+
 FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
 

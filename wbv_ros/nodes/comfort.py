@@ -94,6 +94,8 @@ from wbv_ros.nodes.runtime import (
     WARN,
 )
 
+__all__ = ['ALARM_KEYS', 'ComfortNode', 'COUNTERS_WARN', 'main', 'PLATFORM']
+
 PLATFORM = 'platform'
 COUNTERS_WARN = ('duplicates', 'out_of_order', 'non_finite', 'malformed', 'missing')
 _REBUILD_FIELDS = ('meter', 'segments', 'predicted', 'transmissibility')

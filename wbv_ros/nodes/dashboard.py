@@ -66,6 +66,9 @@ from wbv_ros.nodes.runtime import (
     values,
 )
 
+__all__ = ['BAD_COUNTERS', 'CONTENT', 'DashboardNode', 'HEALTH_STALE_S', 'HISTORY_COLUMNS',
+           'LiveState', 'main', 'make_app', 'MODEL_KEYS', 'serve', 'View', 'WEB']
+
 WEB = Path(__file__).resolve().parent / 'web'
 MODEL_KEYS = ('model', 'mass_kg', 'height_m', 'posture', 'set')
 HISTORY_COLUMNS = ('running_rms_x', 'running_rms_y', 'running_rms_z')

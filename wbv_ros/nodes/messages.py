@@ -3,7 +3,7 @@
 """
 Message ↔ array conversions shared by the nodes (and duck-typed for rosbags messages).
 
-Layouts are documented in README.md ("Topics and message layouts").
+Layouts are documented in README.md, "Nodes" (each node's topic table).
 """
 
 from __future__ import annotations
@@ -21,6 +21,9 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from wbv_ros.core.pipeline import ChannelSummary
 from wbv_ros.core.spectral import Transmissibility
 from wbv_ros.offline.imucodec import imu_sample as codec_imu_sample
+
+__all__ = ['from_multiarray', 'imu_msg', 'imu_sample', 'key_values', 'multiarray', 'stamp_ns',
+           'status', 'summary_msg', 'time_msg', 'transmissibility_msgs']
 
 
 def stamp_ns(stamp: Any) -> int:

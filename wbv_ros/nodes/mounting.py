@@ -24,6 +24,8 @@ from wbv_ros.core.mounting import GravityTracker, Mounting, parse_mountings
 from wbv_ros.core.params import Param
 from wbv_ros.nodes.runtime import values
 
+__all__ = ['KEYS', 'mounting_config', 'NodeMounting']
+
 KEYS = ('mounting', 'gravity.window_s')
 
 

@@ -58,6 +58,9 @@ from rclpy.qos import QoSProfile
 from wbv_ros.core.plotbins import band_index, bin_labels, bin_spectrum, plot_settings
 from wbv_ros.core.spectral import Transmissibility
 
+__all__ = ['bins_msg', 'bins_topic', 'BINS_TYPE', 'channel_token', 'plot_messages',
+           'PlotPublishers', 'polygon_cdr', 'spectrum_topic', 'SPECTRUM_TYPE']
+
 SPECTRUM_TYPE = 'geometry_msgs/msg/PolygonStamped'
 BINS_TYPE = 'sensor_msgs/msg/JointState'
 

@@ -60,6 +60,8 @@ from wbv_ros.nodes.runtime import (
     WARN,
 )
 
+__all__ = ['COUNTERS_WARN', 'main', 'MODEL_KEYS', 'PredictionNode']
+
 MODEL_KEYS = ('model', 'mass_kg', 'height_m', 'posture', 'set', 'method', 'rate_window',
               'rate_tolerance', 'gap_factor')
 COUNTERS_WARN = ('duplicates', 'out_of_order', 'non_finite', 'saturated', 'gaps',

@@ -52,6 +52,11 @@ from rclpy.serialization import deserialize_message
 from wbv_ros.core.errors import ConfigError, WbvError
 from wbv_ros.core.params import Param
 
+__all__ = ['ALARMS_SUFFIX', 'declare', 'DEFAULT_NAMESPACE', 'descriptor', 'deserializing',
+           'DIAGNOSTICS_TOPIC', 'ERROR', 'guarded_subscription', 'hardware_id', 'imu_frame_id',
+           'IMU_QOS', 'IMU_QUEUE_DEPTH', 'InputGuard', 'make_executor', 'node_kwargs', 'OK',
+           'spin_node', 'STALE_S', 'status_name', 'validating_callback', 'values', 'WARN']
+
 OK, WARN, ERROR = 0, 1, 2
 """``diagnostic_msgs/DiagnosticStatus`` levels as integers (every node's statuses)."""
 IMU_QUEUE_DEPTH = 5000

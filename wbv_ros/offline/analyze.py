@@ -38,6 +38,12 @@ from wbv_ros.core.seat import InputSpectrum, seat_values, weighted_transmissibil
 from wbv_ros.core.spectral import geometric_mean, Transmissibility
 from wbv_ros.offline.bag import bag_topics, default_topics, IMU_TYPE, ImuSeries, read_imu_streams
 
+__all__ = ['AccelFile', 'analysis_json', 'analyze_streams', 'auto_fs', 'combine',
+           'combine_comfort', 'discover_segments', 'feed', 'FEED_CHUNK_S', 'few_averages',
+           'is_plain_file', 'MAX_LINE_BYTES', 'MAX_STAMP_S', 'parse_columns', 'PLAIN_SUFFIXES_NOT',
+           'read_accel_file', 'read_bag', 'recording_comfort', 'recording_config',
+           'RecordingResult', 'SCHEMA', 'segments_from_topics']
+
 SCHEMA = 'wbv_ros.analysis/1'
 
 
