@@ -57,8 +57,11 @@ __all__ = ['ALARMS_SUFFIX', 'declare', 'DEFAULT_NAMESPACE', 'descriptor', 'deser
            'IMU_QOS', 'IMU_QUEUE_DEPTH', 'InputGuard', 'make_executor', 'node_kwargs', 'OK',
            'spin_node', 'STALE_S', 'status_name', 'validating_callback', 'values', 'WARN']
 
-OK, WARN, ERROR = 0, 1, 2
-"""``diagnostic_msgs/DiagnosticStatus`` levels as integers (every node's statuses)."""
+# ``diagnostic_msgs/DiagnosticStatus`` levels as integers (every node's statuses); one name
+# a line so that test_tooling's __all__ check sees them bound.
+OK = 0
+WARN = 1
+ERROR = 2
 IMU_QUEUE_DEPTH = 5000
 """Samples an IMU subscription queues while its callbacks are behind (per topic). A burst of
 up to this many messages per stream is received whole (test/test_faults_dds.py)."""
