@@ -34,9 +34,9 @@ from typing import Any
 import numpy as np
 
 from wbv_ros.core.errors import FitError
-from wbv_ros.core.identify import (combine_geometric_mean, default_free, identify,
-                                   prediction_error)
-from wbv_ros.core.identify_synthetic import synthetic_frf
+from wbv_ros.core.fit import (combine_geometric_mean, default_free, identify, IdentifyOptions,
+                              prediction_error)
+from wbv_ros.core.fit.synthetic import synthetic_frf
 from wbv_ros.core.models import build_model
 
 SUBJECTS = ((62.0, 1.65), (68.0, 1.70), (70.0, 1.72), (75.0, 1.78), (81.0, 1.82),
@@ -79,17 +79,19 @@ def run(family: str, duration: float, n_subjects: int) -> dict[str, Any]:
     ones = {k: 1.0 for k in free}
     template = build_model(family)
 
-    ours, t_ours = _timed(lambda: identify(template, records, start=start))
+    ours, t_ours = _timed(lambda: identify(template, records, IdentifyOptions(start=start)))
     c_ours = _timed.cpu  # type: ignore[attr-defined]
-    ours_ones, t_ones = _timed(lambda: identify(template, records, start=ones, starts=4))
+    ours_ones, t_ones = _timed(lambda: identify(template, records,
+                                                IdentifyOptions(start=ones, starts=4)))
     c_ones = _timed.cpu  # type: ignore[attr-defined]
     gm = combine_geometric_mean(records)
-    ours_gm, t_gm = _timed(lambda: identify(template, gm, start=ones))
+    ours_gm, t_gm = _timed(lambda: identify(template, gm, IdentifyOptions(start=ones)))
     c_gm = _timed.cpu  # type: ignore[attr-defined]
     ref, t_ref = _timed(lambda: identify(
-        template, gm, objective='thesis', parametrization='linear', jac='2-point',
-        start=ones, bounds=thesis_bounds(family, free), starts=1, tol=1e-6,
-        refit_undetermined=False, require_stable=False))
+        template, gm, IdentifyOptions(
+            objective='thesis', parametrization='linear', jac='2-point', start=ones,
+            bounds=thesis_bounds(family, free), starts=1, tol=1e-6,
+            refit_undetermined=False, require_stable=False)))
     c_ref = _timed.cpu  # type: ignore[attr-defined]
 
     def metrics(res: Any) -> dict[str, Any]:
@@ -116,7 +118,7 @@ def run(family: str, duration: float, n_subjects: int) -> dict[str, Any]:
     inside = total = 0
     t_cov = time.perf_counter()
     for tr, rec in zip(truths, records):
-        res, _ = _timed(lambda: identify(tr, rec, start=start))
+        res, _ = _timed(lambda: identify(tr, rec, IdentifyOptions(start=start)))
         if res is None:
             continue
         for k in res.free:

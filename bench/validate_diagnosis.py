@@ -58,8 +58,8 @@ import numpy as np
 import scipy.signal
 
 from wbv_ros.core.diagnose import diagnose
-from wbv_ros.core.diagnose_effects import add_wobbling_mass
-from wbv_ros.core.identify import FrfData
+from wbv_ros.core.diagnose.effects import add_wobbling_mass
+from wbv_ros.core.frf import FrfData
 from wbv_ros.core.models import build_model
 from wbv_ros.core.models.model import BiodynamicModel
 from wbv_ros.core.models.statespace import simulate

@@ -95,9 +95,9 @@ def concealment(case: C.Case, side: dict[str, Any]) -> dict[str, float]:
 
     import numpy as np
 
-    from wbv_ros.core.diagnose_cross import predicted_zero
+    from wbv_ros.core.diagnose.cross import predicted_zero
     from wbv_ros.core.errors import WbvError
-    from wbv_ros.core.identify import identify
+    from wbv_ros.core.fit import identify, IdentifyOptions
     from wbv_ros.core.models import build_model, load_model_file
     from wbv_ros.cli.diagnose import recording_frf_halves
     out = {'lambda': math.nan, 'lambda_coupled': math.nan, 'lambda_cross': math.nan}
@@ -120,8 +120,8 @@ def concealment(case: C.Case, side: dict[str, Any]) -> dict[str, float]:
         coupled = [(o, i) for o in template.output_labels for i in template.input_labels
                    if o in frfs[0][0].output_labels and i in frfs[0][0].input_labels]
         try:
-            fitted = identify(template, [t for _, t in frfs], band_hz=band, channels=coupled,
-                              starts=1).model
+            fitted = identify(template, [t for _, t in frfs], IdentifyOptions(
+                band_hz=band, channels=coupled, starts=1)).model
         except WbvError as err:        # nothing determined: the nominal (an upper bound)
             fitted = template
             out['refit'] = f'none ({err})'

@@ -21,11 +21,12 @@ import math
 import numpy as np
 import pytest
 
-from wbv_ros.core.diagnose import diagnose, Diagnosis, EFFECTS, frf_with_halves, SCHEMA
-from wbv_ros.core.diagnose_effects import add_support_compliance, add_wobbling_mass, \
+from wbv_ros.core.diagnose import diagnose, Diagnosis, EFFECTS, SCHEMA
+from wbv_ros.core.frf import frf_with_halves
+from wbv_ros.core.diagnose.effects import add_support_compliance, add_wobbling_mass, \
     body_mass_on_axis
 from wbv_ros.core.errors import ConfigError, FitError
-from wbv_ros.core.identify_synthetic import synthetic_recording
+from wbv_ros.core.fit.synthetic import synthetic_recording
 from wbv_ros.core.models import build_model
 
 NAME = 'supine_planar_rigid'
@@ -104,7 +105,7 @@ def test_wobbling_mass_is_physical() -> None:
 
 
 def test_analytic_jacobian_matches_differences() -> None:
-    from wbv_ros.core import diagnose as D
+    from wbv_ros.core.diagnose import verdict as D
     base = build_model(NAME)
     u, y, ins, outs = synthetic_recording(base, 40.0, 100.0, seed=3)
     full, _, _ = frf_with_halves(u, y, 100.0, 256, ins, outs)

@@ -23,7 +23,7 @@ from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.qos import QoSProfile  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 
-from wbv_ros.core.identify_synthetic import synthetic_recording  # noqa: E402
+from wbv_ros.core.fit.synthetic import synthetic_recording  # noqa: E402
 from wbv_ros.core.models import build_model  # noqa: E402
 from wbv_ros.core.pipeline import summarize  # noqa: E402
 from wbv_ros.core.spectral import (CrossSpectralAccumulator, transmissibility,  # noqa: E402

@@ -17,9 +17,9 @@ import numpy as np
 import pytest
 
 from wbv_ros.core.errors import FitError
-from wbv_ros.core.identify import (combine_geometric_mean, default_free, FrfData, identify,
-                                   prediction_error)
-from wbv_ros.core.identify_synthetic import synthetic_frf
+from wbv_ros.core.fit import (combine_geometric_mean, default_free, FrfData, identify,
+                              IdentifyOptions, prediction_error)
+from wbv_ros.core.fit.synthetic import synthetic_frf
 from wbv_ros.core.models import build_model, load_model_file, save_model_file
 
 #: Table 14 litter ratios (thesis_check section 4: k_b/(k+k_b), c_b/(c+c_b)).
@@ -58,7 +58,7 @@ def test_recovers_thesis_preset_within_standard_errors(family: str,
     data = _data(family, inputs=inputs)
     truth = build_model(family)
     free = default_free(truth)
-    res = identify(family, data, start=_perturbed(family, free))
+    res = identify(family, data, IdentifyOptions(start=_perturbed(family, free)))
     z = _z_scores(res, family)
     assert len(z) >= 0.7 * len(free), res.undetermined
     assert max(abs(v) for v in z.values()) < 4.0, z
@@ -73,7 +73,7 @@ def test_planar_supine_flags_what_the_data_do_not_determine() -> None:
     family = 'supine_planar_rigid'
     free = default_free(build_model(family))
     start = _perturbed(family, free)
-    res = identify(family, _data(family), start=start)
+    res = identify(family, _data(family), IdentifyOptions(start=start))
     # cr1 = 1e-3 N m s/rad is at the thesis' lower bound and has no visible effect
     assert 'cr1' in res.undetermined
     for k in res.undetermined:
@@ -86,7 +86,7 @@ def test_litter_mu_of_table14_recovered_with_human_fixed() -> None:
     truth = build_model(family)
     free = default_free(truth)
     assert set(free) == {'kb1', 'kb2', 'kb3', 'cb1', 'cb2', 'cb3'}    # stage 2 only
-    res = identify(family, _data(family), start=_perturbed(family, free, seed=11))
+    res = identify(family, _data(family), IdentifyOptions(start=_perturbed(family, free, seed=11)))
     assert not res.undetermined
     for k, mu in TABLE14_MU.items():
         val, se = res.derived[k]
@@ -117,14 +117,15 @@ def test_refuses_short_recording() -> None:
 
 def test_refuses_narrow_band() -> None:
     with pytest.raises(FitError, match='band too narrow'):
-        identify('supine_planar_rigid', _data('supine_planar_rigid'), band_hz=(5.0, 6.0))
+        identify('supine_planar_rigid', _data('supine_planar_rigid'),
+                 IdentifyOptions(band_hz=(5.0, 6.0)))
 
 
 def test_refuses_when_nothing_is_determined() -> None:
     # the relative pelvis rotation elements only: invisible in the planar z/z channels
     data = _data('supine_planar_rigid')
     with pytest.raises(FitError, match='do not determine'):
-        identify('supine_planar_rigid', data, free=['cr1'])
+        identify('supine_planar_rigid', data, IdentifyOptions(free=['cr1']))
 
 
 def test_held_out_recording_is_predicted() -> None:
@@ -133,7 +134,7 @@ def test_held_out_recording_is_predicted() -> None:
     start = _perturbed(family, free, seed=5, sigma=0.5)
     fit_data = _data(family, seed=1, inputs=SEATED_X)
     held = _data(family, seed=2, inputs=SEATED_X)
-    res = identify(family, fit_data, start=start)
+    res = identify(family, fit_data, IdentifyOptions(start=start))
     template = build_model(family, overrides=start)
     before = prediction_error(template, held, res.band_hz)
     after = prediction_error(res.model, held, res.band_hz)
@@ -145,7 +146,7 @@ def test_held_out_recording_is_predicted() -> None:
 def test_identified_model_is_stable_and_round_trips(tmp_path) -> None:  # type: ignore
     family = 'supine_planar_rigid'
     free = default_free(build_model(family))
-    res = identify(family, _data(family), start=_perturbed(family, free))
+    res = identify(family, _data(family), IdentifyOptions(start=_perturbed(family, free)))
     rep = res.model.stability_report()
     assert rep['stable'] and rep['stiffness_min_eig'] >= -1e-9
     assert rep['damping_min_eig'] >= -1e-9
@@ -183,11 +184,11 @@ def test_thesis_objective_and_geometric_mean() -> None:
     family = 'seated_headneck_1dof_passive'
     recs = [_data(family, seed=s, inputs=SEATED_X) for s in (1, 2)]
     start = {'k': 12.0, 'c': 0.6}
-    res_t = identify(family, recs, start=start, objective='thesis')
+    res_t = identify(family, recs, IdentifyOptions(start=start, objective='thesis'))
     before = prediction_error(build_model(family, overrides=start), recs)['thesis_objective']
     assert res_t.thesis_objective < 0.1 * before
-    res_g = identify(family, recs, start=start, combine='geometric_mean')
-    res_j = identify(family, recs, start=start)
+    res_g = identify(family, recs, IdentifyOptions(start=start, combine='geometric_mean'))
+    res_j = identify(family, recs, IdentifyOptions(start=start))
     gm = combine_geometric_mean(recs)
     assert gm.n_averages == sum(r.n_averages for r in recs)
     for k in ('k', 'c'):

@@ -44,7 +44,7 @@ def recording_frf_halves(bag: str, overrides: Any, vals: dict[str, Any]
     import numpy as np
 
     from wbv_ros.core.errors import BagError
-    from wbv_ros.core.identify import FrfData
+    from wbv_ros.core.frf import FrfData, midpoint_halves
     from wbv_ros.offline import analyze as A
     from wbv_ros.offline.bag import ImuSeries
     from wbv_ros.offline.recording import body_recording
@@ -54,7 +54,7 @@ def recording_frf_halves(bag: str, overrides: Any, vals: dict[str, Any]
 
     def frf(res: Any, source: str) -> Any:
         import dataclasses
-        from wbv_ros.core.diagnose_cross import multi_input_rel_var
+        from wbv_ros.core.diagnose.cross import multi_input_rel_var
         d = FrfData.from_transmissibility(res.transmissibility, source=source, welch=config)
         cs = res.pipeline.cross_spectra()
         # the multi-input H1's own variance (right for cross channels and correlated inputs)
@@ -68,12 +68,12 @@ def recording_frf_halves(bag: str, overrides: Any, vals: dict[str, Any]
     level = float(np.sqrt(np.sum(np.var(plat, axis=0))))
     t0 = max(int(s.t_ns.min()) for s in streams.values())
     t1 = min(int(s.t_ns.max()) for s in streams.values())
-    mid = (t0 + t1) // 2
+    masks = dict(zip(streams, midpoint_halves([s.t_ns for s in streams.values()], (t0, t1))))
     halves = []
-    for keep in (lambda t: t < mid, lambda t: t >= mid):
+    for side in (0, 1):
         part = {}
         for name, s in streams.items():
-            sel = keep(s.t_ns)
+            sel = masks[name][side]
             part[name] = ImuSeries(s.t_ns[sel], s.acc[sel], s.frame_id,
                                    None if s.record_ns is None else s.record_ns[sel])
         try:
@@ -93,7 +93,7 @@ def cmd_diagnose(args: argparse.Namespace) -> int:
     from wbv_ros.offline.report import write_json
     template, overrides, vals, band = fit_setup(args)
     # every measured channel is evidence: all platform and body axes (multi-input H1), also
-    # those the model predicts as zero (wbv_ros.core.diagnose_cross)
+    # those the model predicts as zero (wbv_ros.core.diagnose.cross)
     if not args.inputs:
         vals['input_axes'] = ['x', 'y', 'z']
     if not args.outputs:

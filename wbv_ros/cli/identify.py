@@ -6,7 +6,7 @@
 The spectral work of each recording (read, align, streaming Welch H1) runs in its own process
 (``concurrent.futures.ProcessPoolExecutor``) or, with ``--scheduler ADDRESS``, on a
 dask.distributed cluster (optional extra ``wbv_ros[dask]``); the fit itself
-(``wbv_ros.core.identify``) runs here. Outputs (model file, JSON, report) are written only
+(``wbv_ros.core.fit``) runs here. Outputs (model file, JSON, report) are written only
 after the fit succeeded, each atomically.
 """
 
@@ -42,7 +42,7 @@ def recording_frf(bag: str, overrides: Any, vals: dict[str, Any]) -> Any:
     -------
     FrfData
     """
-    from wbv_ros.core.identify import FrfData
+    from wbv_ros.core.frf import FrfData
     from wbv_ros.offline import analyze as A
     from wbv_ros.offline.recording import body_recording
     rec = body_recording(overrides, bag)  # one open, one read, in ISO axes
@@ -82,21 +82,6 @@ def _spectra(bags: Sequence[str], overrides: Any, vals: dict[str, Any],
                                  [vals] * len(bags)), 'spectra', len(bags), 'rec'))
 
 
-def _template(args: argparse.Namespace) -> Any:
-    from wbv_ros.core.models import build_model, load_model_file
-    spec = args.model
-    if spec.endswith(('.yaml', '.yml')) or Path(spec).is_file():
-        model = load_model_file(spec)
-        if args.mass is None and args.height is None and args.posture is None:
-            return model
-        from wbv_ros.core.identify import _template_overrides
-        subj = model.subject
-        return build_model(model.family, args.mass or subj['mass_kg'],
-                           args.height or subj['height_m'], args.posture or subj['posture'],
-                           _template_overrides(model), model_name=model.name)
-    return build_model(spec, args.mass, args.height, args.posture)
-
-
 def fit_setup(args: argparse.Namespace) -> tuple[Any, Any, dict[str, Any],
                                                  tuple[float, float]]:
     """
@@ -107,8 +92,9 @@ def fit_setup(args: argparse.Namespace) -> tuple[Any, Any, dict[str, Any],
     The Welch axes default to the model's input and output axes; ``--band`` is lo,hi [Hz].
     """
     from wbv_ros.core.errors import ConfigError
+    from wbv_ros.core.fit import resolve_model
     from wbv_ros.offline.recording import recording_source
-    template = _template(args)
+    template = resolve_model(args.model, args.mass, args.height, args.posture)
     vals = _pipeline_values(args)
     overrides = recording_source(args, vals)
     if not args.inputs:
@@ -127,7 +113,7 @@ def fit_setup(args: argparse.Namespace) -> tuple[Any, Any, dict[str, Any],
 def cmd_identify(args: argparse.Namespace) -> int:
     """Identify model parameters from recordings (model file, JSON, report)."""
     from wbv_ros.core.errors import ConfigError
-    from wbv_ros.core.identify import identify, prediction_error
+    from wbv_ros.core.fit import identify, IdentifyOptions, prediction_error
     from wbv_ros.core.models import save_model_file
     from wbv_ros.offline.progress import print_written, Steps
     from wbv_ros.offline.report import atomic_write, write_json
@@ -139,10 +125,10 @@ def cmd_identify(args: argparse.Namespace) -> int:
     records = _spectra(args.bags, overrides, vals, args.scheduler, args.workers)
     holdout = _spectra(args.holdout, overrides, vals, args.scheduler, args.workers)
     with Steps('fit (starts)', 'start') as steps:
-        result = identify(template, records, free, band, combine=args.combine,
-                          objective=args.objective, min_coherence=args.min_coherence,
-                          starts=starts, seed=args.seed, bounds=_bounds(args.bound) or None,
-                          progress=steps.callback)
+        result = identify(template, records, IdentifyOptions(
+            free=free, band_hz=band, combine=args.combine, objective=args.objective,
+            min_coherence=args.min_coherence, starts=starts, seed=args.seed,
+            bounds=_bounds(args.bound) or None, progress=steps.callback))
     doc = result.to_dict()
     doc['warnings'] = fit_warnings(result, args)
     doc['welch'] = {'fs_hz': vals['fs_hz'], 'nperseg': vals['welch.nperseg'],

@@ -27,7 +27,7 @@ from std_msgs.msg import Float64MultiArray
 
 from wbv_ros.core.diagnose import LiveMonitor
 from wbv_ros.core.errors import ConfigError, WbvError
-from wbv_ros.core.identify import FrfData
+from wbv_ros.core.frf import FrfData
 from wbv_ros.nodes.messages import from_multiarray, status
 from wbv_ros.nodes.runtime import DIAGNOSTICS_TOPIC, hardware_id, node_kwargs, status_name
 

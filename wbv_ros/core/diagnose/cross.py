@@ -40,7 +40,7 @@ import numpy as np
 from numpy.typing import NDArray
 import scipy.stats
 
-from wbv_ros.core.identify import FrfData
+from wbv_ros.core.frf import FrfData
 from wbv_ros.core.models.model import BiodynamicModel
 
 FloatArray = NDArray[np.float64]

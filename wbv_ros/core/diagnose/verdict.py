@@ -5,7 +5,7 @@ Model-mismatch diagnosis: locate where a re-fitted model fails, name the missing
 
 Pipeline (research/discrepancy.md section 3, reduced to what FRF data support):
 
-1. **Re-fit** the nominal structure's own parameters (:func:`~wbv_ros.core.identify.identify`,
+1. **Re-fit** the nominal structure's own parameters (:func:`~wbv_ros.core.fit.identify`,
    then a polish on exactly the residual used below). Every later comparison is against this
    re-fitted model, never the nominal one, so wrong passive values alone are not "missing
    physics".
@@ -19,7 +19,7 @@ Pipeline (research/discrepancy.md section 3, reduced to what FRF data support):
    different vibration magnitudes each run is re-fitted alone and the log of every parameter
    is regressed on the log magnitude ('level' aspect).
 3. **Explain.** Each candidate effect is a physical element added to the structure (see
-   :mod:`wbv_ros.core.diagnose_effects` and the options of the catalog) and fitted with the
+   :mod:`wbv_ros.core.diagnose.effects` and the options of the catalog) and fitted with the
    passive parameters free again. A candidate is accepted when all hold: the likelihood-ratio
    statistic ``(chi2_base - chi2_cand) / kappa`` (kappa: bin-correlation factor) gives a
    Holm-adjusted p < alpha over the candidates tried, ``Delta BIC >= 6``, and the held-out
@@ -33,12 +33,11 @@ Public API::
 
     diagnose(model, records, *, halves=None, levels=None, band_hz=(0.5, 20), ...) -> Diagnosis
     Diagnosis.to_dict()          # the wbv_ros.diagnosis/1 document (DESIGN.md)
-    frf_with_halves(u, y, fs, nperseg, input_labels, output_labels, ...) -> (full, a, b)
     LiveMonitor(model, band_hz, alpha, min_averages).update(frf) -> dict   # live node
     EFFECTS                      # effect ids
 
 Sensor tilt, lever arm and cross-axis coupling are judged from the channels the model
-predicts as zero (:mod:`wbv_ros.core.diagnose_cross`: a null test of the measured cross
+predicts as zero (:mod:`wbv_ros.core.diagnose.cross`: a null test of the measured cross
 spectrum, then the physics that explains it); the verdict names them when the coupled channels
 are explained. Sensor latency (a whole IMU stream late) is the ``time_delay@sensor`` variant.
 """
@@ -56,12 +55,13 @@ from numpy.typing import NDArray
 import scipy.optimize
 import scipy.stats
 
-from wbv_ros.core.diagnose_cross import cross_evidence
-from wbv_ros.core.diagnose_effects import add_hill_muscle, add_support_compliance, \
+from wbv_ros.core.diagnose.cross import cross_evidence
+from wbv_ros.core.diagnose.effects import add_hill_muscle, add_support_compliance, \
     add_wobbling_mass, body_mass_on_axis
-from wbv_ros.core.errors import ConfigError, DataError, FitError, ModelError
-from wbv_ros.core.identify import _kernel_grid, _template_overrides, FrfData, identify, \
-    parameter_bounds
+from wbv_ros.core.errors import ConfigError, FitError, ModelError
+from wbv_ros.core.fit.identify import identify, IdentifyOptions
+from wbv_ros.core.fit.params import default_free, parameter_bounds, template_overrides
+from wbv_ros.core.frf import bin_correlation, FrfData, kernel_grid
 from wbv_ros.core.models import build_model, list_models
 from wbv_ros.core.models.model import BiodynamicModel
 
@@ -111,51 +111,6 @@ _DEFAULT_SEPARATE = 'a repeat with a second sensor on the affected segment'
 
 
 # ---------------------------------------------------------------------------------- data
-def frf_with_halves(u: FloatArray, y: FloatArray, fs: float, nperseg: int,
-                    input_labels: Sequence[str], output_labels: Sequence[str], *,
-                    source: str = '', subject: Mapping[str, Any] | None = None
-                    ) -> tuple[FrfData, FrfData, FrfData]:
-    """
-    H1 of a whole recording and of its two time halves (Hann, 50 % overlap).
-
-    Parameters
-    ----------
-    u : numpy.ndarray (n, p)
-        Platform accelerations [m/s^2].
-    y : numpy.ndarray (n, q)
-        Body accelerations [m/s^2].
-    fs : float
-        Sample rate [Hz].
-    nperseg : int
-        Welch segment [samples].
-    input_labels, output_labels : sequence of str
-        Channel names.
-    source : str
-        Provenance.
-    subject : mapping, optional
-        Subject of the recording.
-
-    Returns
-    -------
-    (full, first_half, second_half) : FrfData
-        The halves hold disjoint segments (independent noise): the held-out data of the
-        2-fold check.
-    """
-    from wbv_ros.core.spectral import CrossSpectralAccumulator, transmissibility, WelchConfig
-    u = np.atleast_2d(np.asarray(u, float))
-    y = np.atleast_2d(np.asarray(y, float))
-    if u.shape[0] != y.shape[0] or u.shape[0] < 4 * nperseg:
-        raise DataError(f'need equal-length u, y of at least {4 * nperseg} samples')
-    cfg = WelchConfig(fs=fs, nperseg=nperseg, noverlap=nperseg // 2)
-    out = []
-    half = u.shape[0] // 2
-    for sl, tag in ((slice(None), ''), (slice(0, half), '#a'), (slice(half, None), '#b')):
-        acc = CrossSpectralAccumulator(cfg, u.shape[1], y.shape[1])
-        acc.push(u[sl], y[sl])
-        tr = transmissibility(acc.estimate(), tuple(input_labels), tuple(output_labels))
-        out.append(FrfData.from_transmissibility(tr, source=source + tag, subject=subject,
-                                                 welch=cfg))
-    return out[0], out[1], out[2]
 
 
 @dataclass
@@ -180,14 +135,6 @@ class _Rec:
     def n(self) -> int:
         """Real residuals."""
         return 2 * int(self.mask.sum())
-
-
-def _bin_correlation(data: FrfData) -> tuple[float, ...]:
-    import scipy.signal
-    nper = data.nperseg or 512
-    w2 = np.asarray(scipy.signal.get_window(data.window, nper), float) ** 2
-    rho = np.abs(np.fft.rfft(w2)) / w2.sum()
-    return tuple(float(r * r) for r in rho[1:min(rho.size, 9)])
 
 
 def _prepare(data: FrfData, level: float | None, pairs: Sequence[tuple[str, str]],
@@ -217,10 +164,10 @@ def _prepare(data: FrfData, level: float | None, pairs: Sequence[tuple[str, str]
                     + (margin ** 2).max(axis=-1) / 3.0)
     kern = data.welch_kernel() if f.size > 1 else None
     if kern is not None:
-        f_eval, smooth = _kernel_grid(f, kern[0] * float(data.f[1] - data.f[0]), kern[1])
+        f_eval, smooth = kernel_grid(f, kern[0] * float(data.f[1] - data.f[0]), kern[1])
     else:
         f_eval, smooth = f.copy(), np.eye(f.size)
-    rho = _bin_correlation(data)
+    rho = bin_correlation(data)
     return _Rec(data, level, f, list(pairs), np.where(mask, hm, 1.0), sigma, mask, f_eval,
                 smooth, 1.0 + 2.0 * sum(r * r for r in rho), rho, nu, margin)
 
@@ -336,7 +283,7 @@ class _Family:
         self.template = template
         self.family = template.family
         self.subject = dict(template.subject)
-        self.base = _template_overrides(template)
+        self.base = template_overrides(template)
         self.name = template.name
 
     def build(self, values: Mapping[str, float], family: str | None = None,
@@ -1108,7 +1055,7 @@ def diagnose(model: str | BiodynamicModel, records: FrfData | Sequence[FrfData],
         Recordings (e.g. runs at different vibration magnitudes); fitted jointly.
     halves : sequence of (FrfData, FrfData), optional
         Two disjoint halves of each record (same order): the 2-fold held-out check
-        (:func:`frf_with_halves`).
+        (:func:`~wbv_ros.core.frf.frf_with_halves`).
     heldout : sequence of FrfData, optional
         Recordings not used in the fit (their ``levels`` are then not known: only for
         level-independent structures). Used when ``halves`` is None.
@@ -1443,7 +1390,6 @@ def _wide_refit(label: str, nominal: BiodynamicModel, pairs: Sequence[tuple[str,
                 passive: Sequence[str]) -> _Fit | None:
     """A candidate (by label) on the nominal structure with every default free passive
     parameter re-fitted (None when that adds nothing or fails)."""
-    from wbv_ros.core.identify import default_free
     wide = [n for n in default_free(nominal) if nominal.params[n].value > 0]
     if not set(wide) - set(passive):
         return None
@@ -1472,10 +1418,10 @@ def _refit_nominal(template: BiodynamicModel, data: Sequence[FrfData], recs: Seq
     every standard error huge), a plain fit of the default free parameters on the diagnosis
     residual, keeping those with a relative standard error below 0.5.
     """
-    from wbv_ros.core.identify import default_free
     try:
-        idr = identify(template, list(data), band_hz=band, channels=list(pairs),
-                       min_coherence=min_coherence, seed=seed, starts=1)
+        idr = identify(template, list(data), IdentifyOptions(
+            band_hz=band, channels=list(pairs), min_coherence=min_coherence, seed=seed,
+            starts=1))
         passive = [n for n in idr.free if n not in idr.undetermined]
         out = dataclasses.replace(idr.model, name=template.name)
         notes.append(f'nominal structure re-fitted by identify: {len(passive)} of '

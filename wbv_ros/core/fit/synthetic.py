@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 import scipy.signal
 
 from wbv_ros.core.errors import ConfigError
-from wbv_ros.core.identify import FrfData
+from wbv_ros.core.frf import FrfData
 from wbv_ros.core.models import simulate, StateSpace
 from wbv_ros.core.models.model import BiodynamicModel
 from wbv_ros.core.spectral import CrossSpectralAccumulator, transmissibility, WelchConfig
