@@ -105,16 +105,17 @@ def test_wobbling_mass_is_physical() -> None:
 
 
 def test_analytic_jacobian_matches_differences() -> None:
-    from wbv_ros.core.diagnose import verdict as D
+    from wbv_ros.core.diagnose.candidates import candidate_structures, Family
+    from wbv_ros.core.diagnose.objective import Objective, prepare
     base = build_model(NAME)
     u, y, ins, outs = synthetic_recording(base, 40.0, 100.0, seed=3)
     full, _, _ = frf_with_halves(u, y, 100.0, 256, ins, outs)
     pairs = [(o, 'platform.z') for o in outs]
-    rec = D._prepare(full, None, pairs, (0.5, 20.0), 0.3)
+    rec = prepare(full, None, pairs, (0.5, 20.0), 0.3)
     passive = ['k1', 'k2', 'c2', 'kt1']
-    structs, _ = D._candidates(D._Family(base), passive, pairs, [None])
+    structs, _ = candidate_structures(Family(base), passive, pairs, [None])
     for st in structs:
-        obj = D._Objective(st, [rec], passive, base)
+        obj = Objective(st, [rec], passive, base)
         vals = {k: base.params[k].value for k in passive}
         vals.update({e.name: st.starts[0].get(e.name, 0.01) for e in st.extras})
         u0 = obj.to_u(vals)

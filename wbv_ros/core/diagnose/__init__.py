@@ -3,15 +3,26 @@
 """
 Model-mismatch diagnosis: locate where a re-fitted model fails, name the missing physics.
 
-``from wbv_ros.core.diagnose import diagnose, EFFECTS`` gives the entry point; the modules
-are :mod:`~wbv_ros.core.diagnose.verdict` (the decision and the words),
-:mod:`~wbv_ros.core.diagnose.effects` (the physical elements added to a structure) and
-:mod:`~wbv_ros.core.diagnose.cross` (channels the model predicts as zero).
+``from wbv_ros.core.diagnose import diagnose, EFFECTS`` gives the entry point. The modules,
+in the order a diagnosis runs through them:
+
+- :mod:`~wbv_ros.core.diagnose.objective`: records prepared with their noise model, the
+  likelihood (standardised log residual), its Jacobian and the fit of a structure;
+- :mod:`~wbv_ros.core.diagnose.locate`: the mismatch map (band scan, level trend) and the
+  live monitor;
+- :mod:`~wbv_ros.core.diagnose.candidates`: the effects library (structures with one added
+  element; :mod:`~wbv_ros.core.diagnose.effects` holds the element matrices) and the typed
+  :class:`Candidate` / :class:`Evidence`;
+- :mod:`~wbv_ros.core.diagnose.cross`: the channels the model predicts as zero;
+- :mod:`~wbv_ros.core.diagnose.verdict`: the decision, the words and :func:`diagnose`.
 """
 
-from wbv_ros.core.diagnose.verdict import (ALPHA, diagnose, Diagnosis, EFFECTS,
-                                           interpolation_margin, LiveMonitor, SCHEMA)
+from wbv_ros.core.diagnose.candidates import Candidate, Evidence, HeldOutCheck
+from wbv_ros.core.diagnose.locate import LiveCheck, LiveMonitor
+from wbv_ros.core.diagnose.objective import ALPHA, interpolation_margin
+from wbv_ros.core.diagnose.verdict import diagnose, Diagnosis, EFFECTS, SCHEMA
 from wbv_ros.core.frf import frf_with_halves
 
-__all__ = ['ALPHA', 'diagnose', 'Diagnosis', 'EFFECTS', 'frf_with_halves',
-           'interpolation_margin', 'LiveMonitor', 'SCHEMA']
+__all__ = ['ALPHA', 'Candidate', 'diagnose', 'Diagnosis', 'EFFECTS', 'Evidence',
+           'frf_with_halves', 'HeldOutCheck', 'interpolation_margin', 'LiveCheck',
+           'LiveMonitor', 'SCHEMA']

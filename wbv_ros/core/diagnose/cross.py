@@ -40,6 +40,7 @@ import numpy as np
 from numpy.typing import NDArray
 import scipy.stats
 
+from wbv_ros.core.diagnose.candidates import Candidate, Evidence
 from wbv_ros.core.frf import FrfData
 from wbv_ros.core.models.model import BiodynamicModel
 
@@ -165,20 +166,51 @@ def _ratio_fit(hx: np.ndarray, sx2: np.ndarray, ref: np.ndarray, sr2: np.ndarray
 
 
 def explain(data: FrfData, ch: CrossChannel, band: tuple[float, float], kappa: float,
-            base: BiodynamicModel | None, min_coherence: float) -> dict[str, Any]:
+            base: BiodynamicModel | None, min_coherence: float) -> Candidate:
     """
-    The physical explanation of a significant cross channel (module doc): a candidate dict of
-    the diagnosis (``effect``, ``accepted``, ``params``, ``evidence``).
+    The physical explanation of a significant cross channel (module doc): a candidate of
+    the diagnosis.
     """
     q, p = data.output_labels.index(ch.output), data.input_labels.index(ch.input)
     rows = (data.f >= band[0]) & (data.f <= band[1]) & (data.f > 0)
+    ok = rows & np.isfinite(data.relative_variance()[:, q, p])
+    dof = max(2 * int(ok.sum()) - 1, 1)
+    limit = 1.0 + 3.0 * math.sqrt(2.0 * kappa / dof)
+    fits = _explanations(data, ch, ok, dof, base, min_coherence)
+    ev = Evidence(variant=f'cross@{ch.output}/{ch.input}', output=ch.output, input=ch.input,
+                  aspect='cross', null_z=ch.z, p_value=ch.p_value, n_bins=ch.n_bins,
+                  limit=limit, fits=fits)
+    # an explanation fits within the noise, or (the re-fitted model's own error on the
+    # reference) within 5 x the limit while every other one is 10 x worse
+    ranked = sorted(fits, key=lambda x: x['chi2_red'])
+    good = [x for x in ranked if x['chi2_red'] <= limit]
+    if not good and ranked and ranked[0]['chi2_red'] <= 5.0 * limit and (
+            len(ranked) == 1 or ranked[1]['chi2_red'] >= 10.0 * ranked[0]['chi2_red']):
+        good = ranked[:1]
+    if good and abs(good[0]['a']) < 2.0 * good[0]['se']:
+        # the fitted constant is not off zero: the channel carries no named physics
+        ev.explained_by = 'none (constant within 2 se of zero)'
+        return Candidate('none', False, {}, ev)
+    if good:
+        best = good[0]
+        ev.explained_by = best['kind']
+        return Candidate(best['effect'], True, _constant_params(ch, best), ev)
+    ev.explained_by = 'own dynamics'
+    return Candidate('cross_axis_coupling', True, {
+        'peak_magnitude': {'value': ch.peak, 'se': None, 'unit': '1',
+                           'description': 'largest |H_cross|'},
+        'peak_hz': {'value': ch.peak_hz, 'se': None, 'unit': 'Hz', 'description': 'at'}}, ev)
+
+
+def _explanations(data: FrfData, ch: CrossChannel, ok: NDArray[np.bool_], dof: int,
+                  base: BiodynamicModel | None, min_coherence: float
+                  ) -> list[dict[str, Any]]:
+    """Fits of the cross channel as a real constant times a reference: tilt, incline, lever."""
+    q, p = data.output_labels.index(ch.output), data.input_labels.index(ch.input)
     var_all = data.relative_variance()
-    ok = rows & np.isfinite(var_all[:, q, p])
     hx = data.h[ok, q, p]
     sx2 = np.abs(hx) ** 2 * var_all[ok, q, p] / 2.0
     f = data.f[ok]
-    dof = max(2 * int(ok.sum()) - 1, 1)
-    limit = 1.0 + 3.0 * math.sqrt(2.0 * kappa / dof)
     fits: list[dict[str, Any]] = []
 
     def measured(o: str, i: str) -> tuple[np.ndarray, np.ndarray] | None:
@@ -221,51 +253,29 @@ def explain(data: FrfData, ch: CrossChannel, band: tuple[float, float], kappa: f
             a, chi, se = _ratio_fit(hx, sx2, ref, np.zeros(ref.size))
             fits.append({'kind': 'lever_arm', 'effect': 'sensor_offset', 'a': a, 'se': se,
                          'chi2_red': chi / dof, 'reference': f'model {dofs[0]} acceleration'})
-    ev: dict[str, Any] = {'variant': f'cross@{ch.output}/{ch.input}', 'output': ch.output,
-                          'input': ch.input, 'aspect': 'cross', 'null_z': ch.z,
-                          'p_value': ch.p_value, 'n_bins': ch.n_bins, 'limit': limit,
-                          'fits': fits}
-    # an explanation fits within the noise, or (the re-fitted model's own error on the
-    # reference) within 5 x the limit while every other one is 10 x worse
-    ranked = sorted(fits, key=lambda x: x['chi2_red'])
-    good = [x for x in ranked if x['chi2_red'] <= limit]
-    if not good and ranked and ranked[0]['chi2_red'] <= 5.0 * limit and (
-            len(ranked) == 1 or ranked[1]['chi2_red'] >= 10.0 * ranked[0]['chi2_red']):
-        good = ranked[:1]
-    if good and abs(good[0]['a']) < 2.0 * good[0]['se']:
-        # the fitted constant is not off zero: the channel carries no named physics
-        ev['explained_by'] = 'none (constant within 2 se of zero)'
-        return {'effect': 'none', 'accepted': False, 'params': {}, 'evidence': ev}
-    if good:
-        best = good[0]
-        ev['explained_by'] = best['kind']
-        if best['kind'] == 'lever_arm':
-            params = {'lever_arm_m': {
-                'value': best['a'], 'se': best['se'], 'unit': 'm',
-                'description': f'{seg} sensor above its segment point (along z)'}}
-        else:
-            deg = math.degrees(math.asin(best['a']))
-            se = math.degrees(best['se'] / math.sqrt(max(1.0 - best['a'] ** 2, 1e-6)))
-            name = 'tilt_deg' if best['kind'] == 'tilt' else 'incline_deg'
-            what = (f'tilt of the {ch.output} sensor towards {best["reference"].split("/")[0]}'
-                    if best['kind'] == 'tilt' else
-                    'inclination of the support (body axis) from the horizontal')
-            params = {name: {'value': deg, 'se': se, 'unit': 'deg', 'description': what}}
-        return {'effect': best['effect'], 'accepted': True, 'params': params, 'evidence': ev}
-    ev['explained_by'] = 'own dynamics'
-    return {'effect': 'cross_axis_coupling', 'accepted': True,
-            'params': {'peak_magnitude': {'value': ch.peak, 'se': None, 'unit': '1',
-                                          'description': 'largest |H_cross|'},
-                       'peak_hz': {'value': ch.peak_hz, 'se': None, 'unit': 'Hz',
-                                   'description': 'at'}},
-            'evidence': ev}
+    return fits
+
+
+def _constant_params(ch: CrossChannel, best: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    """The named constant of an explanation: lever arm [m], sensor tilt or incline [deg]."""
+    if best['kind'] == 'lever_arm':
+        return {'lever_arm_m': {
+            'value': best['a'], 'se': best['se'], 'unit': 'm',
+            'description': f'{_seg(ch.output)} sensor above its segment point (along z)'}}
+    deg = math.degrees(math.asin(best['a']))
+    se = math.degrees(best['se'] / math.sqrt(max(1.0 - best['a'] ** 2, 1e-6)))
+    name = 'tilt_deg' if best['kind'] == 'tilt' else 'incline_deg'
+    what = (f'tilt of the {ch.output} sensor towards {best["reference"].split("/")[0]}'
+            if best['kind'] == 'tilt' else
+            'inclination of the support (body axis) from the horizontal')
+    return {name: {'value': deg, 'se': se, 'unit': 'deg', 'description': what}}
 
 
 def cross_evidence(model: BiodynamicModel, data: Sequence[FrfData], band: tuple[float, float],
                    alpha: float, kappa: float, base: BiodynamicModel | None,
                    min_coherence: float,
                    halves: Sequence[tuple[FrfData, FrfData]] | None = None
-                   ) -> tuple[list[dict[str, Any]], list[dict[str, Any]], list[str]]:
+                   ) -> tuple[list[dict[str, Any]], list[Candidate], list[str]]:
     """
     (mismatches with aspect ``cross``, explanation candidates, notes) over every recording.
 
@@ -284,7 +294,7 @@ def cross_evidence(model: BiodynamicModel, data: Sequence[FrfData], band: tuple[
     zcrit = float(scipy.stats.norm.isf(alpha / m))
     zhalf = float(scipy.stats.norm.isf(math.sqrt(alpha / m)))
     mm: list[dict[str, Any]] = []
-    cands: list[dict[str, Any]] = []
+    cands: list[Candidate] = []
     notes = []
     if tests:
         notes.append(f'{len(tests)} channel(s) the model predicts as zero tested against '

@@ -561,7 +561,7 @@ def _set_up(template: BiodynamicModel, data: FrfData | Sequence[FrfData],
     return prob
 
 
-def _multistart(prob: _Problem) -> tuple[Any, int, int]:
+def _multistart(prob: _Problem) -> tuple[scipy.optimize.OptimizeResult, int, int]:
     """
     least_squares from the start and jittered starts; the best solution, starts that ran,
     function evaluations.
@@ -611,7 +611,7 @@ def _multistart(prob: _Problem) -> tuple[Any, int, int]:
     return best, tried, nfev
 
 
-def _result(prob: _Problem, sol: Any, tried: int, nfev: int,
+def _result(prob: _Problem, sol: scipy.optimize.OptimizeResult, tried: int, nfev: int,
             data: FrfData | Sequence[FrfData]) -> IdentificationResult:
     """The result at the solution: standard errors, correlations, the fitted model."""
     opt, params, recs, free_t = prob.opt, prob.params, prob.recs, prob.free
