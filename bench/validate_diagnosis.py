@@ -4,7 +4,7 @@
 Validation of ``wbv_ros.core.diagnose`` on recordings from its own generator (not a test).
 
 The generator is a code path separate from the diagnosis and from
-``core.identify_synthetic``: each truth model (catalog model with one hidden effect) is
+``core.fit.synthetic``: each truth model (catalog model with one hidden effect) is
 realized as a :class:`~wbv_ros.core.models.statespace.StateSpace`, discretised (bilinear at
 4 kHz: no half-sample delay of a zero-order hold; response error < 4e-4 below 20 Hz, far
 below the H1 noise), a delay applied exactly as a whole-sample shift of the body response,

@@ -99,7 +99,7 @@ def concealment(case: C.Case, side: dict[str, Any]) -> dict[str, float]:
     from wbv_ros.core.errors import WbvError
     from wbv_ros.core.fit import identify, IdentifyOptions
     from wbv_ros.core.models import build_model, load_model_file
-    from wbv_ros.cli.diagnose import recording_frf_halves
+    from wbv_ros.offline.fitsetup import recording_frf_halves
     out = {'lambda': math.nan, 'lambda_coupled': math.nan, 'lambda_cross': math.nan}
     try:
         template = load_model_file(side['model_file']) if side['model_file'] else \
@@ -153,7 +153,7 @@ def _cli_values(side: dict[str, Any]) -> dict[str, Any]:
     """Pipeline values of the suite's diagnose command line (all axes, auto rate)."""
     ns = argparse.Namespace(params_file=None, fs='auto', nperseg=_nperseg(side), overlap=None,
                             window=None, inputs=None, outputs=None, band=None)
-    from wbv_ros.cli.identify import _pipeline_values
+    from wbv_ros.cli.options import _pipeline_values
     vals = _pipeline_values(ns)
     vals['input_axes'] = ['x', 'y', 'z']
     vals['output_axes'] = ['x', 'y', 'z']

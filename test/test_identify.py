@@ -4,7 +4,7 @@
 Identification core: recovery of thesis presets from simulated rigs, refusals, hold-out.
 
 The data come from the model's realized state space driven by band-limited noise, with sensor
-noise on every channel, estimated by the streaming Welch core (``identify_synthetic``). Every
+noise on every channel, estimated by the streaming Welch core (``core.fit.synthetic``). Every
 fit starts from a perturbed parameter set (log-normal, sigma 0.3), so recovering the preset is
 not a matter of starting there.
 """

@@ -259,7 +259,7 @@ def test_params_file_mounting_is_the_nodes_parameter(rig_bags: dict[str, Path], 
 
 
 def test_diagnose_gravity_evidence_names_the_tilted_sensors(rig_bags: dict[str, Path]) -> None:
-    from wbv_ros.cli.diagnose import gravity_evidence
+    from wbv_ros.offline.report_diagnose import gravity_evidence
     from wbv_ros.offline.recording import MountingOptions, read_recording
     rec = read_recording(rig_bags['tilted'], {})
     ev = gravity_evidence({rec.path: rec.sensors})

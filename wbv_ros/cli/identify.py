@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 from pathlib import Path
 import sys
 from typing import Any, Sequence
@@ -22,64 +21,6 @@ from typing import Any, Sequence
 from wbv_ros.cli.options import _add_pipeline_options, _float, _pipeline_values
 
 SCHEMA = 'wbv_ros.identification/1'
-
-
-def recording_frf(bag: str, overrides: Any, vals: dict[str, Any]) -> Any:
-    """
-    H1 of one recording through the analysis pipeline (runs in a worker process).
-
-    Parameters
-    ----------
-    bag : str
-        Bag or plain accelerometer file.
-    overrides : RecordingSource or dict
-        How to read it (:class:`~wbv_ros.offline.recording.RecordingSource`: topics, columns,
-        mounting, namespace), or just role -> topic (``--topic``).
-    vals : dict
-        Transmissibility parameter values (``--fs``, ``--nperseg``, ...).
-
-    Returns
-    -------
-    FrfData
-    """
-    from wbv_ros.core.frf import FrfData
-    from wbv_ros.offline import analyze as A
-    from wbv_ros.offline.recording import body_recording
-    rec = body_recording(overrides, bag)  # one open, one read, in ISO axes
-    config = A.recording_config(vals, rec.segments, rec.streams)
-    res = A.analyze_streams(str(bag), rec.streams, config, comfort=False)
-    return FrfData.from_transmissibility(res.transmissibility, source=str(bag), welch=config)
-
-
-def _spectra(bags: Sequence[str], overrides: Any, vals: dict[str, Any],
-             scheduler: str | None, workers: int | None) -> list[Any]:
-    from wbv_ros.core.errors import ConfigError
-    from wbv_ros.offline.progress import bar
-    if not bags:
-        return []
-    if scheduler:
-        try:
-            from dask.distributed import Client
-        except ImportError:
-            raise ConfigError("--scheduler needs dask.distributed: pip install "
-                              "'wbv_ros[dask]'") from None
-        try:
-            client = Client(scheduler, timeout=20)
-        except (OSError, TimeoutError) as err:
-            raise ConfigError(f'--scheduler {scheduler}: cannot connect ({err})') from None
-        try:
-            futures = client.map(recording_frf, list(bags), [overrides] * len(bags),
-                                 [vals] * len(bags), pure=False)
-            return [fut.result() for fut in bar(futures, 'spectra', unit='rec')]
-        finally:
-            client.close()
-    n = min(len(bags), workers or os.cpu_count() or 1)
-    if n <= 1 or len(bags) == 1:
-        return [recording_frf(b, overrides, vals) for b in bar(bags, 'spectra', unit='rec')]
-    from concurrent.futures import ProcessPoolExecutor
-    with ProcessPoolExecutor(max_workers=n) as pool:
-        return list(bar(pool.map(recording_frf, bags, [overrides] * len(bags),
-                                 [vals] * len(bags)), 'spectra', len(bags), 'rec'))
 
 
 def fit_setup(args: argparse.Namespace) -> tuple[Any, Any, dict[str, Any],
@@ -93,14 +34,12 @@ def fit_setup(args: argparse.Namespace) -> tuple[Any, Any, dict[str, Any],
     """
     from wbv_ros.core.errors import ConfigError
     from wbv_ros.core.fit import resolve_model
+    from wbv_ros.offline.fitsetup import model_axes
     from wbv_ros.offline.recording import recording_source
     template = resolve_model(args.model, args.mass, args.height, args.posture)
     vals = _pipeline_values(args)
     overrides = recording_source(args, vals)
-    if not args.inputs:
-        vals['input_axes'] = sorted({lab.split('.')[1] for lab in template.input_labels})
-    if not args.outputs:
-        vals['output_axes'] = sorted({lab.split('.')[1] for lab in template.output_labels})
+    model_axes(vals, template, bool(args.inputs), bool(args.outputs))
     band = (0.5, 20.0)
     if args.band:
         parts = [_float(b, '--band') for b in args.band.split(',')]
@@ -115,15 +54,17 @@ def cmd_identify(args: argparse.Namespace) -> int:
     from wbv_ros.core.errors import ConfigError
     from wbv_ros.core.fit import identify, IdentifyOptions, prediction_error
     from wbv_ros.core.models import save_model_file
+    from wbv_ros.offline.fitsetup import spectra
     from wbv_ros.offline.progress import print_written, Steps
     from wbv_ros.offline.report import atomic_write, write_json
+    from wbv_ros.offline.report_identify import write_report
     template, overrides, vals, band = fit_setup(args)
     free = [p.strip() for p in args.free.split(',') if p.strip()] if args.free else None
     if args.workers is not None and args.workers < 1:
         raise ConfigError(f'--workers {args.workers} must be >= 1')
     starts: int | str = 'auto' if args.starts == 'auto' else _int(args.starts, '--starts')
-    records = _spectra(args.bags, overrides, vals, args.scheduler, args.workers)
-    holdout = _spectra(args.holdout, overrides, vals, args.scheduler, args.workers)
+    records = spectra(args.bags, overrides, vals, args.scheduler, args.workers)
+    holdout = spectra(args.holdout, overrides, vals, args.scheduler, args.workers)
     with Steps('fit (starts)', 'start') as steps:
         result = identify(template, records, IdentifyOptions(
             free=free, band_hz=band, combine=args.combine, objective=args.objective,
@@ -150,7 +91,7 @@ def cmd_identify(args: argparse.Namespace) -> int:
             save_model_file(result.model, scratch)
             text_model = scratch.read_text(encoding='utf-8')
     if args.report:
-        _write_report(Path(args.report), result, records, holdout, doc)
+        write_report(Path(args.report), result, records, holdout, doc)
     if args.json:
         write_json(Path(args.json), _json_safe(doc))
     if text_model is not None:
@@ -244,112 +185,6 @@ def fit_warnings(result: Any, args: argparse.Namespace) -> list[str]:
                    'the data within the noise; find which physics is missing with wbv-ros '
                    f"diagnose {' '.join(args.bags)} --model {args.model}")
     return out
-
-
-def _write_report(directory: Path, result: Any, records: Sequence[Any],
-                  holdout: Sequence[Any], doc: dict[str, Any]) -> list[Path]:
-    """
-    PNG per body segment (measured, identified with its 95 % band, held out), ``report.md``
-    and ``index.html`` (template ``identify.html``) with the provenance.
-    """
-    import numpy as np
-
-    from wbv_ros.offline.progress import bar
-    from wbv_ros.offline.report import (_figure, _num, atomic_write, band_edges, freq_axis,
-                                        provenance, provenance_lines, write_page)
-    plt = _figure()
-    files = []
-    lo, hi = result.band_hz
-    f = np.geomspace(max(lo * 0.8, 0.05), hi * 1.25, 400)
-    band = result.confidence_band(f)
-    segments = list(dict.fromkeys(o.split('.')[0] for o, _ in result.channels))
-    figures = []
-    for seg in bar(segments, 'plotting segments'):
-        chans = [(o, i) for o, i in result.channels if o.split('.')[0] == seg]
-        fig, axes = plt.subplots(3, 1, figsize=(8.0, 8.5), sharex=True,
-                                 gridspec_kw={'height_ratios': [2.2, 1.3, 1.0]})
-        for n, (out, inp) in enumerate(chans):
-            colour = f'C{n}'
-            o = result.model.output_labels.index(out)
-            i = result.model.input_labels.index(inp)
-            for k, rec in enumerate(list(records) + list(holdout)):
-                if out not in rec.output_labels or inp not in rec.input_labels:
-                    continue
-                q, p = rec.output_labels.index(out), rec.input_labels.index(inp)
-                sel = (rec.f >= lo * 0.8) & (rec.f <= hi * 1.25) & (rec.f > 0)
-                held = k >= len(records)
-                kw = dict(color=colour, lw=0.8, alpha=0.55, ls=':' if held else '-')
-                first = k == 0 or (held and k == len(records))
-                lab = (f'{out}/{inp} ' + ('held out' if held else 'measured')) if first else None
-                axes[0].plot(rec.f[sel], np.abs(rec.h[sel, q, p]), label=lab, **kw)
-                axes[1].plot(rec.f[sel], np.degrees(np.angle(rec.h[sel, q, p])), label=lab,
-                             **kw)
-                axes[2].plot(rec.f[sel], rec.coherence[sel, q, p], label=lab, **kw)
-            axes[0].plot(f, np.abs(band['h'][o, i]), color=colour, lw=1.8,
-                         label=f'{out}/{inp} identified')
-            axes[0].fill_between(f, band['magnitude_lo'][o, i], band['magnitude_hi'][o, i],
-                                 color=colour, alpha=0.2, lw=0,
-                                 label=f'{out}/{inp} identified, 95 % band')
-            axes[1].plot(f, np.degrees(np.angle(band['h'][o, i])), color=colour, lw=1.8,
-                         label=f'{out}/{inp} identified')
-        axes[0].set_ylabel('|H| (body / platform)')
-        axes[1].set_ylabel('phase [deg]')
-        axes[1].set_ylim(-185, 185)
-        axes[2].set_ylabel('coherence (measured)')
-        axes[2].set_ylim(0, 1.02)
-        axes[2].set_xlabel('frequency [Hz]')
-        for k, ax in enumerate(axes):
-            freq_axis(ax, float(f[0]), float(f[-1]))
-            ax.grid(True, which='major', alpha=0.35)
-            ax.grid(True, which='minor', alpha=0.12)
-            band_edges(ax, (lo, hi), label=k == 0)
-            ax.legend(fontsize=7 if k == 0 else 6, loc='upper right' if k != 1 else 'lower left')
-        fig.suptitle(f'{seg}: {result.family} identified (shaded: 95 % band of the '
-                     'identified model)')
-        fig.tight_layout()
-        path = directory / f'identify_{seg}.png'
-        atomic_write(path, lambda pth: fig.savefig(pth, dpi=110, format='png'))
-        plt.close(fig)
-        files.append(path)
-        figures.append({'src': path.name, 'alt': f'{seg} identified',
-                        'caption': f'{seg}: measured H1 (thin; dotted: held out), the '
-                                   'identified model (bold) with its 95 % band (the only '
-                                   'shading), and the measured coherence; dotted verticals: '
-                                   'fit band edges.'})
-    lines = [f'# wbv_ros identification: {result.family}', '',
-             'Recordings: ' + ', '.join(f'`{s}`' for s in result.sources), '',
-             f'Band {lo:g}-{hi:g} Hz, objective {result.objective}, {result.combine}, '
-             f'chi2/residual {result.chi2_per_residual:.3g}, thesis f_obj '
-             f'{result.thesis_objective:.4g}, stable: {doc["stable"]}.', '',
-             '| parameter | value | se | relative se | unit | determined |',
-             '|---|---|---|---|---|---|']
-    for p in doc['parameters']:
-        rel = '–' if p['relative_se'] is None else f"{100 * p['relative_se']:.2f} %"
-        det = 'yes' if p['determined'] else 'no'
-        if p.get('at_bound'):
-            det += f" (at {p.get('bound') or ''} bound)".replace('at  bound', 'at bound')
-        lines.append(f"| {p['name']} | {p['value']:.6g} | {_num(p['se'], '.4g')} | {rel} | "
-                     f"{p['unit']} | {det} |")
-    if 'holdout' in doc:
-        b, a = doc['holdout']['before'], doc['holdout']['after']
-        lines += ['', f"Held out ({', '.join(doc['holdout']['recordings'])}): chi2/residual "
-                  f"{b['chi2_per_residual']:.3g} with the start model, "
-                  f"{a['chi2_per_residual']:.3g} identified."]
-    lines += [''] + [f'Warning: {w}' for w in doc.get('warnings', [])]
-    lines.append('')
-    lines += [f'![{seg}](identify_{seg}.png)' for seg in segments]
-    settings = {'model': doc['model'], 'free': [p['name'] for p in doc['parameters']],
-                'band_hz': doc['band_hz'], 'objective': doc['objective'],
-                'combine': doc['combine'], 'welch': {k: v for k, v in doc['welch'].items()
-                                                     if k != 'n_averages'}}
-    prov = provenance(list(result.sources) + [h.source for h in holdout], settings)
-    lines += ['', *provenance_lines(prov)]
-    md = '\n'.join(lines) + '\n'
-    files.append(atomic_write(directory / 'report.md', lambda p: p.write_text(md)))
-    files.append(write_page(directory / 'index.html', 'identify.html',
-                            title=f'wbv_ros identification: {result.family}', prov=prov,
-                            doc=doc, figures=figures))
-    return files
 
 
 def register(sub: Any) -> None:
