@@ -168,7 +168,7 @@ def recording_frf_halves(bag: str, overrides: Any, vals: dict[str, Any]
     t0 = max(int(s.t_ns.min()) for s in streams.values())
     t1 = min(int(s.t_ns.max()) for s in streams.values())
     masks = dict(zip(streams, midpoint_halves([s.t_ns for s in streams.values()], (t0, t1))))
-    halves = []
+    halves: list[FrfData] = []
     for side in (0, 1):
         part = {}
         for name, s in streams.items():

@@ -158,7 +158,7 @@ def _channel_lines(axes: Any, diag: Diagnosis, doc: dict[str, Any], out: str, in
         f = rec.f[sel]
         f_lo, f_hi = min(f_lo, float(f[0])), max(f_hi, float(f[-1]))
         level = None if diag.levels is None else diag.levels[k]
-        lab = f'{out}/{inp} measured' + (f' ({level:.2g} m/s²)' if level else '')
+        lab: str | None = f'{out}/{inp} measured' + (f' ({level:.2g} m/s²)' if level else '')
         lab = lab if k == 0 or level else None
         axes[0].plot(f, np.abs(rec.h[sel, q, p]), '.', color=colour, ms=3.0, alpha=0.7,
                      label=lab)

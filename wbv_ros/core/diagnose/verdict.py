@@ -331,7 +331,8 @@ def _set_up(nominal: BiodynamicModel, data: list[FrfData], levels: Sequence[floa
     recs = [prepare(d, lev, pairs, band, min_coherence, resampled) for d, lev in zip(data, lv)]
     as_given = Structure('none', 'nominal', (), lambda v, lev: nominal)
     nominal_chi2 = score(as_given, recs, {}) / max(sum(r.n for r in recs), 1)
-    template, passive = nominal, []
+    template = nominal
+    passive: list[str] = []
     if refit:
         template, passive = _refit_nominal(nominal, data, recs, band, pairs, min_coherence,
                                            seed, notes)
@@ -496,7 +497,7 @@ def _significant(cands: Sequence[Candidate | Skipped], alpha: float) -> list[Can
     """Tested candidates below alpha (Holm) with Delta BIC >= BIC_ACCEPT, best first; the
     others are told why not."""
     tested = [c for c in cands if isinstance(c, Candidate) and c.tested]
-    prelim = [c for c in tested if c.evidence.p_holm < alpha            # type: ignore[operator]
+    prelim = [c for c in tested if _p_holm(c) < alpha
               and (c.evidence.delta_bic if c.evidence.delta_bic is not None else -1.0)
               >= BIC_ACCEPT]
     prelim.sort(key=lambda c: -(c.evidence.delta_bic or 0.0))
@@ -545,6 +546,11 @@ def _check_heldout(ctx: _Context, cands: Sequence[Candidate | Skipped], fits: Ma
     for c in accepted:
         c.accepted = True
     return accepted, ho_base
+
+
+def _p_holm(c: Candidate) -> float:
+    """Holm-adjusted p of a candidate (1 when not tested)."""
+    return 1.0 if c.evidence.p_holm is None else c.evidence.p_holm
 
 
 def _bic(c: Candidate) -> float:

@@ -523,7 +523,7 @@ def _set_up(template: BiodynamicModel, data: FrfData | Sequence[FrfData],
         raise ConfigError(f'no free parameters for {template.family}')
     if len(set(free_t)) != len(free_t):
         raise ConfigError(f'free parameters repeat: {list(free_t)}')
-    bnd = {}
+    bnd: dict[str, tuple[float, float]] = {}
     for name in free_t:
         bnd[name] = tuple(opt.bounds[name]) if opt.bounds and name in opt.bounds else \
             parameter_bounds(template, name)
