@@ -48,6 +48,11 @@ from numpy.typing import NDArray
 from wbv_ros.core.errors import ConfigError
 from wbv_ros.core.spectral import Transmissibility
 
+__all__ = [
+    'band_index', 'bin_labels', 'bin_spectrum', 'BinnedSpectrum', 'FloatArray', 'log_groups',
+    'MAX_BINS', 'plot_settings', 'PLOTJUGGLER_DEFAULT_MAX_ARRAY', 'PlotSettings'
+]
+
 FloatArray = NDArray[np.float64]
 
 # PlotJuggler's ROS 2 subscriber skips (by default) any array longer than 100 elements
@@ -103,7 +108,7 @@ def plot_settings(vals: Mapping[str, Any]) -> PlotSettings:
 
 
 def band_index(f: FloatArray, band_hz: Sequence[float]) -> NDArray[np.intp]:
-    """Indices of the frequencies within ``band_hz`` (inclusive), in increasing order."""
+    """Return the indices of the frequencies within ``band_hz`` (inclusive), increasing."""
     lo, hi = float(band_hz[0]), float(band_hz[1])
     return np.flatnonzero((f >= lo) & (f <= hi))
 
@@ -209,7 +214,7 @@ def bin_spectrum(tr: Transmissibility, band_hz: Sequence[float],
 
 def bin_labels(f: FloatArray) -> list[str]:
     """
-    Unique names of bins such as ``'05.08Hz'`` that sort as strings in frequency order.
+    Name bins uniquely, such as ``'05.08Hz'``, so that the names sort in frequency order.
 
     The integer part is zero-padded to the widest one and the decimals are the fewest (≥ 2)
     that keep the names distinct, so PlotJuggler's tree lists them in frequency order.

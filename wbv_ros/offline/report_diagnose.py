@@ -56,8 +56,8 @@ def write_report(directory: Path, diag: Diagnosis, doc: dict[str, Any],
         Files written.
     """
     from wbv_ros.offline.progress import bar
-    from wbv_ros.offline.report import _figure, atomic_write, provenance, write_page
-    plt = _figure()
+    from wbv_ros.offline.report import atomic_write, provenance, pyplot, write_page
+    plt = pyplot()
     files = []
     figures = []
     pairs = _channels(diag)

@@ -45,8 +45,8 @@ def write_report(directory: Path, result: IdentificationResult, records: Sequenc
         Files written.
     """
     from wbv_ros.offline.progress import bar
-    from wbv_ros.offline.report import _figure, atomic_write, provenance, write_page
-    plt = _figure()
+    from wbv_ros.offline.report import atomic_write, provenance, pyplot, write_page
+    plt = pyplot()
     files = []
     lo, hi = result.band_hz
     f = np.geomspace(max(lo * 0.8, 0.05), hi * 1.25, 400)
@@ -136,7 +136,7 @@ def _measured_lines(axes: Any, out: str, inp: str, colour: str, records: Sequenc
 def _markdown(result: IdentificationResult, doc: dict[str, Any], segments: Sequence[str],
               prov: dict[str, Any]) -> str:
     """``report.md``: parameters, held-out check, warnings, figures, provenance."""
-    from wbv_ros.offline.report import _num, provenance_lines
+    from wbv_ros.offline.report import format_number, provenance_lines
     lo, hi = result.band_hz
     lines = [f'# wbv_ros identification: {result.family}', '',
              'Recordings: ' + ', '.join(f'`{s}`' for s in result.sources), '',
@@ -150,7 +150,7 @@ def _markdown(result: IdentificationResult, doc: dict[str, Any], segments: Seque
         det = 'yes' if p['determined'] else 'no'
         if p.get('at_bound'):
             det += f" (at {p.get('bound') or ''} bound)".replace('at  bound', 'at bound')
-        lines.append(f"| {p['name']} | {p['value']:.6g} | {_num(p['se'], '.4g')} | {rel} | "
+        lines.append(f"| {p['name']} | {p['value']:.6g} | {format_number(p['se'], '.4g')} | {rel} | "
                      f"{p['unit']} | {det} |")
     if 'holdout' in doc:
         b, a = doc['holdout']['before'], doc['holdout']['after']

@@ -28,13 +28,14 @@ from wbv_ros.core.diagnose.candidates import Structure
 from wbv_ros.core.diagnose.objective import ALPHA, coupled_pairs, Fit, fit_structure, \
     model_response, prepare, Record, record_residual
 from wbv_ros.core.errors import ConfigError, FitError
+from wbv_ros.core.files import json_safe
 from wbv_ros.core.frf import FrfData
 from wbv_ros.core.models.model import BiodynamicModel
 
 FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
 
-__all__ = ['json_types', 'level_trend', 'LiveCheck', 'LiveMonitor', 'scan', 'signature_bands']
+__all__ = ['level_trend', 'LiveCheck', 'LiveMonitor', 'scan', 'signature_bands']
 
 
 _WINDOWS = (1, 3, 7, 15, 31)
@@ -316,7 +317,7 @@ class LiveMonitor:
         z = record_residual(self.model, rec)
         chi2 = float(np.nansum(z ** 2))
         fit = Fit(self._struct, (), np.zeros(0, bool), np.zeros(0), {}, chi2, rec.n, {}, [z])
-        return LiveCheck(True, out.n_averages, json_types(scan(fit, [rec], self.alpha)),
+        return LiveCheck(True, out.n_averages, json_safe(scan(fit, [rec], self.alpha)),
                          chi2 / max(rec.n, 1), [f'{o}/{i}' for o, i in pairs])
 
     def update(self, data: FrfData) -> dict[str, Any]:
@@ -331,19 +332,3 @@ class LiveMonitor:
             ``chi2_per_residual`` (None when not ready), ``channels``.
         """
         return self.check(data).to_dict()
-
-
-def json_types(obj: Any) -> Any:
-    """``obj`` with JSON types only: numpy scalars as Python ones, inf and NaN as None."""
-    if isinstance(obj, dict):
-        return {str(k): json_types(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [json_types(v) for v in obj]
-    if isinstance(obj, (bool, np.bool_)):
-        return bool(obj)
-    if isinstance(obj, (int, np.integer)):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        x = float(obj)
-        return x if math.isfinite(x) else None
-    return obj

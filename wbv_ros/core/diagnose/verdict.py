@@ -56,10 +56,11 @@ import scipy.stats
 from wbv_ros.core.diagnose.candidates import Candidate, candidate_structures, Evidence, \
     Extra, Family, HeldOutCheck, Skipped, Structure, SYNC_TOLERANCE_S
 from wbv_ros.core.diagnose.cross import cross_evidence
-from wbv_ros.core.diagnose.locate import json_types, level_trend, scan, signature_bands
+from wbv_ros.core.diagnose.locate import level_trend, scan, signature_bands
 from wbv_ros.core.diagnose.objective import ALPHA, coupled_pairs, Fit, fit_structure, prepare, \
     Record, record_residual, score
 from wbv_ros.core.errors import ConfigError, FitError
+from wbv_ros.core.files import json_safe
 from wbv_ros.core.fit.identify import identify, IdentifyOptions
 from wbv_ros.core.fit.params import default_free
 from wbv_ros.core.frf import FrfData
@@ -157,7 +158,7 @@ class Diagnosis:
 
     def to_dict(self) -> dict[str, Any]:
         """The ``wbv_ros.diagnosis/1`` document (JSON types; inf/NaN as None)."""
-        return json_types({
+        return json_safe({
             'schema': SCHEMA, 'model': self.model,
             'verdict': {'effect': self.effect, 'summary': self.summary},
             'mismatches': self.mismatches, 'candidates': self.candidates, 'fit': self.fit,

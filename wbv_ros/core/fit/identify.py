@@ -58,6 +58,7 @@ import scipy.stats
 
 from wbv_ros.core.errors import ConfigError, FitError, ModelError
 from wbv_ros.core.fit.evaluate import FitRecord, make_record, ModelEval, residuals, thesis_value
+from wbv_ros.core.files import json_safe as _f
 from wbv_ros.core.fit.params import default_free, derived_quantities, make_params, \
     parameter_bounds, ParamMap, template_overrides
 from wbv_ros.core.frf import combine_geometric_mean, FrfData
@@ -299,11 +300,6 @@ class IdentificationResult:
             'stable': bool(self.model.stability_report()['stable']),
             'notes': list(self.notes),
         }
-
-
-def _f(x: float) -> float | None:
-    x = float(x)
-    return x if math.isfinite(x) else None
 
 
 # ---------------------------------------------------------------------------------- options

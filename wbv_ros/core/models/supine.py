@@ -25,6 +25,11 @@ from wbv_ros.core.models import anthropometry as anth
 from wbv_ros.core.models.elements import Assembly, ParamSet, skew, unit
 from wbv_ros.core.models.model import BiodynamicModel
 
+__all__ = [
+    'build_3d', 'build_planar', 'LITTER_BOARD_KG', 'TABLE13', 'TABLE14', 'TABLE15_PRINTED',
+    'TABLE17', 'TABLE18'
+]
+
 #: Table 13: contact k/c per segment, joint elements (rotational r, translational t).
 TABLE13 = {
     'k1': 55448.23, 'k2': 207185.39, 'k3': 242609.46,
@@ -171,7 +176,8 @@ def build_planar(name: str, family: str, subject: dict[str, Any], ps: ParamSet,
             notes.append('litter mu from Table 15 as printed (rows swapped against Table 14: '
                          'does not reproduce the experiment)')
     series = litter and form == 'series'
-    dofs = ('head.z', 'torso.z', 'pelvis.z', 'head.pitch', 'torso.pitch', 'pelvis.pitch')
+    dofs: tuple[str, ...] = ('head.z', 'torso.z', 'pelvis.z', 'head.pitch', 'torso.pitch',
+                             'pelvis.pitch')
     if series:
         dofs = dofs + ('board.z',)
     ndof = len(dofs)
@@ -266,7 +272,8 @@ def build_3d(name: str, family: str, subject: dict[str, Any], ps: ParamSet,
 
     def point(s_i: int, vec: np.ndarray) -> np.ndarray:
         # F + R(theta) L  ~  F + theta x L = F - [L]x theta
-        return tr(s_i) - skew(vec) @ rot(s_i)
+        jac: np.ndarray = tr(s_i) - skew(vec) @ rot(s_i)
+        return jac
 
     seg_i = [geo['I1'], geo['I2'], geo['I3']]
     for s_i in range(3):
