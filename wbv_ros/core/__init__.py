@@ -7,7 +7,8 @@ The bottom layer (core <- offline <- nodes <- cli, docs/ARCHITECTURE.md). Module
 
 Signals and spectra
     ``imu`` (a series of timestamped IMU samples), ``align`` (timestamped IMU streams onto
-    one grid), ``spectral`` (streaming Welch, H1/H2, coherence, peaks), ``pipeline`` (align + spectra: what live nodes and replay share),
+    one grid), ``spectral`` (streaming Welch, H1/H2, coherence, peaks), ``pipeline``
+    (align + spectra: what live nodes and replay share),
     ``mounting`` (rotate each IMU into the basicentric axes, check its gravity),
     ``plotbins`` (band-limited, log-binned spectra for plotting tools), ``dashboard`` (the
     numbers behind ``dashboard_node``).

@@ -150,8 +150,8 @@ def _markdown(result: IdentificationResult, doc: dict[str, Any], segments: Seque
         det = 'yes' if p['determined'] else 'no'
         if p.get('at_bound'):
             det += f" (at {p.get('bound') or ''} bound)".replace('at  bound', 'at bound')
-        lines.append(f"| {p['name']} | {p['value']:.6g} | {format_number(p['se'], '.4g')} | {rel} | "
-                     f"{p['unit']} | {det} |")
+        se = format_number(p['se'], '.4g')
+        lines.append(f"| {p['name']} | {p['value']:.6g} | {se} | {rel} | {p['unit']} | {det} |")
     if 'holdout' in doc:
         b, a = doc['holdout']['before'], doc['holdout']['after']
         lines += ['', f"Held out ({', '.join(doc['holdout']['recordings'])}): chi2/residual "
