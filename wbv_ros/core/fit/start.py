@@ -23,7 +23,7 @@ that suit no axis. Two steps get it to the reference parameters' objective:
    without a fit, and the ``n_keep`` best get a short fit (``screen_nfev`` evaluations).
 
 The best values of every group make the start of the ordinary full fit (the caller's
-:func:`~wbv_ros.core.identify.identify`), which then only polishes the joint solution. The
+:func:`~wbv_ros.core.fit.identify.identify`), which then only polishes the joint solution. The
 staged start is used only when it is better than the caller's start (chi2 on the data), so
 the strategy never makes a good start worse.
 """
@@ -33,22 +33,23 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 import dataclasses
 import math
-from typing import Any
+from typing import Any, TYPE_CHECKING
 
 import numpy as np
 import scipy.stats
 
-from wbv_ros.core.errors import FitError, ModelError
+from wbv_ros.core.errors import ConfigError, FitError, ModelError
+from wbv_ros.core.fit.evaluate import prediction_error
+from wbv_ros.core.fit.params import parameter_bounds
 from wbv_ros.core.models import build_model
 from wbv_ros.core.models.model import BiodynamicModel
+
+if TYPE_CHECKING:       # core.fit.identify imports this module
+    from wbv_ros.core.fit.identify import IdentifyOptions
 
 __all__ = ['STRATEGIES', 'Group', 'applies', 'decompose', 'global_start']
 
 STRATEGIES = ('auto', 'staged', 'none')
-
-#: Options of ``identify`` that the sub-fits inherit from the caller.
-_INHERITED = ('objective', 'min_coherence', 'min_averages', 'bounds', 'parametrization', 'jac',
-              'welch_kernel', 'model_name')
 
 
 @dataclasses.dataclass(frozen=True)
@@ -76,7 +77,6 @@ def applies(template: BiodynamicModel, strategy: str) -> bool:
     sub-models (see :func:`global_start`); 'staged': always; 'none': never.
     """
     if strategy not in STRATEGIES:
-        from wbv_ros.core.errors import ConfigError
         raise ConfigError(f'start_strategy={strategy!r} must be one of {STRATEGIES}')
     return strategy == 'staged' or (strategy == 'auto' and len(template.input_labels) >= 3)
 
@@ -178,7 +178,6 @@ def _chi2(template: BiodynamicModel, values: Mapping[str, float], records: Seque
           band: Sequence[float], channels: Sequence[tuple[str, str]] | None,
           min_coherence: float) -> float:
     """chi2 per residual of the model with ``values`` on the records (inf if it fails)."""
-    from wbv_ros.core.identify import prediction_error
     try:
         model = _with_values(template, values)
         pe = prediction_error(model, records, band, channels=channels,
@@ -190,16 +189,20 @@ def _chi2(template: BiodynamicModel, values: Mapping[str, float], records: Seque
 
 
 def _subfit(template: BiodynamicModel, records: Sequence[Any], group: Group,
-            start: Mapping[str, float], band: Sequence[float], opts: Mapping[str, Any],
-            max_nfev: int | None, seed: int) -> tuple[dict[str, float], float] | None:
+            start: Mapping[str, float], band: Sequence[float], options: IdentifyOptions,
+            max_nfev: int | None) -> tuple[dict[str, float], float] | None:
     """Fit one group alone on its channels; (values, chi2 per residual) or None."""
-    from wbv_ros.core.identify import identify
+    from wbv_ros.core.fit.identify import identify  # import cycle: identify calls us
+    # the caller's options (objective, coherence, bounds, parametrization, ...) for one group;
+    # the records are already combined and the template built
+    sub = dataclasses.replace(
+        options, free=group.free, band_hz=tuple(band), channels=group.channels,
+        combine='joint', starts=1, start={n: start[n] for n in group.free},
+        max_nfev=max_nfev, tol=1e-6, mass_kg=None, height_m=None, posture=None,
+        require_stable=False, refit_undetermined=False, progress=None, start_strategy='none')
     res: Any
     try:
-        res = identify(template, records, group.free, band, channels=group.channels,
-                       starts=1, seed=seed, start={n: start[n] for n in group.free},
-                       max_nfev=max_nfev, tol=1e-6, require_stable=False,
-                       refit_undetermined=False, start_strategy='none', **opts)
+        res = identify(template, records, sub)
     except FitError as err:
         res = err.result
     except (ModelError, ValueError, np.linalg.LinAlgError):
@@ -213,7 +216,6 @@ def _sobol_starts(group: Group, start: Mapping[str, float], template: Biodynamic
                   bounds: Mapping[str, tuple[float, float]], n: int, decades: float,
                   seed: int) -> list[dict[str, float]]:
     """Scrambled-Sobol points within ``decades`` of the start (log space, sign kept)."""
-    from wbv_ros.core.identify import parameter_bounds
     dim = len(group.free)
     m = max(1, int(math.ceil(math.log2(max(n, 2)))))
     pts = scipy.stats.qmc.Sobol(dim, scramble=True, seed=seed).random_base2(m)[:n]
@@ -231,12 +233,10 @@ def _sobol_starts(group: Group, start: Mapping[str, float], template: Biodynamic
 
 
 def global_start(template: BiodynamicModel, records: Sequence[Any], free: Sequence[str],
-                 band_hz: Sequence[float], start: Mapping[str, float] | None = None, *,
-                 strategy: str = 'auto', channels: Sequence[tuple[str, str]] | None = None,
-                 seed: int = 0,
+                 band_hz: Sequence[float], options: IdentifyOptions | None = None, *,
                  n_screen: int = 16, n_keep: int = 2, decades: float = 2.0,
-                 coarse: int = 2, chi2_ok: float = 2.0, screen_nfev: int = 40,
-                 **fit_options: Any) -> tuple[dict[str, float], list[str]]:
+                 coarse: int = 2, chi2_ok: float = 2.0,
+                 screen_nfev: int = 40) -> tuple[dict[str, float], list[str]]:
     """
     Compute a start for the full fit from the staged, screened sub-fits.
 
@@ -250,15 +250,14 @@ def global_start(template: BiodynamicModel, records: Sequence[Any], free: Sequen
         Parameters to fit.
     band_hz : (lo, hi)
         Fit band [Hz].
-    start : mapping, optional
-        The caller's start (default the template's values).
-    strategy : {'auto', 'staged'}
-        'auto' stops when the model does not decompose (the screened fit of a coupled 3-D
-        model costs minutes and is not reliable yet); 'staged' screens it anyway.
-    channels : sequence of (output, input), optional
-        Channels to fit (default: every channel the model couples).
-    seed : int
-        Seed of the Sobol scrambling (the strategy is deterministic for a seed).
+    options : IdentifyOptions, optional
+        The caller's options (default ``IdentifyOptions()``), of which the sub-fits inherit
+        objective, coherence, bounds, parametrization, ...; and: ``start`` (the caller's
+        start, default the template's values); ``start_strategy`` ('auto' stops when the
+        model does not decompose, since the screened fit of a coupled 3-D model costs minutes
+        and is not reliable yet; 'staged' screens it anyway); ``channels`` (channels to fit,
+        default every channel the model couples); ``seed`` (of the Sobol scrambling: the
+        strategy is deterministic for a seed).
     n_screen, n_keep : int
         Sobol starts screened per group, and how many of them get a short fit.
     decades : float
@@ -269,8 +268,6 @@ def global_start(template: BiodynamicModel, records: Sequence[Any], free: Sequen
         A group fit below this chi2 per residual is not screened further.
     screen_nfev : int
         Function evaluations of each short fit.
-    **fit_options
-        ``identify`` options the sub-fits inherit (objective, min_coherence, bounds, ...).
 
     Returns
     -------
@@ -279,9 +276,14 @@ def global_start(template: BiodynamicModel, records: Sequence[Any], free: Sequen
     notes : list of str
         What the strategy did (for the result's notes).
     """
-    opts = {k: v for k, v in fit_options.items() if k in _INHERITED}
-    bounds = dict(opts.get('bounds') or {})
-    min_coh = float(opts.get('min_coherence', 0.3))
+    if options is None:
+        from wbv_ros.core.fit.identify import IdentifyOptions  # import cycle, as _subfit
+        options = IdentifyOptions()
+    opts = options
+    start, strategy, channels, seed = (options.start, options.start_strategy,
+                                       options.channels, options.seed)
+    bounds = dict(opts.bounds or {})
+    min_coh = float(opts.min_coherence)
     base = {n: float(start[n]) if start and n in start else float(template.params[n].value)
             for n in free}
     ref_tmpl = _with_values(template, base)
@@ -295,7 +297,7 @@ def global_start(template: BiodynamicModel, records: Sequence[Any], free: Sequen
         cands: list[dict[str, float]] = []
         if len(groups) > 1:
             # the planar sub-model alone on its own channels
-            fit = _subfit(ref_tmpl, records, grp, base, band_hz, opts, None, seed)
+            fit = _subfit(ref_tmpl, records, grp, base, band_hz, opts, None)
             if fit is not None:
                 cands.append(fit[0])
                 if fit[1] <= chi2_ok:
@@ -312,7 +314,7 @@ def global_start(template: BiodynamicModel, records: Sequence[Any], free: Sequen
             if not math.isfinite(chi):
                 continue
             short = _subfit(ref_tmpl, screen_recs, grp, pts[k], band_hz,
-                            {**opts, 'welch_kernel': False}, screen_nfev, seed)
+                            dataclasses.replace(opts, welch_kernel=False), screen_nfev)
             if short is not None:
                 cands.append(short[0])
         if not cands:
