@@ -92,6 +92,7 @@ def test_prediction_output_matches_core_on_aligned_input(ros):
         for i, a in enumerate(_tilted(acc)):
             node._on_raw(rclpy.serialization.serialize_message(
                 imu_msg(int(t[i]), a, 'platform_imu')))
+        node._drain()  # what the latency_s timer does
         vals = {p.name: p.default for p in PREDICTION_PARAMS}
         vals['model'] = 'seated_headneck_2dof_passive'
         ref = predictor_from_params(vals).predict(t, acc)['head'].acc
@@ -157,7 +158,7 @@ def test_upside_down_platform_is_reported_on_diagnostics_over_dds(ros):
 
 
 def test_comfort_node_meters_a_mounted_tilted_imu_like_the_aligned_one(ros):
-    from wbv_ros.core.seat import LocationMeter
+    from wbv_ros.core.comfort import LocationMeter
     node = ComfortNode(context=ros, parameter_overrides=[
         Parameter('segments', value=['head']), Parameter('predicted', value=False),
         Parameter('transmissibility.enabled', value=False),
@@ -169,7 +170,8 @@ def test_comfort_node_meters_a_mounted_tilted_imu_like_the_aligned_one(ros):
         acc[:, 2] += GRAVITY
         cb = node._callback('head')
         for k, a in enumerate(_tilted(acc)):
-            cb(imu_msg(int(t[k]), a, 'head_imu'))
+            # raw subscription: the callback gets the serialized message
+            cb(rclpy.serialization.serialize_message(imu_msg(int(t[k]), a, 'head_imu')))
         node.drain()
         got = node.locations['head'].meter.metrics()
         ref = LocationMeter('head', node.config.meter)

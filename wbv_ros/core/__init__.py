@@ -27,5 +27,6 @@ Models
     ``locate``, ``candidates``, ``effects``, ``cross``, ``verdict``).
 Infrastructure
     ``params`` (parameter tables of the nodes and their validation), ``files`` (safe atomic
-    output files, bounded YAML input), ``errors`` (the exception hierarchy).
+    output files, bounded YAML input), ``errors`` (the exception hierarchy), ``counters``
+    (the one base of the sample counters).
 """

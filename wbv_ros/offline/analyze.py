@@ -6,7 +6,7 @@ Offline analysis of recordings through the same core objects the live nodes run.
 Streams are fed to :class:`~wbv_ros.core.pipeline.TransmissibilityPipeline` in stamp order
 (chunks of ``chunk_s`` of stamp time, every stream in turn), as a live graph would deliver
 them; the aligner makes the result independent of the chunking. Comfort metrics come from one
-:class:`~wbv_ros.core.seat.LocationMeter` per location, as in the comfort node.
+:class:`~wbv_ros.core.comfort.LocationMeter` per location, as in the comfort node.
 
 Plain accelerometer files (CSV / text) are read by :func:`read_accel_file`: one column name
 per column (``platform.x``, ``head.z``, ``t`` for a time column in seconds, ``-`` to skip),
@@ -15,6 +15,7 @@ delimiter comma, tab or blanks (detected), an optional header line, ``#`` commen
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 import math
 from pathlib import Path
@@ -22,12 +23,12 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from wbv_ros.core.comfort import combine_metrics, ComfortMetrics, split_exposure
+from wbv_ros.core.comfort import (combine_metrics, ComfortMetrics, LocationMeter,
+                                  MeterSettings, metrics_dict, split_exposure)
 from wbv_ros.core.errors import BagError, ConfigError
 from wbv_ros.core.files import json_safe as _finite
 from wbv_ros.core.pipeline import AXES, PipelineConfig, summarize, TransmissibilityPipeline
-from wbv_ros.core.seat import (InputSpectrum, LocationMeter, MeterSettings, metrics_dict,
-                               seat_values, weighted_transmissibilities)
+from wbv_ros.core.seat import InputSpectrum, seat_values, weighted_transmissibilities
 from wbv_ros.core.spectral import geometric_mean, Transmissibility
 from wbv_ros.offline.bag import bag_topics, default_topics, ImuSeries, IMU_TYPE, \
     read_imu_streams
@@ -491,6 +492,8 @@ def analyze_streams(path: str, streams: Mapping[str, ImuSeries],
         Run the comfort meters (identification and diagnosis need only the spectra).
     """
     settings = settings if settings is not None else MeterSettings()
+    if config is not None:  # one clipping level for the aligner and the meters
+        settings = dataclasses.replace(settings, saturation_mps2=config.saturation_mps2)
     meters = {}
     for name, s in streams.items() if comfort else ():
         meter = LocationMeter(name, settings)
@@ -622,10 +625,11 @@ def recording_comfort(r: RecordingResult, exposure_s: float | None = None) -> di
     Returns
     -------
     dict
-        location -> :func:`~wbv_ros.core.seat.metrics_dict` plus, for body locations,
+        location -> :func:`~wbv_ros.core.comfort.metrics_dict` plus, for body locations,
         ``seat`` ``{"aw": {x, y, z}, "vdv": {...}, "weightings_match": bool}`` and
-        ``weighted_transmissibility`` ``{x, y, z}``; ``samples``, ``gaps`` and
-        ``overload_samples`` counters.
+        ``weighted_transmissibility`` ``{x, y, z}``; ``samples``, ``gaps``,
+        ``overload_samples``, ``screened`` (samples the shared screen dropped, by reason)
+        and ``rate_changes`` (revisions of the tracked rate) counters.
     """
     metrics = {name: meter.metrics() for name, meter in r.meters.items()}
     if exposure_s is not None:
@@ -656,6 +660,10 @@ def _comfort_dicts(metrics: Mapping[str, ComfortMetrics | None],
         mine = [ms[name] for ms in all_meters if name in ms]
         d['samples'] = sum(x.counters.accepted for x in mine)
         d['gaps'] = sum(x.counters.gaps for x in mine)
+        # what the shared sample screen dropped, and how often the time base was revised
+        d['screened'] = {k: sum(int(getattr(x.counters, k)) for x in mine)
+                         for k in ('saturated', 'non_finite', 'duplicates', 'out_of_order')}
+        d['rate_changes'] = sum(x.counters.rate_changes for x in mine)
         d['overload_samples'] = {a: int(sum(int(x.overload_samples[i]) for x in mine))
                                  for i, a in enumerate(AXES)}
         if name != 'platform' and m is not None and plat_m is not None:
