@@ -128,6 +128,7 @@ def read_imu_streams(path: Path, topics: Mapping[str, str] | TopicChooser,
         If the bag cannot be read, a topic is missing or is not ``sensor_msgs/msg/Imu``, or
         (``on_malformed='raise'``) a message is not an Imu.
     """
+    from wbv_ros.offline import progress
     if on_malformed not in ON_MALFORMED:
         raise ConfigError(f'on_malformed={on_malformed!r} must be one of {ON_MALFORMED}')
     path = Path(path)
@@ -147,9 +148,12 @@ def read_imu_streams(path: Path, topics: Mapping[str, str] | TopicChooser,
                 raise BagError(f'{path}: topic {topic} ({role}) is {by_topic[topic].msgtype}, '
                                f'not {IMU_TYPE}')
         conns = [c for c in reader.connections if c.topic in wanted]
+        # On a terminal, one bar step for the bulk read and one per topic decoded.
+        steps = progress.bar(['read', *wanted], f'reading {path.name}', unit='step')
+        next(steps)
         packed = _read_packed(reader, conns, path)
         series = {}
-        for topic in wanted:
+        for topic in steps:
             blob, starts, lengths = packed[topic]
             try:
                 b = decode_packed(blob, starts, lengths, ros1=not reader.is2,
@@ -243,15 +247,11 @@ def _split(topic_of: NDArray[np.int64], datas: list[bytes], topics: Mapping[int,
 
 def _read_iterated(reader: Any, conns: Sequence[Any]) -> dict[str, Packed]:
     """Any bag rosbags reads: one pass of its message iterator, the rest in C and numpy."""
-    from wbv_ros.offline import progress
     readers = getattr(reader, 'readers', [])
     if len(readers) == 1:  # skip AnyReader's merge of several bags (same order)
         it = readers[0].messages(connections=conns)
     else:
         it = reader.messages(connections=conns)
-    if progress.enabled():  # per-message bar only on a terminal (it costs a loop)
-        it = progress.bar(it, 'reading', unit='msg',
-                          total=sum(int(getattr(c, 'msgcount', 0)) for c in conns) or None)
     msgs = list(it)
     datas = list(map(itemgetter(2), msgs))
     conn_ids = np.fromiter(map(id, map(itemgetter(0), msgs)), dtype=np.int64, count=len(msgs))
