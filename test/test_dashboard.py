@@ -239,6 +239,12 @@ def test_dashboard_page_shows_the_live_topics(ros, page, tmp_path):
         page.wait_for_function('() => window.wbv.state.bad_messages >= 1', timeout=10_000)
         page.wait_for_function(f'() => window.wbv.polls > {page.evaluate("wbv.polls") + 2}',
                                timeout=10_000)
+        # The trace fills at its own pace (2 s windows of 50 Hz means): wait for both curves
+        # rather than read it once (a loaded box delays the first windows).
+        page.wait_for_function(
+            "() => { const t = window.wbv.state.trace;"
+            " const n = a => (a || []).filter(Number.isFinite).length;"
+            " return t && n(t.measured) > 20 && n(t.predicted) > 20; }", timeout=30_000)
 
         # Freeze what the page shows (read it all in one go), then compare with the topics.
         shown = page.evaluate("""() => {
