@@ -1,7 +1,7 @@
 # Copyright 2026 wbv_ros contributors
 # SPDX-License-Identifier: Apache-2.0
 """
-Benchmark of ``wbv_ros.core.identify`` against a thesis-style reference (not a test).
+Benchmark of ``wbv_ros.core.fit`` against a thesis-style reference (not a test).
 
 For the planar supine (14 parameters) and 3D supine (42 parameters) rigid-support models,
 7 simulated subjects (different mass and stature, thesis Table 13 / 17 values as truth) are
@@ -11,7 +11,7 @@ recorded on a simulated rig (300 s, 100 Hz, Welch nperseg 512) and identified
   weighted complex log residual, log parameters, analytic Jacobian, from a start perturbed
   log-normally (sigma 0.5) around the truth;
 * ``ours_ones``: the same from the all-ones start of the reference, with the default start
-  strategy (3-D models: the staged fit of the planar sub-models, ``core/identify_start.py``);
+  strategy (3-D models: the staged fit of the planar sub-models, ``core/fit/start.py``);
 * ``ours_ones_no_strategy``: the same without it (``start_strategy='none'``, 4 starts): the
   local minimum of issue 14;
 * ``truth``: the reference parameters (the simulation's) evaluated in the same metrics;
@@ -38,9 +38,9 @@ from typing import Any
 import numpy as np
 
 from wbv_ros.core.errors import FitError
-from wbv_ros.core.identify import (combine_geometric_mean, default_free, identify,
-                                   prediction_error)
-from wbv_ros.core.identify_synthetic import synthetic_frf
+from wbv_ros.core.fit import (combine_geometric_mean, default_free, identify, IdentifyOptions,
+                              prediction_error)
+from wbv_ros.core.fit.synthetic import synthetic_frf
 from wbv_ros.core.models import build_model
 
 SUBJECTS = ((62.0, 1.65), (68.0, 1.70), (70.0, 1.72), (75.0, 1.78), (81.0, 1.82),
@@ -83,20 +83,21 @@ def run(family: str, duration: float, n_subjects: int) -> dict[str, Any]:
     ones = {k: 1.0 for k in free}
     template = build_model(family)
 
-    ours, t_ours = _timed(lambda: identify(template, records, start=start))
+    ours, t_ours = _timed(lambda: identify(template, records, IdentifyOptions(start=start)))
     c_ours = _timed.cpu  # type: ignore[attr-defined]
-    ours_ones, t_ones = _timed(lambda: identify(template, records, start=ones))
+    ours_ones, t_ones = _timed(lambda: identify(template, records, IdentifyOptions(start=ones)))
     c_ones = _timed.cpu  # type: ignore[attr-defined]
-    plain, t_plain = _timed(lambda: identify(template, records, start=ones, starts=4,
-                                             start_strategy='none'))
+    plain, t_plain = _timed(lambda: identify(template, records, IdentifyOptions(
+        start=ones, starts=4, start_strategy='none')))
     c_plain = _timed.cpu  # type: ignore[attr-defined]
     gm = combine_geometric_mean(records)
-    ours_gm, t_gm = _timed(lambda: identify(template, gm, start=ones))
+    ours_gm, t_gm = _timed(lambda: identify(template, gm, IdentifyOptions(start=ones)))
     c_gm = _timed.cpu  # type: ignore[attr-defined]
     ref, t_ref = _timed(lambda: identify(
-        template, gm, objective='thesis', parametrization='linear', jac='2-point',
-        start=ones, bounds=thesis_bounds(family, free), starts=1, tol=1e-6,
-        refit_undetermined=False, require_stable=False, start_strategy='none'))
+        template, gm, IdentifyOptions(
+            objective='thesis', parametrization='linear', jac='2-point', start=ones,
+            bounds=thesis_bounds(family, free), starts=1, tol=1e-6,
+            refit_undetermined=False, require_stable=False, start_strategy='none')))
     c_ref = _timed.cpu  # type: ignore[attr-defined]
 
     def metrics(res: Any) -> dict[str, Any]:
@@ -133,7 +134,7 @@ def run(family: str, duration: float, n_subjects: int) -> dict[str, Any]:
     inside = total = 0
     t_cov = time.perf_counter()
     for tr, rec in zip(truths, records):
-        res, _ = _timed(lambda: identify(tr, rec, start=start))
+        res, _ = _timed(lambda: identify(tr, rec, IdentifyOptions(start=start)))
         if res is None:
             continue
         for k in res.free:

@@ -14,8 +14,8 @@ import pytest
 
 from wbv_ros.cli import main
 from wbv_ros.core.errors import ConfigError
-from wbv_ros.core.identify import default_free, identify
-from wbv_ros.core.identify_synthetic import synthetic_frf, synthetic_recording
+from wbv_ros.core.fit import default_free, identify, IdentifyOptions
+from wbv_ros.core.fit.synthetic import synthetic_frf, synthetic_recording
 from wbv_ros.core.models import build_model
 from wbv_ros.offline.bag import default_topics, ImuSeries, write_imu_bag
 from wbv_ros.offline.subject import (
@@ -50,10 +50,9 @@ def test_per_subject_fit_beats_single_geometry(tmp_path: Path) -> None:
     free = default_free(template)
     truth = {k: truths[0].params[k].value for k in free}
     start = {k: v * 1.3 for k, v in truth.items()}
-    single = identify(template, recs, start=start, refit_undetermined=False,
-                      require_stable=False)
-    own = identify(template, with_subjects(recs, bags), start=start, refit_undetermined=False,
-                   require_stable=False)
+    opt = IdentifyOptions(start=start, refit_undetermined=False, require_stable=False)
+    single = identify(template, recs, opt)
+    own = identify(template, with_subjects(recs, bags), opt)
     assert own.chi2_per_residual < 1.3 < single.chi2_per_residual
     assert _log_error(own.values, truth) < _log_error(single.values, truth)
 

@@ -30,10 +30,6 @@ FORBIDDEN_EXTERNAL = {'core': ROS | {'rosbags'}, 'offline': ROS}
 ALLOWED: set[tuple[str, str]] = set()
 ALLOWED_PRIVATE: set[tuple[str, str]] = {
     # offline/report.py now has the public pyplot and format_number: switch the import lines.
-    ('wbv_ros/cli/diagnose.py', 'wbv_ros.offline.report._figure'),
-    ('wbv_ros/cli/identify.py', 'wbv_ros.offline.report._figure'),
-    ('wbv_ros/cli/identify.py', 'wbv_ros.offline.report._num'),
-    ('wbv_ros/cli/identify.py', 'wbv_ros.core.identify._template_overrides'),
     # the one Imu codec/reader in offline (issue 12, Deliver 2) replaces this.
     ('wbv_ros/nodes/player.py', 'wbv_ros.offline.bag._anyreader'),
 }

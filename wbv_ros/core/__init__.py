@@ -19,11 +19,12 @@ Comfort and exposure (ISO 2631-1)
 Models
     ``models`` (the biodynamic catalog of Wang (2012), state-space realization, model files),
     ``predict`` (streaming model prediction), ``rig`` (the simulated rig),
-    ``identify`` (fit catalog parameters to a measured transmissibility), ``identify_start``
-    (the start strategy of the 3-D fits),
-    ``identify_synthetic`` (synthetic recordings for tests and benchmarks), ``diagnose``,
-    ``diagnose_effects``, ``diagnose_cross`` (where a re-fitted model fails and what physics
-    it lacks).
+    ``frf`` (the measured transmissibility of a recording, the Welch kernel, the held-out
+    split), ``fit`` (fit catalog parameters to a measured transmissibility: ``params``,
+    ``evaluate``, ``identify``; ``start``, the start strategy of the 3-D fits; ``synthetic``
+    recordings for tests and benchmarks),
+    ``diagnose`` (where a re-fitted model fails and what physics it lacks: ``objective``,
+    ``locate``, ``candidates``, ``effects``, ``cross``, ``verdict``).
 Infrastructure
     ``params`` (parameter tables of the nodes and their validation), ``files`` (safe atomic
     output files, bounded YAML input), ``errors`` (the exception hierarchy), ``counters``

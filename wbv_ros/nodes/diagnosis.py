@@ -28,7 +28,7 @@ from std_msgs.msg import Float64MultiArray
 from wbv_ros.core import params as P
 from wbv_ros.core.diagnose import LiveMonitor
 from wbv_ros.core.errors import ConfigError, ModelError, WbvError
-from wbv_ros.core.identify import FrfData
+from wbv_ros.core.frf import FrfData
 from wbv_ros.core.models import build_model, load_model_file
 from wbv_ros.nodes.messages import from_multiarray, status
 from wbv_ros.nodes.runtime import (
