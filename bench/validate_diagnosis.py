@@ -237,7 +237,7 @@ def _softening(beta: float, duration: float, nperseg: int
 
 
 def cases(quick: bool, duration: float, nperseg: int) -> list[Case]:
-    """The validation cases (``quick``: one concealment level per class, the middle one)."""
+    """List the validation cases (``quick``: one concealment level per class, the middle one)."""
     base = build_model(SUPINE)
     out: list[Case] = []
 

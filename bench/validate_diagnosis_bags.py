@@ -47,9 +47,10 @@ def diagnose_cli(truth: dict[str, Any], case: C.Case, out_json: Path,
                  extra: Sequence[str] = (), in_process: bool = False
                  ) -> tuple[dict[str, Any] | None, str, float]:
     """
-    Run ``wbv-ros diagnose`` on the case's bags; (document or None, last error line, wall
-    s). ``in_process``: call the command line's ``main`` here (tests) instead of a
-    subprocess.
+    Run ``wbv-ros diagnose`` on the case's bags.
+
+    Returns (document or None, last error line, wall s). ``in_process``: call the command line's
+    ``main`` here (tests) instead of a subprocess.
     """
     model = truth['model_file'] or case.model
     nper = ['--nperseg', str(_nperseg(truth))] if '--nperseg' not in extra else []
@@ -84,12 +85,13 @@ def _nperseg(side: dict[str, Any]) -> int:
 
 def concealment(case: C.Case, side: dict[str, Any]) -> dict[str, float]:
     """
-    Non-centrality of the case's effect left after the passive re-fit (research note 4.2):
-    the catalog structure is re-fitted (``identify``, every default parameter free) to the
-    *exact* truth transmissibility of each recorded channel, weighted by the recording's own
-    noise (its measured relative variance); ``lambda`` is the weighted residual left, over
-    the Welch bin correlation, in the channels the model couples plus the whole truth in the
-    channels it predicts as zero (``lambda_cross``).
+    Compute the non-centrality of the case's effect left after the passive re-fit.
+
+    Research note 4.2: the catalog structure is re-fitted (``identify``, every default parameter
+    free) to the *exact* truth transmissibility of each recorded channel, weighted by the
+    recording's own noise (its measured relative variance); ``lambda`` is the weighted residual
+    left, over the Welch bin correlation, in the channels the model couples plus the whole truth in
+    the channels it predicts as zero (``lambda_cross``).
     """
     import dataclasses
 

@@ -22,11 +22,14 @@ import numpy as np
 import pytest
 
 from wbv_ros.core.diagnose import diagnose, Diagnosis, EFFECTS, SCHEMA
-from wbv_ros.core.frf import frf_with_halves
-from wbv_ros.core.diagnose.effects import add_support_compliance, add_wobbling_mass, \
-    body_mass_on_axis
+from wbv_ros.core.diagnose.effects import (
+    add_support_compliance,
+    add_wobbling_mass,
+    body_mass_on_axis,
+)
 from wbv_ros.core.errors import ConfigError, FitError
 from wbv_ros.core.fit.synthetic import synthetic_recording
+from wbv_ros.core.frf import frf_with_halves
 from wbv_ros.core.models import build_model
 
 NAME = 'supine_planar_rigid'

@@ -17,9 +17,9 @@ from pathlib import Path
 
 import pytest
 
+from wbv_ros.cli import main
 from wbv_ros.core.models import build_model
 from wbv_ros.core.models.supine import LITTER_BOARD_KG, TABLE14
-from wbv_ros.cli import main
 
 
 def _run(argv: list[str]) -> int:

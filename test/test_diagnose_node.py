@@ -26,8 +26,11 @@ from std_msgs.msg import Float64MultiArray  # noqa: E402
 from wbv_ros.core.fit.synthetic import synthetic_recording  # noqa: E402
 from wbv_ros.core.models import build_model  # noqa: E402
 from wbv_ros.core.pipeline import summarize  # noqa: E402
-from wbv_ros.core.spectral import (CrossSpectralAccumulator, transmissibility,  # noqa: E402
-                                   WelchConfig)
+from wbv_ros.core.spectral import (  # noqa: E402
+    CrossSpectralAccumulator,
+    transmissibility,
+    WelchConfig,
+)
 from wbv_ros.nodes.diagnosis import DiagnosisNode  # noqa: E402
 from wbv_ros.nodes.messages import summary_msg, transmissibility_msgs  # noqa: E402
 

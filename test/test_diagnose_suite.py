@@ -19,8 +19,8 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'bench'))
 
-import validate_diagnosis_bags as V  # noqa: E402
 from truthgen import cases as C  # noqa: E402
+import validate_diagnosis_bags as V  # noqa: E402
 
 pytestmark = pytest.mark.slow
 DURATION_S = 40.0

@@ -19,9 +19,11 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'bench'))
 
-from truthgen import mechanics as M  # noqa: E402
-from truthgen import recorder as R  # noqa: E402
-from truthgen import structures as S  # noqa: E402
+from truthgen import (  # noqa: E402
+    mechanics as M,
+    recorder as R,
+    structures as S,
+)
 from wbv_ros.core.models import build_model  # noqa: E402
 
 F = np.geomspace(0.5, 20.0, 30)

@@ -1,8 +1,10 @@
 # Copyright 2026 wbv_ros contributors
 # SPDX-License-Identifier: Apache-2.0
 """
-The validation suite's cases: a subject, a truth (structure + one hidden physical effect, or
-none), its sensors and excitation, the verdict expected of ``wbv-ros diagnose``.
+The validation suite's cases.
+
+A case is a subject, a truth (structure + one hidden physical effect, or none), its sensors and
+excitation, the verdict expected of ``wbv-ros diagnose``.
 
 Every case draws its subject (55-100 kg, 1.60-1.95 m), perturbs the passive tissue values
 +/-30 % (log-uniform) and draws the IMU imperfections from its seed. The suite reads the
@@ -21,8 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from truthgen import recorder as R
-from truthgen import structures as S
+from truthgen import recorder as R, structures as S
 
 RATES = (100.0, 120.0, 200.0, 250.0, 400.0)
 _STIFF = ('N/m', 'N m/rad')
@@ -53,17 +54,18 @@ class Case:
 
 
 def subject(model: str, rng: np.random.Generator) -> tuple[float, float]:
-    """A subject of the population: mass [kg], stature [m]."""
+    """Draw a subject of the population: mass [kg], stature [m]."""
     return float(rng.uniform(55.0, 100.0)), float(rng.uniform(1.60, 1.95))
 
 
 def sheet_for(model: str, mass: float, height: float, rng: np.random.Generator,
               perturb: float) -> tuple[dict[str, float], dict[str, float], Any]:
     """
-    (truth sheet, nominal sheet, nominal catalog model) of a subject: nominal tissue values
-    of the catalog for that subject (seated: the neck stiffness raised with the subject's
-    gravity moment so the posture stays statically stable), the truth's perturbed by
-    ``exp(U(-ln(1 + p), ln(1 + p)))`` each.
+    Build a subject's (truth sheet, nominal sheet, nominal catalog model).
+
+    The nominal tissue values are the catalog's for that subject (seated: the neck stiffness raised
+    with the subject's gravity moment so the posture stays statically stable), the truth's are
+    perturbed by ``exp(U(-ln(1 + p), ln(1 + p)))`` each.
     """
     from wbv_ros.core.models import build_model
     over: dict[str, float] = {}
@@ -196,7 +198,7 @@ def catalogue(quick: bool = False) -> list[Case]:
 
 def imu_specs(case: Case, sensors: list[str], rng: np.random.Generator
               ) -> tuple[R.ImuSpec, dict[str, R.ImuSpec]]:
-    """The case's platform and body IMUs (rates drawn from ``RATES`` unless fixed)."""
+    """Draw the case's platform and body IMUs (rates drawn from ``RATES`` unless fixed)."""
     def one(role: str) -> R.ImuSpec:
         rate = case.rate or float(rng.choice(RATES))
         kw = {'rate_hz': rate, 'bias_mps2': float(rng.uniform(0.01, 0.1))}
@@ -208,8 +210,10 @@ def imu_specs(case: Case, sensors: list[str], rng: np.random.Generator
 def generate(case: Case, seed: int, out_dir: Path, duration_s: float = 60.0,
              storage: str = 'sqlite3') -> dict[str, Any]:
     """
-    Write the case's bag(s); returns the truth sidecar (subject, sheet, effect, bags, model
-    file when the nominal needs the subject's neck stiffness).
+    Write the case's bag(s).
+
+    Returns the truth sidecar (subject, sheet, effect, bags, model file when the nominal needs the
+    subject's neck stiffness).
     """
     from wbv_ros.core.models import save_model_file
     rng = np.random.default_rng(seed)
@@ -252,11 +256,14 @@ def generate(case: Case, seed: int, out_dir: Path, duration_s: float = 60.0,
 def truth_frf(case: Case, side: dict[str, Any], f_hz: np.ndarray, run: int = 0
               ) -> dict[str, np.ndarray]:
     """
-    Exact transmissibility of the case's truth as its IMUs measure it: ``{sensor: (nf, 3,
-    3)}`` body-sensor axis x platform (world) axis, with the support inclination, the mount
-    tilt, gain, notch and stream latency of each IMU (no noise, no Welch smoothing).
+    Compute the exact transmissibility of the case's truth as its IMUs measure it.
+
+    ``{sensor: (nf, 3, 3)}`` body-sensor axis x platform (world) axis, with the support
+    inclination, the mount tilt, gain, notch and stream latency of each IMU (no noise, no Welch
+    smoothing).
     """
     import scipy.signal
+
     from truthgen import mechanics as M
     fx = dict(case.fx)
     if case.soft_beta:

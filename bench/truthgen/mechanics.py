@@ -121,8 +121,9 @@ class Mechanism:
 
     def matrices(self) -> tuple[Vec, Vec, Vec, Vec]:
         """
-        Linearised ``(M, C, K, B)`` about ``q = 0``; ``B`` (n, 3) maps the support
-        acceleration (support frame) to generalised forces.
+        Linearise ``(M, C, K, B)`` about ``q = 0``.
+
+        ``B`` (n, 3) maps the support acceleration (support frame) to generalised forces.
         """
         n = self.n
         m = np.zeros((n, n))
@@ -162,9 +163,10 @@ class Mechanism:
 def frequency_response(mech: Mechanism, f_hz: Vec,
                        feedback: tuple[Vec, float] | None = None) -> dict[str, Vec]:
     """
-    Absolute sensor acceleration per unit support acceleration: ``{sensor: (nf, 3, 3)}``
-    (sensor axis x/y/z, support axis x/y/z), support frame, no sensor rotation.
-    ``feedback = (F (n, 2n), delay s)``: generalised force ``F [q; q'](t - delay)``.
+    Compute the absolute sensor acceleration per unit support acceleration.
+
+    ``{sensor: (nf, 3, 3)}`` (sensor axis x/y/z, support axis x/y/z), support frame, no sensor
+    rotation. ``feedback = (F (n, 2n), delay s)``: generalised force ``F [q; q'](t - delay)``.
     """
     m, c, k, b = mech.matrices()
     maps = mech.sensor_maps()
@@ -184,8 +186,9 @@ def frequency_response(mech: Mechanism, f_hz: Vec,
 
 def foh_discretize(a: Vec, bmat: Vec, fs: float) -> tuple[Vec, Vec, Vec]:
     """
-    Exact first-order-hold discretisation of ``x' = A x + B u`` (input linear between
-    samples): ``x[k+1] = Ad x[k] + B0 u[k] + B1 u[k+1]``.
+    Discretise ``x' = A x + B u`` exactly with a first-order hold.
+
+    The input is linear between samples: ``x[k+1] = Ad x[k] + B0 u[k] + B1 u[k+1]``.
     """
     n, p = bmat.shape
     dt = 1.0 / fs
@@ -203,10 +206,11 @@ def foh_discretize(a: Vec, bmat: Vec, fs: float) -> tuple[Vec, Vec, Vec]:
 def simulate_linear(a: Vec, bmat: Vec, u: Vec, fs: float,
                     feedback: tuple[Vec, int] | None = None) -> Vec:
     """
-    States of ``x' = A x + B u`` on samples ``u`` (n_t, p) at ``fs`` (FOH, exact for a
-    piecewise-linear input). ``feedback = (F, d)`` adds ``F x(t - d/fs)`` to the state
-    derivative (a delayed loop; explicit recursion). Without feedback the recursion runs mode by
-    mode through ``scipy.signal.lfilter`` (diagonalised ``Ad``).
+    Simulate the states of ``x' = A x + B u`` on samples ``u`` (n_t, p) at ``fs``.
+
+    FOH, exact for a piecewise-linear input. ``feedback = (F, d)`` adds ``F x(t - d/fs)`` to the
+    state derivative (a delayed loop; explicit recursion). Without feedback the recursion runs mode
+    by mode through ``scipy.signal.lfilter`` (diagonalised ``Ad``).
     """
     ad, b0, b1 = foh_discretize(a, bmat, fs)
     nt = u.shape[0]

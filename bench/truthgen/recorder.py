@@ -60,8 +60,9 @@ def band_noise(rng: np.random.Generator, n: int, fs: float, lo: float, hi: float
 
 def vehicle_floor(rng: np.random.Generator, n: int, fs: float) -> Vec:
     """
-    (n, 3) floor acceleration of a real tram/bus ride (500 Hz CSV, x y z, gravity removed by
-    a 0.3 Hz high-pass), a random window, resampled to ``fs``.
+    Draw the (n, 3) floor acceleration of a real tram/bus ride, resampled to ``fs``.
+
+    500 Hz CSV, x y z, gravity removed by a 0.3 Hz high-pass; a random window.
     """
     name = VEHICLE_FILES[int(rng.integers(len(VEHICLE_FILES)))]
     raw = np.loadtxt(REALDATA / name, skiprows=1)
@@ -145,8 +146,10 @@ def _disturbance(mech: Mechanism, rng: np.random.Generator, nt: int,
 def respond(mech: Mechanism, fx: dict[str, Any], a_world: Vec, rng: np.random.Generator,
             real: Realities) -> dict[str, tuple[Vec, Vec]]:
     """
-    Body IMU signals at ``FS_SIM`` before the sensor: specific force in the support frame
-    with the skin motion (nt, 3) and the angular rate about y (nt,), per sensor.
+    Simulate the body IMU signals at ``FS_SIM`` before the sensor.
+
+    Specific force in the support frame with the skin motion (nt, 3) and the angular rate about y
+    (nt,), per sensor.
     """
     m, c, k, b = mech.matrices()
     n = mech.n
@@ -275,8 +278,9 @@ def record(mech: Mechanism, fx: dict[str, Any], *, duration_s: float, seed: int,
 def write_bag(path: Path, rec: Recording, storage: str = 'sqlite3',
               namespace: str = '/wbv') -> Path:
     """
-    Write a recording as a rosbag2 bag (Jazzy ``sensor_msgs/msg/Imu``, orientation unknown,
-    angular velocity and linear acceleration), messages in log-time order.
+    Write a recording as a rosbag2 bag, messages in log-time order.
+
+    Jazzy ``sensor_msgs/msg/Imu``, orientation unknown, angular velocity and linear acceleration.
     """
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.typesys import get_typestore, Stores

@@ -1,8 +1,9 @@
 # Copyright 2026 wbv_ros contributors
 # SPDX-License-Identifier: Apache-2.0
 """
-The thesis structures as :class:`~truthgen.mechanics.Mechanism` objects, each hidden effect a
-physical element (or a change of geometry) of the mechanism.
+The thesis structures as :class:`~truthgen.mechanics.Mechanism` objects.
+
+Each hidden effect is a physical element (or a change of geometry) of the mechanism.
 
 Parameters come as a *subject sheet*: a plain dict of segment masses, inertias, lengths,
 posture angles and passive element values (the catalog's parameter names, which the suite
@@ -174,9 +175,11 @@ def supine(sheet: dict[str, float], effects: dict[str, Any] | None = None,
 def seated_1dof(sheet: dict[str, float], effects: dict[str, Any] | None = None,
                 offsets: dict[str, tuple[float, float]] | None = None) -> Mechanism:
     """
-    Seated head-neck inverted pendulum on C7 (thesis Ch. 2): flexion angle from vertical
-    ``theta0 + q``, lateral flexion about the fore-aft axis; head centre of mass (and IMU) at
-    ``l0``; gravity acts on the head. Effects: ``hill``, ``reflex``, scales.
+    Build the seated head-neck inverted pendulum on C7 (thesis Ch. 2).
+
+    Flexion angle from vertical ``theta0 + q``, lateral flexion about the fore-aft axis; head
+    centre of mass (and IMU) at ``l0``; gravity acts on the head. Effects: ``hill``, ``reflex``,
+    scales.
     """
     fx = effects or {}
     ks = fx.get('stiffness_scale', 1.0)
@@ -206,10 +209,12 @@ def seated_1dof(sheet: dict[str, float], effects: dict[str, Any] | None = None,
 def seated_2dof(sheet: dict[str, float], effects: dict[str, Any] | None = None,
                 offsets: dict[str, tuple[float, float]] | None = None) -> Mechanism:
     """
-    Seated two-link head-neck (thesis Sec. 2.6): neck link C7-C1 (centre of mass at L1/2)
-    and head link (centre of mass and IMU at L2 from the head-neck joint), absolute angles
-    from vertical; joint springs on the neck angle and on the head-neck relative angle; a
-    lateral flexion of the whole head-neck about C7 (stiffness of the neck joint).
+    Build the seated two-link head-neck (thesis Sec. 2.6).
+
+    Neck link C7-C1 (centre of mass at L1/2) and head link (centre of mass and IMU at L2 from the
+    head-neck joint), absolute angles from vertical; joint springs on the neck angle and on the
+    head-neck relative angle; a lateral flexion of the whole head-neck about C7 (stiffness of the
+    neck joint).
     """
     fx = effects or {}
     ks = fx.get('stiffness_scale', 1.0)
@@ -263,8 +268,10 @@ def _muscle(mech: Mechanism, fx: dict[str, Any], joint: int) -> None:
 
 def reflex_feedback(mech: Mechanism, fx: dict[str, Any]) -> tuple[Vec, float] | None:
     """
-    Generalised-force gain ``(n, 2n)`` on the delayed state ``[q, q']`` of the reflex, and
-    its delay [s]: torque ``-gain (g - kd g')`` on the neck gap ``g``.
+    Return the reflex's generalised-force gain ``(n, 2n)`` and its delay [s].
+
+    The gain acts on the delayed state ``[q, q']``: torque ``-gain (g - kd g')`` on the neck gap
+    ``g``.
     """
     if 'reflex' not in fx:
         return None

@@ -1,12 +1,12 @@
 # Copyright 2026 wbv_ros contributors
 # SPDX-License-Identifier: Apache-2.0
 """
-``wbv-ros diagnose BAG… --model MODEL``: where a re-fitted model fails, and which physics is
-missing (``wbv_ros.core.diagnose``).
+``wbv-ros diagnose BAG… --model MODEL`` (:mod:`wbv_ros.core.diagnose`).
 
-Each bag is analysed whole and in two time halves (disjoint Welch segments: the held-out data
-of the 2-fold check); its vibration magnitude is the vector-sum r.m.s. of the platform
-acceleration (DC removed), so bags recorded at different magnitudes test level dependence.
+Where a re-fitted model fails, and which physics is missing. Each bag is analysed whole and
+in two time halves (disjoint Welch segments: the held-out data of the 2-fold check); its
+vibration magnitude is the vector-sum r.m.s. of the platform acceleration (DC removed), so
+bags recorded at different magnitudes test level dependence.
 Outputs (JSON, report) are written only after the diagnosis succeeded, each atomically.
 """
 
@@ -18,12 +18,14 @@ from typing import Any
 
 from wbv_ros.cli.options import _add_pipeline_options, _float
 
+__all__ = ['cmd_diagnose', 'register']
+
 
 def cmd_diagnose(args: argparse.Namespace) -> int:
     """Diagnose model mismatch in recordings (JSON and report)."""
+    from wbv_ros.cli.identify import fit_setup
     from wbv_ros.core.diagnose import diagnose, EFFECTS
     from wbv_ros.core.errors import ConfigError
-    from wbv_ros.cli.identify import fit_setup
     from wbv_ros.offline.fitsetup import recording_frf_halves
     from wbv_ros.offline.progress import bar, print_written, Steps
     from wbv_ros.offline.report import write_json

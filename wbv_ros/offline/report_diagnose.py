@@ -46,6 +46,8 @@ def gravity_evidence(sensors: dict[str, dict[str, Any]]) -> list[dict[str, Any]]
 def write_report(directory: Path, diag: Diagnosis, doc: dict[str, Any],
                  settings: dict[str, Any] | None = None) -> list[Path]:
     """
+    Write the diagnosis report.
+
     PNG per body segment (transmissibility with mismatch bands shaded, re-fitted nominal and
     augmented model overlaid), the candidates' evidence, ``report.md`` and ``index.html``
     (template ``diagnose.html``) with the provenance (``settings``: name -> value shown).

@@ -1,8 +1,10 @@
 # Copyright 2026 wbv_ros contributors
 # SPDX-License-Identifier: Apache-2.0
 """
-The effects library of the diagnosis: each candidate is the nominal structure plus one
-physical element (:mod:`wbv_ros.core.diagnose.effects` and the options of the catalog).
+The effects library of the diagnosis.
+
+Each candidate is the nominal structure plus one physical element
+(:mod:`wbv_ros.core.diagnose.effects` and the options of the catalog).
 
 :func:`candidate_structures` lists the structures that apply to a model and recordings;
 :class:`Candidate` and :class:`Evidence` are what the diagnosis found for each (the entries of
@@ -19,8 +21,12 @@ from typing import Any, TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from wbv_ros.core.diagnose.effects import add_hill_muscle, add_support_compliance, \
-    add_wobbling_mass, body_mass_on_axis
+from wbv_ros.core.diagnose.effects import (
+    add_hill_muscle,
+    add_support_compliance,
+    add_wobbling_mass,
+    body_mass_on_axis,
+)
 from wbv_ros.core.fit.params import template_overrides
 from wbv_ros.core.models import build_model, list_models
 from wbv_ros.core.models.model import BiodynamicModel
@@ -112,6 +118,7 @@ class Family:
 
     def build(self, values: Mapping[str, float], family: str | None = None,
               extra_overrides: Mapping[str, Any] | None = None) -> BiodynamicModel:
+        """Build the model with these passive ``values`` (optionally of another family)."""
         ov = dict(self.base)
         ov.update({k: float(v) for k, v in values.items()})
         if extra_overrides:
@@ -135,7 +142,7 @@ class HeldOutCheck:
     n_residuals: int
 
     def to_dict(self) -> dict[str, Any]:
-        """The document's ``heldout`` entry."""
+        """Return the document's ``heldout`` entry."""
         return {'chi2_per_residual_before': self.chi2_per_residual_before,
                 'chi2_per_residual_after': self.chi2_per_residual_after,
                 'n_residuals': self.n_residuals}
@@ -214,7 +221,7 @@ class Evidence:
     reason: str | None = None
 
     def to_dict(self) -> dict[str, Any]:
-        """The document's ``evidence`` entry (only the fields that are set)."""
+        """Return the document's ``evidence`` entry (only the fields that are set)."""
         out: dict[str, Any] = {}
         for name in _EVIDENCE_ORDER:
             if name == 'heldout':
@@ -255,7 +262,7 @@ class Candidate:
         return self.evidence.p_holm is not None
 
     def to_dict(self) -> dict[str, Any]:
-        """The document's ``candidates`` entry."""
+        """Return the document's ``candidates`` entry."""
         return {'effect': self.effect, 'accepted': self.accepted, 'params': self.params,
                 'evidence': self.evidence.to_dict()}
 
@@ -368,7 +375,7 @@ def _delay_structures(fam: Family, passive: Sequence[str], pairs: Sequence[tuple
 
 
 def _support_structure(fam: Family, passive: Sequence[str], z_in: str) -> Structure:
-    """A compliant support (mass on a spring-damper) under the body along ``z_in``."""
+    """Build a compliant support (mass on a spring-damper) under the body along ``z_in``."""
     m_body = body_mass_on_axis(fam.template, z_in)
     base_build = _passive_build(fam, passive)
 
@@ -394,7 +401,7 @@ def _support_structure(fam: Family, passive: Sequence[str], z_in: str) -> Struct
 
 def _wobbling_structures(fam: Family, passive: Sequence[str], pairs: Sequence[tuple[str, str]],
                          z_in: str) -> list[Structure]:
-    """A wobbling mass on each fitted output along an excited axis."""
+    """List a wobbling mass on each fitted output along an excited axis."""
     tmpl = fam.template
     base_build = _passive_build(fam, passive)
     m_tot = body_mass_on_axis(tmpl, z_in) if z_in in tmpl.input_labels else 10.0
@@ -504,7 +511,7 @@ def _hill_structure(fam: Family, passive: Sequence[str]) -> Structure:
 
 
 def _thesis_muscle_structures(fam: Family, passive: Sequence[str]) -> list[Structure]:
-    """The catalog's muscle realization of a passive structure (thesis muscle law)."""
+    """Build the catalog's muscle realization of a passive structure (thesis muscle law)."""
     tmpl = fam.template
     mfam = tmpl.family.replace('_passive', '_muscle')
     mm = build_model(mfam, tmpl.subject['mass_kg'], tmpl.subject['height_m'],

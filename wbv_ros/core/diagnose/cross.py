@@ -44,6 +44,9 @@ from wbv_ros.core.diagnose.candidates import Candidate, Evidence
 from wbv_ros.core.frf import FrfData
 from wbv_ros.core.models.model import BiodynamicModel
 
+__all__ = ['cross_evidence', 'CrossChannel', 'explain', 'FloatArray', 'multi_input_rel_var',
+           'null_test', 'PITCH_DOF', 'predicted_zero']
+
 FloatArray = NDArray[np.float64]
 
 #: body sensor -> the model's pitch coordinate of its segment
@@ -69,11 +72,12 @@ def multi_input_rel_var(h: np.ndarray, gxx: np.ndarray, gyy: np.ndarray,
                         multiple_coherence: np.ndarray, n_averages: float,
                         overlap_factor: float) -> np.ndarray:
     """
-    Relative variance ``E|dH/H|^2`` of a multi-input H1 (Bendat & Piersol, multiple-input
-    systems): ``Var(H_ij) = G_nn,i [Gxx^-1]_jj / (n_eff - p)`` with the residual output
-    spectrum ``G_nn,i = (1 - g_mul,i) G_yy,i``. Unlike the single-pair coherence formula it
-    stays right for a channel whose true H is zero (a cross channel) and for correlated
-    inputs (a vehicle floor).
+    Compute the relative variance ``E|dH/H|^2`` of a multi-input H1.
+
+    Bendat & Piersol, multiple-input systems: ``Var(H_ij) = G_nn,i [Gxx^-1]_jj / (n_eff - p)``
+    with the residual output spectrum ``G_nn,i = (1 - g_mul,i) G_yy,i``. Unlike the
+    single-pair coherence formula it stays right for a channel whose true H is zero (a cross
+    channel) and for correlated inputs (a vehicle floor).
 
     Parameters
     ----------
@@ -113,8 +117,10 @@ def _seg(label: str) -> str:
 def predicted_zero(model: BiodynamicModel, data: FrfData, band: tuple[float, float]
                    ) -> list[tuple[str, str]]:
     """
-    Cross channels of ``data`` the model predicts as zero: output axis differs from the input
-    axis, and the model has no such pair or its |H| vanishes in the band. Direct channels of
+    List the cross channels of ``data`` the model predicts as zero.
+
+    Their output axis differs from the input axis, and the model has no such pair or its |H|
+    vanishes in the band. Direct channels of
     an axis the model lacks (a planar model's fore-aft x/x) are out of its scope, not evidence.
     """
     grid = np.geomspace(max(band[0], 1e-3), band[1], 60)
@@ -133,7 +139,7 @@ def predicted_zero(model: BiodynamicModel, data: FrfData, band: tuple[float, flo
 
 def null_test(data: FrfData, out: str, inp: str, band: tuple[float, float],
               kappa: float) -> CrossChannel | None:
-    """z score and p-value of a cross channel against ``H = 0`` (module doc)."""
+    """Compute the z score and p-value of a cross channel against ``H = 0`` (module doc)."""
     q, p = data.output_labels.index(out), data.input_labels.index(inp)
     rows = (data.f >= band[0]) & (data.f <= band[1]) & (data.f > 0)
     var = data.relative_variance()[:, q, p]
@@ -167,10 +173,7 @@ def _ratio_fit(hx: np.ndarray, sx2: np.ndarray, ref: np.ndarray, sr2: np.ndarray
 
 def explain(data: FrfData, ch: CrossChannel, band: tuple[float, float], kappa: float,
             base: BiodynamicModel | None, min_coherence: float) -> Candidate:
-    """
-    The physical explanation of a significant cross channel (module doc): a candidate of
-    the diagnosis.
-    """
+    """Explain a significant cross channel physically (module doc): a diagnosis candidate."""
     q, p = data.output_labels.index(ch.output), data.input_labels.index(ch.input)
     rows = (data.f >= band[0]) & (data.f <= band[1]) & (data.f > 0)
     ok = rows & np.isfinite(data.relative_variance()[:, q, p])
@@ -257,7 +260,7 @@ def _explanations(data: FrfData, ch: CrossChannel, ok: NDArray[np.bool_], dof: i
 
 
 def _constant_params(ch: CrossChannel, best: dict[str, Any]) -> dict[str, dict[str, Any]]:
-    """The named constant of an explanation: lever arm [m], sensor tilt or incline [deg]."""
+    """Name an explanation's constant: lever arm [m], sensor tilt or incline [deg]."""
     if best['kind'] == 'lever_arm':
         return {'lever_arm_m': {
             'value': best['a'], 'se': best['se'], 'unit': 'm',

@@ -39,9 +39,11 @@ import numpy as np
 from wbv_ros.core.errors import ModelError
 from wbv_ros.core.models.model import BiodynamicModel, Parameter
 
+__all__ = ['add_hill_muscle', 'add_support_compliance', 'add_wobbling_mass', 'body_mass_on_axis']
+
 
 def _one_more_dof(a: np.ndarray) -> np.ndarray:
-    """``a`` (n, n) bordered by a zero row and column: the matrix of one added coordinate."""
+    """Border ``a`` (n, n) by a zero row and column: the matrix of one added coordinate."""
     return np.pad(np.asarray(a, dtype=float), ((0, 1), (0, 1)))
 
 
@@ -65,7 +67,7 @@ def body_mass_on_axis(model: BiodynamicModel, axis: str = 'platform.z') -> float
 def add_support_compliance(model: BiodynamicModel, m_b: float, k_s: float, c_s: float,
                            axis: str = 'platform.z') -> BiodynamicModel:
     """
-    The model on a compliant support (support mass on a spring-damper along ``axis``).
+    Put the model on a compliant support (support mass on a spring-damper along ``axis``).
 
     Parameters
     ----------
@@ -128,7 +130,7 @@ def add_support_compliance(model: BiodynamicModel, m_b: float, k_s: float, c_s: 
 def add_wobbling_mass(model: BiodynamicModel, output: str, m_w: float, k_w: float,
                       c_w: float) -> BiodynamicModel:
     """
-    A wobbling (soft-tissue) mass attached at the sensor point of ``output``.
+    Attach a wobbling (soft-tissue) mass at the sensor point of ``output``.
 
     Parameters
     ----------
@@ -188,7 +190,7 @@ def add_wobbling_mass(model: BiodynamicModel, output: str, m_w: float, k_w: floa
 def add_hill_muscle(model: BiodynamicModel, joint: int, k_se: float, c_ce: float,
                     k_pe: float, i_m: float) -> BiodynamicModel:
     """
-    A Hill-type muscle on a joint coordinate: causal, stable, physical phase.
+    Add a Hill-type muscle on a joint coordinate: causal, stable, physical phase.
 
     The series elastic element ``k_se`` connects the joint angle ``q_j`` to the contractile
     element's angle ``xi`` (a new coordinate with a small muscle inertia ``i_m``); the

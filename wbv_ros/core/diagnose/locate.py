@@ -25,8 +25,16 @@ from numpy.typing import NDArray
 import scipy.stats
 
 from wbv_ros.core.diagnose.candidates import Structure
-from wbv_ros.core.diagnose.objective import ALPHA, coupled_pairs, Fit, fit_structure, \
-    model_response, prepare, Record, record_residual
+from wbv_ros.core.diagnose.objective import (
+    ALPHA,
+    coupled_pairs,
+    Fit,
+    fit_structure,
+    model_response,
+    prepare,
+    Record,
+    record_residual,
+)
 from wbv_ros.core.errors import ConfigError, FitError
 from wbv_ros.core.files import json_safe
 from wbv_ros.core.frf import FrfData
@@ -121,9 +129,10 @@ def scan(fit: Fit, recs: Sequence[Record], alpha: float = ALPHA) -> list[dict[st
 
 def _t_to_normal(c: FloatArray, nu: float, w_eff: float) -> FloatArray:
     """
-    Normal score of a (window sum of) unit-variance t residual(s): a sum of ``w_eff``
-    independent t_nu terms is close to a t law with ``4 + (nu - 4) w_eff`` dof (same excess
-    kurtosis); its tail probability mapped to the normal.
+    Map a (window sum of) unit-variance t residual(s) to a normal score.
+
+    A sum of ``w_eff`` independent t_nu terms is close to a t law with ``4 + (nu - 4) w_eff``
+    dof (same excess kurtosis); its tail probability mapped to the normal.
     """
     if not math.isfinite(nu):
         return c
@@ -179,7 +188,7 @@ def signature_bands(base: Fit, cand: Fit, recs: Sequence[Record]) -> list[dict[s
 def level_trend(st: Structure, recs: Sequence[Record], passive: Sequence[str],
                 start: Mapping[str, float], template: BiodynamicModel, alpha: float
                 ) -> tuple[list[dict[str, Any]], dict[str, Any] | None]:
-    """Per-run re-fits: does a parameter trend with vibration magnitude?"""
+    """Re-fit per run: does a parameter trend with vibration magnitude."""
     runs = [r for r in recs if r.level is not None]
     lev = np.log([r.level for r in runs])
     if np.ptp(lev) < math.log(1.3) or not passive:

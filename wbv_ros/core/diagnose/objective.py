@@ -65,6 +65,13 @@ class Record:
 def prepare(data: FrfData, level: float | None, pairs: Sequence[tuple[str, str]],
             band: tuple[float, float], min_coherence: float, resampled: bool = False
             ) -> Record:
+    """
+    Prepare one record for the residual: bins in ``band`` [Hz], channels, noise.
+
+    ``pairs`` are (output, input) labels; bins below ``min_coherence`` are masked out.
+    ``resampled``: the streams were interpolated on a common grid (bags), which adds the
+    aligner's interpolation margin to the noise. Raises FitError for fewer than 8 bins.
+    """
     rows = np.flatnonzero((data.f >= band[0]) & (data.f <= band[1]) & (data.f > 0))
     if rows.size < 8:
         raise FitError(f'{data.source or "recording"}: only {rows.size} bins in '
@@ -106,10 +113,11 @@ def _grid_rate(data: FrfData) -> float:
 
 def interpolation_margin(f_hz: FloatArray, fs: float, sync_s: float = 1e-4) -> FloatArray:
     """
-    Bound of the bias of ln H from resampling each stream on the grid (cubic Lagrange on
-    four samples at an unknown fractional offset; magnitude: one stream's worst attenuation,
-    phase: twice the worst phase error) plus a residual clock-sync error ``sync_s`` [s]
-    (phase). Returns (nf, 2): magnitude and phase margins (log units / rad).
+    Bound the bias of ln H from resampling each stream on the grid.
+
+    Cubic Lagrange on four samples at an unknown fractional offset (magnitude: one stream's
+    worst attenuation, phase: twice the worst phase error), plus a residual clock-sync error
+    ``sync_s`` [s] (phase). Returns (nf, 2): magnitude and phase margins (log units / rad).
     """
     mu = np.linspace(0.0, 1.0, 41)[:, None]
     w = 2.0 * np.pi * np.asarray(f_hz, float)[None, :] / fs
@@ -147,6 +155,8 @@ def coupled_pairs(model: BiodynamicModel, data: FrfData, band: tuple[float, floa
 
 @dataclass
 class Fit:
+    """A structure fitted by least squares: parameter values, standard errors, chi-square."""
+
     structure: Structure
     names: tuple[str, ...]
     log: NDArray[np.bool_]
@@ -160,10 +170,12 @@ class Fit:
 
     @property
     def n_params(self) -> int:
+        """Number of fitted parameters."""
         return len(self.names)
 
     @property
     def chi2_red(self) -> float:
+        """Chi-square per degree of freedom (residuals minus parameters)."""
         return self.chi2 / max(self.n - self.n_params, 1)
 
 
@@ -184,7 +196,7 @@ def _smooth(rec: Record, h_eval: ComplexArray) -> ComplexArray:
 
 
 def _same_maps(m0: BiodynamicModel, m1: BiodynamicModel) -> bool:
-    """Same input / sensor maps, delay and muscle laws (only M, C, K may differ)."""
+    """Tell whether input / sensor maps, delay and muscle laws agree (only M, C, K may differ)."""
     return (m1.ndof == m0.ndof and np.array_equal(m1.b_input, m0.b_input)
             and np.array_equal(m1.s_q, m0.s_q) and np.array_equal(m1.s_u, m0.s_u)
             and m1.delay_s == m0.delay_s and len(m1.muscles) == len(m0.muscles)
@@ -224,6 +236,7 @@ def _frequency_response(model: BiodynamicModel, f_hz: FloatArray) -> ComplexArra
 
 
 def model_response(model: BiodynamicModel, rec: Record) -> ComplexArray:
+    """Compute the model FRF on the record's channels, Welch-kernel smoothed (nf, npairs)."""
     h = _frequency_response(model, rec.f_eval)
     o_idx = [model.output_labels.index(o) for o, _ in rec.pairs]
     i_idx = [model.input_labels.index(i) for _, i in rec.pairs]
@@ -301,6 +314,13 @@ class _Adjoint:
 
 
 class Objective:
+    """
+    Standardised residual of a structure on records, as a function of the scaled parameters.
+
+    ``u`` holds the passive parameters (log) and the structure's extras (log or linear) within
+    their bounds ``lo``, ``hi``; calling the objective gives the residual vector.
+    """
+
     def __init__(self, structure: Structure, recs: Sequence[Record], passive: Sequence[str],
                  template: BiodynamicModel) -> None:
         self.structure = structure
@@ -323,15 +343,18 @@ class Objective:
         self._dcache: dict[tuple[Any, int], tuple[FloatArray, ...]] = {}
 
     def to_u(self, values: Mapping[str, float]) -> FloatArray:
+        """Map parameter values to the scaled vector ``u`` (clipped just inside the bounds)."""
         u = np.array([math.log(max(values[n], 1e-300)) if lg else float(values[n])
                       for n, lg in zip(self.names, self.log)])
         span = self.hi - self.lo
         return np.clip(u, self.lo + 1e-6 * span, self.hi - 1e-6 * span)
 
     def values(self, u: FloatArray) -> dict[str, float]:
+        """Map the scaled vector ``u`` back to parameter values by name."""
         return {n: float(math.exp(x) if lg else x) for n, x, lg in zip(self.names, u, self.log)}
 
     def residual_list(self, u: FloatArray) -> list[FloatArray] | None:
+        """Return the residual per record (nf, npairs, 2), None when the model cannot be built."""
         vals = self.values(u)
         out = []
         cache: dict[Any, BiodynamicModel] = {}
@@ -347,7 +370,7 @@ class Objective:
 
     def jac(self, u: FloatArray) -> FloatArray:
         """
-        d residual / du: adjoint for parameters that act on M, C, K only, else differences.
+        Return d residual / du: adjoint for parameters that act on M, C, K only, else differences.
 
         Around the current point each parameter is bumped once; when the bump leaves the
         input and sensor maps, the delay and the muscle laws unchanged, its M, C, K
@@ -375,7 +398,7 @@ class Objective:
 
     def _column(self, rec: Record, sol: '_Adjoint', u: FloatArray, j: int, h: float
                 ) -> ComplexArray | None:
-        """d z / d u_j of one record (nf, npairs); None: the bumped model cannot be built."""
+        """Return d z / d u_j of one record (nf, npairs), None when the bumped model fails."""
         seg = self.structure.latency.get(self.names[j])
         if seg is not None:
             # r = ln H_meas - ln(H e^(-s T)): dr/dT = s on the sensor's channels
@@ -409,8 +432,9 @@ class Objective:
                              h: float) -> tuple[tuple[FloatArray, ...] | None,
                                                 BiodynamicModel | None, FloatArray | None]:
         """
-        (dM, dC, dK) / du_j when u_j acts on M, C, K only (cached when affine in phi), else
-        None with the bumped model and point.
+        Return (dM, dC, dK) / du_j when u_j acts on M, C, K only, else None.
+
+        Cached when affine in phi; None comes with the bumped model and point.
         """
         mats = self._dcache.get((rec.level, j)) if self.structure.cache_derivs else None
         if m0.muscles:
@@ -455,6 +479,7 @@ class Objective:
                     (m0.stiffness, m1.stiffness)))
 
     def __call__(self, u: FloatArray) -> FloatArray:
+        """Return the residual vector of the used bins (large where the model fails)."""
         res = self.residual_list(u)
         if res is None:
             return np.full(self.n, 1e3)
@@ -466,6 +491,13 @@ class Objective:
 def fit_structure(structure: Structure, recs: Sequence[Record], passive: Sequence[str],
                   start: Mapping[str, float], template: BiodynamicModel,
                   max_nfev: int = 200) -> Fit:
+    """
+    Fit a structure to records by least squares from ``start`` (and the structure's starts).
+
+    Standard errors come from the Jacobian, scaled by the bin correlation and by the reduced
+    chi-square when above one; an undetermined parameter has an infinite one. Raises FitError
+    when every start fails.
+    """
     obj = Objective(structure, recs, passive, template)
     # scipy's lsmr trust-region step needs a 2-D subspace: one parameter takes the exact one
     tr_solver = 'lsmr' if len(obj.names) > 1 else 'exact'

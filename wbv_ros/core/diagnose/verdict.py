@@ -53,12 +53,29 @@ from typing import Any
 import numpy as np
 import scipy.stats
 
-from wbv_ros.core.diagnose.candidates import Candidate, candidate_structures, Evidence, \
-    Extra, Family, HeldOutCheck, Skipped, Structure, SYNC_TOLERANCE_S
+from wbv_ros.core.diagnose.candidates import (
+    Candidate,
+    candidate_structures,
+    Evidence,
+    Extra,
+    Family,
+    HeldOutCheck,
+    Skipped,
+    Structure,
+    SYNC_TOLERANCE_S,
+)
 from wbv_ros.core.diagnose.cross import cross_evidence
 from wbv_ros.core.diagnose.locate import level_trend, scan, signature_bands
-from wbv_ros.core.diagnose.objective import ALPHA, coupled_pairs, Fit, fit_structure, prepare, \
-    Record, record_residual, score
+from wbv_ros.core.diagnose.objective import (
+    ALPHA,
+    coupled_pairs,
+    Fit,
+    fit_structure,
+    prepare,
+    Record,
+    record_residual,
+    score,
+)
 from wbv_ros.core.errors import ConfigError, FitError
 from wbv_ros.core.files import json_safe
 from wbv_ros.core.fit.identify import identify, IdentifyOptions
@@ -157,7 +174,7 @@ class Diagnosis:
     candidate_list: list[Candidate] = field(default_factory=list, repr=False)
 
     def to_dict(self) -> dict[str, Any]:
-        """The ``wbv_ros.diagnosis/1`` document (JSON types; inf/NaN as None)."""
+        """Return the ``wbv_ros.diagnosis/1`` document (JSON types; inf/NaN as None)."""
         return json_safe({
             'schema': SCHEMA, 'model': self.model,
             'verdict': {'effect': self.effect, 'summary': self.summary},
@@ -288,7 +305,7 @@ def _check_arguments(records: FrfData | Sequence[FrfData],
                      halves: Sequence[tuple[FrfData, FrfData]] | None,
                      levels: Sequence[float] | None, band_hz: Sequence[float],
                      effects: Sequence[str] | None) -> tuple[tuple[float, float], list[FrfData]]:
-    """The band and the records, after checking the arguments against each other."""
+    """Return the band and the records, after checking the arguments against each other."""
     band = (float(band_hz[0]), float(band_hz[1]))
     if not 0.0 <= band[0] < band[1]:
         raise ConfigError(f'band_hz={list(band)} must be lo < hi')
@@ -308,7 +325,7 @@ def _check_arguments(records: FrfData | Sequence[FrfData],
 
 def _channels(template: BiodynamicModel, data: Sequence[FrfData], band: tuple[float, float],
               min_coherence: float) -> list[tuple[str, str]]:
-    """The channels the model couples, coherent in some record and present in every one."""
+    """List the channels the model couples, coherent in some record and present in every one."""
     pairs: list[tuple[str, str]] = []
     for rec in data:
         inside, _ = coupled_pairs(template, rec, band, min_coherence)
@@ -355,7 +372,7 @@ def _set_up(nominal: BiodynamicModel, data: list[FrfData], levels: Sequence[floa
 
 def _base_structure(fam: Family, passive: Sequence[str], pairs: Sequence[tuple[str, str]],
                     resampled: bool) -> Structure:
-    """The re-fitted nominal structure (with the clock and resampling nuisances of bags)."""
+    """Build the re-fitted nominal structure (with the clock and resampling nuisances of bags)."""
     plain = Structure('none', 'nominal (re-fitted)', (),
                       lambda v, lev: fam.build({k: v[k] for k in passive}))
     if not resampled:
@@ -434,7 +451,7 @@ def _try_candidates(ctx: _Context, effects: Sequence[str] | None,
 
 
 def _fit_candidate(ctx: _Context, st: Structure, on_nominal: Structure | None) -> Fit:
-    """A candidate fitted from the base values (and from the nominal ones after a poor base)."""
+    """Fit a candidate from the base values (and from the nominal ones after a poor base)."""
     fc = fit_structure(st, ctx.recs, ctx.passive, ctx.start, ctx.template)
     if ctx.base.chi2_red > 2.0 and ctx.nominal_start:
         # a poor base fit distorts the passive values: also start from the nominal
@@ -450,7 +467,7 @@ def _fit_candidate(ctx: _Context, st: Structure, on_nominal: Structure | None) -
 
 
 def _estimates(fc: Fit, st: Structure) -> dict[str, dict[str, Any]]:
-    """The added parameters of a fitted candidate as the document writes them."""
+    """Return the added parameters of a fitted candidate as the document writes them."""
     return {e.name: {'value': fc.values[e.name], 'se': fc.se[e.name], 'unit': e.unit,
                      'description': e.description} for e in st.extras}
 
@@ -482,7 +499,7 @@ def _holm(cands: Sequence[Candidate]) -> None:
 
 def _apply_floors(cands: Sequence[Candidate], structs: Sequence[Structure],
                   alpha: float) -> None:
-    """A candidate whose every parameter lies within the set-up tolerance is not the effect."""
+    """Reject a candidate whose every parameter lies within the set-up tolerance."""
     floors = {st.label: {e.name: e.floor for e in st.extras if e.floor > 0} for st in structs}
     for c in cands:
         ev = c.evidence
@@ -495,8 +512,11 @@ def _apply_floors(cands: Sequence[Candidate], structs: Sequence[Structure],
 
 
 def _significant(cands: Sequence[Candidate | Skipped], alpha: float) -> list[Candidate]:
-    """Tested candidates below alpha (Holm) with Delta BIC >= BIC_ACCEPT, best first; the
-    others are told why not."""
+    """
+    Select the tested candidates below alpha (Holm) with Delta BIC >= BIC_ACCEPT, best first.
+
+    The others are told why not.
+    """
     tested = [c for c in cands if isinstance(c, Candidate) and c.tested]
     prelim = [c for c in tested if _p_holm(c) < alpha
               and (c.evidence.delta_bic if c.evidence.delta_bic is not None else -1.0)
@@ -602,7 +622,7 @@ def _decide(ctx: _Context, located: _Located, tried: Sequence[Candidate | Skippe
 
 def _remaining(ctx: _Context, best: Candidate, best_fit: Fit, fits: dict[str, Fit]
                ) -> tuple[Fit, list[dict[str, Any]]]:
-    """The best candidate's remaining mismatch bands (after a wider re-fit if it helps)."""
+    """Return the best candidate's remaining mismatch bands (after a wider re-fit if it helps)."""
     post_mm = scan(best_fit, ctx.recs, ctx.alpha)
     if post_mm and ctx.refit:
         # the base re-fit was distorted by the effect itself (few parameters came out
@@ -636,7 +656,7 @@ class _Verdict:
 def _verdict(ctx: _Context, located: _Located, accepted: list[Candidate],
              best: Candidate | None, best_fit: Fit, post_mm: list[dict[str, Any]]
              ) -> _Verdict:
-    """The effect named from the accepted candidates, the bands and the cross channels."""
+    """Name the effect from the accepted candidates, the bands and the cross channels."""
     mismatches = located.mismatches
     ambiguous = [c for c in accepted[1:] if c.effect != best.effect
                  and _bic(best) - _bic(c) < BIC_AMBIGUOUS] if best else []
@@ -675,7 +695,7 @@ def _verdict(ctx: _Context, located: _Located, accepted: list[Candidate],
 
 def _fit_summary(ctx: _Context, located: _Located, verdict: _Verdict,
                  ho_base: tuple[float, int] | None) -> dict[str, Any]:
-    """The document's ``fit``: chi2/residual before and after, held out, nominal."""
+    """Return the document's ``fit``: chi2/residual before and after, held out, nominal."""
     best = verdict.best
     ho_after = None
     ho_before = None if ho_base is None else ho_base[0] / ho_base[1]
@@ -695,8 +715,11 @@ def _fit_summary(ctx: _Context, located: _Located, verdict: _Verdict,
 def _wide_refit(label: str, nominal: BiodynamicModel, pairs: Sequence[tuple[str, str]],
                 lv: Sequence[float | None], recs: Sequence[Record], start: Mapping[str, float],
                 passive: Sequence[str]) -> Fit | None:
-    """A candidate (by label) on the nominal structure with every default free passive
-    parameter re-fitted (None when that adds nothing or fails)."""
+    """
+    Fit a candidate (by label) on the nominal structure, every default free passive re-fitted.
+
+    None when that adds nothing or fails.
+    """
     wide = [n for n in default_free(nominal) if nominal.params[n].value > 0]
     if not set(wide) - set(passive):
         return None
@@ -718,8 +741,10 @@ def _refit_nominal(template: BiodynamicModel, data: Sequence[FrfData], recs: Seq
                    min_coherence: float, seed: int, notes: list[str]
                    ) -> tuple[BiodynamicModel, list[str]]:
     """
-    Re-fit the structure's own parameters; return the re-fitted template and the
-    parameters the data determine (the passive set every candidate re-fits).
+    Re-fit the structure's own parameters.
+
+    Return the re-fitted template and the parameters the data determine (the passive set
+    every candidate re-fits).
 
     :func:`identify` first; when it gives up (e.g. a delay the structure cannot follow makes
     every standard error huge), a plain fit of the default free parameters on the diagnosis
@@ -792,7 +817,7 @@ def _summary(template: BiodynamicModel, effect: str, best: Candidate | None,
              ambiguous: Sequence[Candidate], mismatches: Sequence[dict[str, Any]],
              fit: Mapping[str, Any], level_info: Mapping[str, Any] | None,
              post_mm: Sequence[dict[str, Any]], cross: Candidate | None = None) -> str:
-    """The verdict in words: the main finding, then the channel the model predicts as zero."""
+    """Word the verdict: the main finding, then the channel the model predicts as zero."""
     text = _summary_main(template, effect, best, ambiguous, mismatches, fit, post_mm)
     if cross is None:
         return text
@@ -830,7 +855,7 @@ def _summary(template: BiodynamicModel, effect: str, best: Candidate | None,
 def _summary_main(template: BiodynamicModel, effect: str, best: Candidate | None,
                   ambiguous: Sequence[Candidate], mismatches: Sequence[dict[str, Any]],
                   fit: Mapping[str, Any], post_mm: Sequence[dict[str, Any]]) -> str:
-    """The main finding in words: where, how much, which element explains it."""
+    """Word the main finding: where, how much, which element explains it."""
     name = template.family
     parts = []
     located = [m for m in mismatches if m.get('score') is not None]
