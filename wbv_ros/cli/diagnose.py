@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 from wbv_ros.cli.options import _add_pipeline_options, _float
 
@@ -52,7 +52,7 @@ def cmd_diagnose(args: argparse.Namespace) -> int:
            for b in bar(args.bags, 'spectra', unit='rec')]
     records = [o[0] for o in out]
     halves = [(o[1], o[2]) for o in out]
-    use_halves = None if any(h[0] is None for h in halves) else halves
+    use_halves = None if any(h[0] is None for h in halves) else cast(list[Any], halves)
     levels = levels_arg or [o[3] for o in out]
     with Steps('candidates', 'fit') as steps:
         diag = diagnose(template, records, halves=use_halves, levels=levels, band_hz=band,

@@ -141,7 +141,11 @@ def _segment_figure(plt: Any, directory: Path, seg: str, diag: Diagnosis, doc: d
     fig.suptitle(f"{seg}: {doc['model']}, verdict {doc['verdict']['effect']}")
     fig.tight_layout()
     path = directory / f'diagnose_{seg}.png'
-    atomic_write(path, lambda pth, fig=fig: fig.savefig(pth, dpi=110, format='png'))
+
+    def save(pth: Path) -> None:
+        fig.savefig(pth, dpi=110, format='png')
+
+    atomic_write(path, save)
     plt.close(fig)
     return path
 

@@ -34,7 +34,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 import math
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -247,7 +247,7 @@ def _explanations(data: FrfData, ch: CrossChannel, ok: NDArray[np.bool_], dof: i
     if base is not None and _axis(ch.output) == 'x' and ch.input in base.input_labels:
         dofs = [d for d in PITCH_DOF.get(seg, (f'{seg}.pitch',)) if d in base.dof_labels]
         if dofs:
-            s = 2j * np.pi * f
+            s = cast('NDArray[np.complex128]', 2j * np.pi * f)
             dyn = base.dynamic_stiffness(s)
             x = np.linalg.solve(dyn, np.broadcast_to(base.b_input.astype(complex),
                                                      (s.size,) + base.b_input.shape))

@@ -18,7 +18,7 @@ from collections.abc import Mapping, Sequence
 import dataclasses
 from dataclasses import dataclass, field
 import math
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -139,7 +139,7 @@ def _t_to_normal(c: FloatArray, nu: float, w_eff: float) -> FloatArray:
     nu_w = 4.0 + (nu - 4.0) * max(w_eff, 1.0)
     t = c * math.sqrt(nu_w / (nu_w - 2.0))
     p = scipy.stats.t.sf(np.abs(t), nu_w)
-    return np.sign(c) * scipy.stats.norm.isf(np.maximum(p, 1e-300))
+    return cast(FloatArray, np.sign(c) * scipy.stats.norm.isf(np.maximum(p, 1e-300)))
 
 
 def _model_response_cached(fit: Fit, rec: Record, ri: int) -> ComplexArray:
@@ -149,7 +149,7 @@ def _model_response_cached(fit: Fit, rec: Record, ri: int) -> ComplexArray:
         h = model_response(fit.structure.build(fit.values, rec.level), rec)
         fac = fit.structure.factor(fit.values, rec)
         cache[key] = h if fac is None else h * fac
-    return cache[key]
+    return cast(ComplexArray, cache[key])
 
 
 def signature_bands(base: Fit, cand: Fit, recs: Sequence[Record]) -> list[dict[str, Any]]:
@@ -173,9 +173,10 @@ def signature_bands(base: Fit, cand: Fit, recs: Sequence[Record]) -> list[dict[s
                 b = k
                 while b < zz.size - 1 and abs(zz[b + 1]) >= thr:
                     b += 1
-                entry = {'output': o, 'input': i, 'band_hz': [float(rec.f[a]), float(rec.f[b])],
-                         'aspect': aspect, 'score': math.sqrt(lam),
-                         'recording': rec.data.source, 'located_by': 'candidate signature'}
+                entry: dict[str, Any] = {
+                    'output': o, 'input': i, 'band_hz': [float(rec.f[a]), float(rec.f[b])],
+                    'aspect': aspect, 'score': math.sqrt(lam),
+                    'recording': rec.data.source, 'located_by': 'candidate signature'}
                 if aspect == 'magnitude':
                     entry['mean_log_ratio'] = float(-np.mean(part[a:b + 1]))
                 else:
@@ -190,7 +191,7 @@ def level_trend(st: Structure, recs: Sequence[Record], passive: Sequence[str],
                 ) -> tuple[list[dict[str, Any]], dict[str, Any] | None]:
     """Re-fit per run: does a parameter trend with vibration magnitude."""
     runs = [r for r in recs if r.level is not None]
-    lev = np.log([r.level for r in runs])
+    lev = np.log([cast(float, r.level) for r in runs])
     if np.ptp(lev) < math.log(1.3) or not passive:
         return [], None
     per = []

@@ -16,7 +16,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 import math
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -192,7 +192,7 @@ def _smooth(rec: Record, h_eval: ComplexArray) -> ComplexArray:
             wts[k, :cols.size] = rec.smooth[k, cols]
         rec.__dict__['_sparse'] = (idx, wts)
     w = wts.reshape(wts.shape + (1,) * (h_eval.ndim - 1))
-    return np.sum(h_eval[idx] * w, axis=1)
+    return cast(ComplexArray, np.sum(h_eval[idx] * w, axis=1))
 
 
 def _same_maps(m0: BiodynamicModel, m1: BiodynamicModel) -> bool:
@@ -277,7 +277,7 @@ class _Adjoint:
     @classmethod
     def solve(cls, m0: BiodynamicModel, rec: Record, fac: ComplexArray | None) -> '_Adjoint':
         """Solve the state and adjoint systems of ``m0`` at ``rec.f_eval``."""
-        s = 2j * np.pi * rec.f_eval
+        s = cast(ComplexArray, 2j * np.pi * rec.f_eval)
         o_idx = [m0.output_labels.index(o) for o, _ in rec.pairs]
         i_idx = [m0.input_labels.index(i) for _, i in rec.pairs]
         dyn = m0.dynamic_stiffness(s)
@@ -286,8 +286,9 @@ class _Adjoint:
         yv = np.linalg.solve(np.transpose(dyn, (0, 2, 1)),
                              np.broadcast_to(m0.s_q[o_idx].T.astype(complex),
                                              (s.size, m0.ndof, len(o_idx))))
-        xs = x[:, :, i_idx]                                  # (f, n, c)
-        delay = np.exp(-s * m0.delay_s) if m0.delay_s > 0 else np.ones_like(s)
+        xs = cast(ComplexArray, x[:, :, i_idx])              # (f, n, c)
+        delay = cast(ComplexArray,
+                     np.exp(-s * m0.delay_s) if m0.delay_s > 0 else np.ones_like(s))
         ap = _allpass(m0, s)
         h_body = np.einsum('cn,fnc->fc', m0.s_q[o_idx], xs)
         h0 = h_body * (s * s * delay)[:, None] + m0.s_u[o_idx, i_idx][None, :]
@@ -347,7 +348,7 @@ class Objective:
         u = np.array([math.log(max(values[n], 1e-300)) if lg else float(values[n])
                       for n, lg in zip(self.names, self.log)])
         span = self.hi - self.lo
-        return np.clip(u, self.lo + 1e-6 * span, self.hi - 1e-6 * span)
+        return cast(FloatArray, np.clip(u, self.lo + 1e-6 * span, self.hi - 1e-6 * span))
 
     def values(self, u: FloatArray) -> dict[str, float]:
         """Map the scaled vector ``u`` back to parameter values by name."""
@@ -424,7 +425,8 @@ class Objective:
             assert m1 is not None and up is not None
             h1 = _smooth(rec, _frequency_response(m1, rec.f_eval)[sol.o_idx, sol.i_idx, :].T)
             if sol.fac is not None:
-                h1 = h1 * self.structure.factor(self.values(up), rec)
+                # sol.fac is not None: the structure has a factor at every point
+                h1 = h1 * cast(ComplexArray, self.structure.factor(self.values(up), rec))
             dhs = (h1 - sol.hs0) / h
         return -dhs / sol.hs0
 
@@ -485,7 +487,7 @@ class Objective:
             return np.full(self.n, 1e3)
         r = np.concatenate([np.concatenate([z[..., 0][rec.mask], z[..., 1][rec.mask]])
                             for z, rec in zip(res, self.recs)])
-        return np.nan_to_num(r, nan=1e3, posinf=1e3, neginf=-1e3)
+        return cast(FloatArray, np.nan_to_num(r, nan=1e3, posinf=1e3, neginf=-1e3))
 
 
 def fit_structure(structure: Structure, recs: Sequence[Record], passive: Sequence[str],

@@ -48,7 +48,7 @@ from collections.abc import Callable, Mapping, Sequence
 import dataclasses
 from dataclasses import dataclass, field
 import math
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import scipy.stats
@@ -175,12 +175,12 @@ class Diagnosis:
 
     def to_dict(self) -> dict[str, Any]:
         """Return the ``wbv_ros.diagnosis/1`` document (JSON types; inf/NaN as None)."""
-        return json_safe({
+        return cast('dict[str, Any]', json_safe({
             'schema': SCHEMA, 'model': self.model,
             'verdict': {'effect': self.effect, 'summary': self.summary},
             'mismatches': self.mismatches, 'candidates': self.candidates, 'fit': self.fit,
             'notes': self.notes,
-        })
+        }))
 
 
 # ---------------------------------------------------------------------------------- diagnose
@@ -764,8 +764,11 @@ def _refit_nominal(template: BiodynamicModel, data: Sequence[FrfData], recs: Seq
     fam = Family(template)
     free = [n for n in default_free(template) if template.params[n].value > 0]
     for _ in range(2):
-        st = Structure('none', 'nominal', (),
-                       lambda v, lev, fr=tuple(free): fam.build({k: v[k] for k in fr}))
+        def nominal_build(v: Mapping[str, float], lev: float | None,
+                          fr: tuple[str, ...] = tuple(free)) -> BiodynamicModel:
+            return fam.build({k: v[k] for k in fr})
+
+        st = Structure('none', 'nominal', (), nominal_build)
         f = fit_structure(st, recs, free, {k: template.params[k].value for k in free}, template)
         kappa = max(r.kappa for r in recs)
         scale = math.sqrt(kappa * max(1.0, f.chi2_red))
