@@ -57,6 +57,7 @@ def cmd_identify(args: argparse.Namespace) -> int:
     from wbv_ros.core.files import json_safe
     from wbv_ros.offline.report import atomic_write, write_json
     from wbv_ros.offline.report_identify import write_report
+    from wbv_ros.offline.subject import with_subjects
     template, overrides, vals, band = fit_setup(args)
     free = [p.strip() for p in args.free.split(',') if p.strip()] if args.free else None
     if args.workers is not None and args.workers < 1:
@@ -64,6 +65,9 @@ def cmd_identify(args: argparse.Namespace) -> int:
     starts: int | str = 'auto' if args.starts == 'auto' else _int(args.starts, '--starts')
     records = spectra(args.bags, overrides, vals, args.scheduler, args.workers)
     holdout = spectra(args.holdout, overrides, vals, args.scheduler, args.workers)
+    # per-bag subject (issue 14): sidecar or --subject, else the template's
+    both = with_subjects(records + holdout, list(args.bags) + list(args.holdout), args.subject)
+    records, holdout = both[:len(records)], both[len(records):]
     with Steps('fit (starts)', 'start') as steps:
         result = identify(template, records, IdentifyOptions(
             free=free, band_hz=band, combine=args.combine, objective=args.objective,
@@ -184,6 +188,11 @@ def register(sub: Any) -> None:
     p.add_argument('--mass', type=float, help='subject body mass [kg]')
     p.add_argument('--height', type=float, help='subject stature [m]')
     p.add_argument('--posture', help='neutral|flexion|lateral_flexion|rotation (seated)')
+    p.add_argument('--subject', action='append', default=[], metavar='BAG=MASS,HEIGHT',
+                   help="one recording's subject (kg, m), so each recording is fitted with "
+                        'its own anthropometry; default: a sidecar BAG/subject.yaml or '
+                        'BAG.subject.yaml (mass_kg, height_m), else --mass/--height; '
+                        'repeatable')
     add_columns_option(p)
     p.add_argument('--free', help='parameters to fit, comma-separated (default: the '
                    "structure's stiffness/damping; litter models: the litter only)")

@@ -11,8 +11,9 @@ NAME is a catalog name or a model file. ``--json`` writes the DESIGN.md layout
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 from typing import Any
+
+from wbv_ros.cli.options import output_path
 
 
 def model_report(model: Any) -> dict[str, Any]:
@@ -99,6 +100,6 @@ def register(sub: Any) -> None:
                    'rotation')
     p.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
                    help='override a model parameter or option; repeatable')
-    p.add_argument('--json', type=Path, help='write the result as JSON here')
+    p.add_argument('--json', type=output_path, help='write the result as JSON here')
     p.add_argument('--quiet', action='store_true', help='print nothing on success')
     p.set_defaults(func=cmd_model)

@@ -21,10 +21,12 @@ Models
     ``predict`` (streaming model prediction), ``rig`` (the simulated rig),
     ``frf`` (the measured transmissibility of a recording, the Welch kernel, the held-out
     split), ``fit`` (fit catalog parameters to a measured transmissibility: ``params``,
-    ``evaluate``, ``identify``; ``synthetic`` recordings for tests and benchmarks),
+    ``evaluate``, ``identify``; ``start``, the start strategy of the 3-D fits; ``synthetic``
+    recordings for tests and benchmarks),
     ``diagnose`` (where a re-fitted model fails and what physics it lacks: ``objective``,
     ``locate``, ``candidates``, ``effects``, ``cross``, ``verdict``).
 Infrastructure
     ``params`` (parameter tables of the nodes and their validation), ``files`` (safe atomic
-    output files, bounded YAML input), ``errors`` (the exception hierarchy).
+    output files, bounded YAML input), ``errors`` (the exception hierarchy), ``counters``
+    (the one base of the sample counters).
 """

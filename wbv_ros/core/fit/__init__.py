@@ -6,7 +6,8 @@ Identification of catalog-model parameters from measured transmissibility.
 ``from wbv_ros.core.fit import identify, IdentifyOptions`` gives the fit. The modules:
 :mod:`~wbv_ros.core.fit.params` (free parameters, bounds, transforms, the template model),
 :mod:`~wbv_ros.core.fit.evaluate` (model FRF, residual, Jacobian, prediction error),
-:mod:`~wbv_ros.core.fit.identify` (the fit and its result) and
+:mod:`~wbv_ros.core.fit.identify` (the fit and its result),
+:mod:`~wbv_ros.core.fit.start` (the staged start of the 3-D fits) and
 :mod:`~wbv_ros.core.fit.synthetic` (synthetic recordings for tests and benchmarks).
 """
 

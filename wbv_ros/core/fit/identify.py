@@ -61,6 +61,7 @@ from wbv_ros.core.fit.evaluate import FitRecord, make_record, ModelEval, residua
 from wbv_ros.core.files import json_safe as _f
 from wbv_ros.core.fit.params import default_free, derived_quantities, make_params, \
     parameter_bounds, ParamMap, template_overrides
+from wbv_ros.core.fit import start as fit_start
 from wbv_ros.core.frf import combine_geometric_mean, FrfData
 from wbv_ros.core.models import build_model
 from wbv_ros.core.models.model import BiodynamicModel, Parameter
@@ -364,6 +365,10 @@ class IdentifyOptions:
     progress : callable, optional
         Called as ``progress(done, total)`` after each start of the multi-start fit (a
         progress bar; ``total`` may grow when ``starts='auto'`` adds starts).
+    start_strategy : {'auto', 'staged', 'none'}
+        Staged, screened start before the full fit (:mod:`wbv_ros.core.fit.start`);
+        'auto' (default): for the 3-D models (three platform inputs) that split into planar
+        sub-models (the supine 3-D ones).
     """
 
     free: Sequence[str] | None = None
@@ -390,6 +395,7 @@ class IdentifyOptions:
     refit_undetermined: bool = True
     welch_kernel: bool = True
     progress: Callable[[int, int], None] | None = field(default=None, compare=False)
+    start_strategy: str = 'auto'
 
     def checked_band(self) -> tuple[float, float]:
         """
@@ -398,7 +404,8 @@ class IdentifyOptions:
         Raises
         ------
         ConfigError
-            Unknown objective, combine, parametrization or Jacobian, or lo >= hi.
+            Unknown objective, combine, parametrization, Jacobian or start strategy, or
+            lo >= hi.
         """
         if self.objective not in OBJECTIVES:
             raise ConfigError(f'objective={self.objective!r} must be one of {OBJECTIVES}')
@@ -409,6 +416,9 @@ class IdentifyOptions:
                               "'log' or 'linear'")
         if self.jac not in ('analytic', '2-point'):
             raise ConfigError(f"jac={self.jac!r} must be 'analytic' or '2-point'")
+        if self.start_strategy not in fit_start.STRATEGIES:
+            raise ConfigError(f'start_strategy={self.start_strategy!r} must be one of '
+                              f'{fit_start.STRATEGIES}')
         band = (float(self.band_hz[0]), float(self.band_hz[1]))
         if not 0.0 <= band[0] < band[1]:
             raise ConfigError(f'band_hz={list(band)} must be lo < hi')
@@ -498,10 +508,11 @@ def identify(model: str | BiodynamicModel, data: FrfData | Sequence[FrfData],
     return _mark_bounds(result)
 
 
-def _start_values(template: BiodynamicModel, free: Sequence[str],
-                  opt: IdentifyOptions) -> FloatArray:
-    """Start phi of the free parameters: the options' ``start``, else the template's."""
-    start = opt.start
+def _start_values(template: BiodynamicModel, free: Sequence[str], opt: IdentifyOptions,
+                  start: Mapping[str, float] | None = None) -> FloatArray:
+    """Start phi of the free parameters: ``start`` (default the options'), else the
+    template's."""
+    start = opt.start if start is None else start
     return np.array([float(start[n]) if start and n in start
                      else template.params[n].value for n in free])
 
@@ -524,8 +535,12 @@ def _set_up(template: BiodynamicModel, data: FrfData | Sequence[FrfData],
         bnd[name] = tuple(opt.bounds[name]) if opt.bounds and name in opt.bounds else \
             parameter_bounds(template, name)
     base = template_overrides(template)
-    phi_start = _start_values(template, free_t, opt)
+    # staged start of the 3-D models (issue 14): the planar sub-models fitted alone first
+    staged: Mapping[str, float] | None = None
     notes: list[str] = []
+    if fit_start.applies(template, opt.start_strategy):
+        staged, notes = fit_start.global_start(template, records, free_t, band, opt)
+    phi_start = _start_values(template, free_t, opt, staged)
     # per-record evaluators and residual selections
     evals: dict[tuple[Any, ...], ModelEval] = {}
     recs: list[FitRecord] = []
@@ -677,7 +692,7 @@ def _refit_determined(prob: _Problem, result: IdentificationResult,
     opt2 = dataclasses.replace(
         opt, free=kept, band_hz=prob.band, starts=1,
         start={n: result.values[n] for n in kept}, mass_kg=None, height_m=None,
-        posture=None, refit_undetermined=False, progress=None)
+        posture=None, refit_undetermined=False, progress=None, start_strategy='none')
     res2 = identify(tmpl2, data, opt2)
     return _merge_refit(result, res2, fixed, time.perf_counter() - t0)
 
@@ -753,9 +768,14 @@ def _merge_refit(first: IdentificationResult, second: IdentificationResult,
     corr = np.full((len(free), len(free)), np.nan)
     corr[np.ix_(idx, idx)] = second.correlation
     values = {n: (fixed[n] if n in fixed else second.values[n]) for n in free}
-    se = {n: (first.standard_errors[n] if n in fixed else second.standard_errors[n])
-          for n in free}
-    rel = {n: (first.relative_se[n] if n in fixed else second.relative_se[n]) for n in free}
+    # SE of a kept parameter (issue 14): the second pass is conditional on the fixed values
+    # (too small); its error is the first pass' (marginal over the undetermined ones) plus
+    # the shift that fixing them caused
+    se = {n: (first.standard_errors[n] if n in fixed else math.hypot(
+        max(first.standard_errors[n], second.standard_errors[n]),
+        second.values[n] - first.values[n])) for n in free}
+    rel = {n: (first.relative_se[n] if n in fixed else
+               se[n] / abs(values[n]) if values[n] else math.inf) for n in free}
     und = tuple(n for n in free if n in fixed or n in second.undetermined)
     notes = list(first.notes) + [
         f'not determined by the data, kept at their start values: {sorted(fixed)} '
