@@ -46,6 +46,8 @@ def gravity_evidence(sensors: dict[str, dict[str, Any]]) -> list[dict[str, Any]]
 def write_report(directory: Path, diag: Diagnosis, doc: dict[str, Any],
                  settings: dict[str, Any] | None = None) -> list[Path]:
     """
+    Write the diagnosis report.
+
     PNG per body segment (transmissibility with mismatch bands shaded, re-fitted nominal and
     augmented model overlaid), the candidates' evidence, ``report.md`` and ``index.html``
     (template ``diagnose.html``) with the provenance (``settings``: name -> value shown).
@@ -139,7 +141,11 @@ def _segment_figure(plt: Any, directory: Path, seg: str, diag: Diagnosis, doc: d
     fig.suptitle(f"{seg}: {doc['model']}, verdict {doc['verdict']['effect']}")
     fig.tight_layout()
     path = directory / f'diagnose_{seg}.png'
-    atomic_write(path, lambda pth, fig=fig: fig.savefig(pth, dpi=110, format='png'))
+
+    def save(pth: Path) -> None:
+        fig.savefig(pth, dpi=110, format='png')
+
+    atomic_write(path, save)
     plt.close(fig)
     return path
 

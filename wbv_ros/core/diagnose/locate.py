@@ -18,15 +18,23 @@ from collections.abc import Mapping, Sequence
 import dataclasses
 from dataclasses import dataclass, field
 import math
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
 import scipy.stats
 
 from wbv_ros.core.diagnose.candidates import Structure
-from wbv_ros.core.diagnose.objective import ALPHA, coupled_pairs, Fit, fit_structure, \
-    model_response, prepare, Record, record_residual
+from wbv_ros.core.diagnose.objective import (
+    ALPHA,
+    coupled_pairs,
+    Fit,
+    fit_structure,
+    model_response,
+    prepare,
+    Record,
+    record_residual,
+)
 from wbv_ros.core.errors import ConfigError, FitError
 from wbv_ros.core.files import json_safe
 from wbv_ros.core.frf import FrfData
@@ -121,16 +129,17 @@ def scan(fit: Fit, recs: Sequence[Record], alpha: float = ALPHA) -> list[dict[st
 
 def _t_to_normal(c: FloatArray, nu: float, w_eff: float) -> FloatArray:
     """
-    Normal score of a (window sum of) unit-variance t residual(s): a sum of ``w_eff``
-    independent t_nu terms is close to a t law with ``4 + (nu - 4) w_eff`` dof (same excess
-    kurtosis); its tail probability mapped to the normal.
+    Map a (window sum of) unit-variance t residual(s) to a normal score.
+
+    A sum of ``w_eff`` independent t_nu terms is close to a t law with ``4 + (nu - 4) w_eff``
+    dof (same excess kurtosis); its tail probability mapped to the normal.
     """
     if not math.isfinite(nu):
         return c
     nu_w = 4.0 + (nu - 4.0) * max(w_eff, 1.0)
     t = c * math.sqrt(nu_w / (nu_w - 2.0))
     p = scipy.stats.t.sf(np.abs(t), nu_w)
-    return np.sign(c) * scipy.stats.norm.isf(np.maximum(p, 1e-300))
+    return cast(FloatArray, np.sign(c) * scipy.stats.norm.isf(np.maximum(p, 1e-300)))
 
 
 def _model_response_cached(fit: Fit, rec: Record, ri: int) -> ComplexArray:
@@ -140,7 +149,7 @@ def _model_response_cached(fit: Fit, rec: Record, ri: int) -> ComplexArray:
         h = model_response(fit.structure.build(fit.values, rec.level), rec)
         fac = fit.structure.factor(fit.values, rec)
         cache[key] = h if fac is None else h * fac
-    return cache[key]
+    return cast(ComplexArray, cache[key])
 
 
 def signature_bands(base: Fit, cand: Fit, recs: Sequence[Record]) -> list[dict[str, Any]]:
@@ -164,9 +173,10 @@ def signature_bands(base: Fit, cand: Fit, recs: Sequence[Record]) -> list[dict[s
                 b = k
                 while b < zz.size - 1 and abs(zz[b + 1]) >= thr:
                     b += 1
-                entry = {'output': o, 'input': i, 'band_hz': [float(rec.f[a]), float(rec.f[b])],
-                         'aspect': aspect, 'score': math.sqrt(lam),
-                         'recording': rec.data.source, 'located_by': 'candidate signature'}
+                entry: dict[str, Any] = {
+                    'output': o, 'input': i, 'band_hz': [float(rec.f[a]), float(rec.f[b])],
+                    'aspect': aspect, 'score': math.sqrt(lam),
+                    'recording': rec.data.source, 'located_by': 'candidate signature'}
                 if aspect == 'magnitude':
                     entry['mean_log_ratio'] = float(-np.mean(part[a:b + 1]))
                 else:
@@ -179,9 +189,9 @@ def signature_bands(base: Fit, cand: Fit, recs: Sequence[Record]) -> list[dict[s
 def level_trend(st: Structure, recs: Sequence[Record], passive: Sequence[str],
                 start: Mapping[str, float], template: BiodynamicModel, alpha: float
                 ) -> tuple[list[dict[str, Any]], dict[str, Any] | None]:
-    """Per-run re-fits: does a parameter trend with vibration magnitude?"""
+    """Re-fit per run: does a parameter trend with vibration magnitude."""
     runs = [r for r in recs if r.level is not None]
-    lev = np.log([r.level for r in runs])
+    lev = np.log([cast(float, r.level) for r in runs])
     if np.ptp(lev) < math.log(1.3) or not passive:
         return [], None
     per = []
