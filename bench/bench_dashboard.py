@@ -1,8 +1,10 @@
 # Copyright 2026 wbv_ros contributors
 # SPDX-License-Identifier: Apache-2.0
 """
-What the dashboard costs: the live graph at 4 IMUs × 1 kHz with and without ``dashboard_node``
-and one connected headless browser, in one run (issue 11, target).
+What the dashboard costs, in one run (issue 11, target).
+
+The live graph at 4 IMUs × 1 kHz with and without ``dashboard_node`` and one connected
+headless browser.
 
 Processes on one host (Fast DDS, ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``):
 
@@ -77,7 +79,7 @@ def descendants(pid: int) -> list[int]:
 
 
 def cpu_of(pids: list[int]) -> float:
-    """Summed utime+stime [s] of the processes that still exist."""
+    """Sum utime+stime [s] of the processes that still exist."""
     total = 0.0
     for p in pids:
         try:
@@ -107,8 +109,8 @@ class Counts:
     def start(self) -> None:
         import threading
 
-        import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
+        import rclpy
         from rclpy.executors import SingleThreadedExecutor
         rclpy.init()
         self.node = rclpy.create_node('bench_dashboard_probe')
@@ -168,7 +170,9 @@ def free_port() -> int:
 def trace_part(args: argparse.Namespace, spawn: Any, procs: dict[str, subprocess.Popen],
                readers: dict[str, Reader], counts: Counts, py: str) -> dict[str, Any]:
     """
-    The prediction node's trace cost alone: publisher + prediction node, CPU per platform
+    Measure the prediction node's trace cost alone.
+
+    Publisher + prediction node, CPU per platform
     message without (A0) and with a subscriber on ``predicted/trace``: every segment measured
     (B0, ``trace_segments`` = '') and only the one a page shows (C0, ``trace_segments`` =
     head, what the dashboard sets).

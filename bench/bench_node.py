@@ -143,6 +143,7 @@ def child_bare(args: argparse.Namespace) -> int:
     import rclpy
     from rclpy.executors import ExternalShutdownException
     from sensor_msgs.msg import Imu
+
     from wbv_ros.nodes.transmissibility import IMU_QOS, make_executor
 
     counts = [0, 0, 0, 0]
@@ -177,7 +178,7 @@ def child_bare(args: argparse.Namespace) -> int:
 # -- child: the node ------------------------------------------------------------------------------
 def child_node(argv: list[str]) -> int:
     """
-    The real node through ``spin_node`` (what ``main()`` runs), plus a counter snapshot hook.
+    Run the real node through ``spin_node`` (what ``main()`` runs), plus a counter snapshot hook.
 
     On a line on stdin it prints its per-stream 'received' count (the aligner's counter plus
     samples the callbacks buffered but not yet pushed) as one JSON line: the node publishes the
@@ -259,8 +260,8 @@ def percentile(values: list[float], q: float) -> float:
 
 
 def run_once(args: argparse.Namespace, executor: str, log_dir: Path) -> dict[str, Any]:
-    import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
+    import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import QoSProfile
 

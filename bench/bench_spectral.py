@@ -29,7 +29,6 @@ import scipy.signal  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import best_of, fmt_mr, Run, table, verdict  # noqa: E402
-
 from wbv_ros.core.spectral import CrossSpectralAccumulator, WelchConfig  # noqa: E402
 
 TARGET = 2.0

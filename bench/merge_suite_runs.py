@@ -1,8 +1,9 @@
 # Copyright 2026 wbv_ros contributors
 # SPDX-License-Identifier: Apache-2.0
 """
-Merge JSON outputs of ``validate_diagnosis_bags.py`` runs (later runs replace a case id) and
-print the suite report; concealment is recomputed from the kept bags where a run lacks it.
+Merge JSON outputs of ``validate_diagnosis_bags.py`` runs and print the suite report.
+
+Later runs replace a case id; concealment is recomputed from the kept bags where a run lacks it.
 
 Run: ``python bench/merge_suite_runs.py RUN.json[:BAGDIR] ... [--json OUT]``.
 """
@@ -17,8 +18,8 @@ import sys
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
-import validate_diagnosis_bags as V  # noqa: E402
 from truthgen import cases as C  # noqa: E402
+import validate_diagnosis_bags as V  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -18,8 +18,15 @@ from wbv_ros.core.errors import BagError, ConfigError
 from wbv_ros.core.imu import ImuSeries as CoreImuSeries
 from wbv_ros.core.rig import record, RigConfig
 import wbv_ros.offline.bag as bagmod
-from wbv_ros.offline.bag import (bag_topics, default_topics, imu_cdr, IMU_TYPE, ImuSeries,
-                                 read_imu_streams, write_imu_bag)
+from wbv_ros.offline.bag import (
+    bag_topics,
+    default_topics,
+    imu_cdr,
+    IMU_TYPE,
+    ImuSeries,
+    read_imu_streams,
+    write_imu_bag,
+)
 from wbv_ros.offline.imucodec import encode, ImuMessage
 
 REPO = Path(__file__).resolve().parents[1]

@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from wbv_ros.core.models import build_model, save_model_file
 from wbv_ros.cli import main
+from wbv_ros.core.models import build_model, save_model_file
 
 
 def _run(capsys, *argv: str) -> tuple[int, str, str]:

@@ -34,8 +34,6 @@ ALLOWED_PRIVATE: set[tuple[str, str]] = {
     ('wbv_ros/cli/identify.py', 'wbv_ros.offline.report._figure'),
     ('wbv_ros/cli/identify.py', 'wbv_ros.offline.report._num'),
     ('wbv_ros/cli/identify.py', 'wbv_ros.core.identify._template_overrides'),
-    # the one Imu codec/reader in offline (issue 12, Deliver 2) replaces this.
-    ('wbv_ros/nodes/player.py', 'wbv_ros.offline.bag._anyreader'),
 }
 
 

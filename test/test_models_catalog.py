@@ -18,8 +18,7 @@ from numpy.testing import assert_allclose
 import pytest
 
 from wbv_ros.core.errors import ModelError
-from wbv_ros.core.models import anthropometry as anth
-from wbv_ros.core.models import build_model, list_models, model_summary
+from wbv_ros.core.models import anthropometry as anth, build_model, list_models, model_summary
 
 CATALOG = [
     'seated_headneck_1dof_passive', 'seated_headneck_1dof_muscle',

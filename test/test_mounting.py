@@ -18,12 +18,19 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from wbv_ros.cli import main
 from wbv_ros.core.errors import ConfigError, DataError
-from wbv_ros.core.mounting import (gravity_estimate, GravityTracker, level_mounting, Mounting,
-                                   parse_mountings, parse_window, STANDARD_GRAVITY)
+from wbv_ros.core.mounting import (
+    gravity_estimate,
+    GravityTracker,
+    level_mounting,
+    Mounting,
+    parse_mountings,
+    parse_window,
+    STANDARD_GRAVITY,
+)
 from wbv_ros.core.rig import record, RigConfig
 from wbv_ros.offline.bag import default_topics, ImuSeries, read_imu_streams, write_imu_bag
-from wbv_ros.cli import main
 
 RPY = [(0.0, 0.0, 0.0), (20.0, -30.0, 40.0), (180.0, 0.0, 90.0), (-75.0, 89.0, 170.0),
        (5.0, 12.0, -135.0), (0.0, 90.0, 0.0)]

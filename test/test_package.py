@@ -127,7 +127,7 @@ def _validators() -> dict[str, tuple]:
                          else None)}
     try:  # node modules import rclpy
         from wbv_ros.nodes.diagnosis import DIAGNOSIS_DEFAULTS
-        from wbv_ros.nodes.rig import RIG_PARAMS, rig_config_from_params
+        from wbv_ros.nodes.rig import rig_config_from_params, RIG_PARAMS
     except ImportError:
         return out
     out['simulated'] = (RIG_PARAMS, rig_config_from_params)

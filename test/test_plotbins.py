@@ -19,8 +19,13 @@ import pytest
 from wbv_ros.core.errors import ConfigError
 from wbv_ros.core.params import defaults, pipeline_config, TRANSMISSIBILITY_PARAMS
 from wbv_ros.core.pipeline import PipelineConfig, summarize, TransmissibilityPipeline
-from wbv_ros.core.plotbins import (bin_labels, bin_spectrum, log_groups,
-                                   PLOTJUGGLER_DEFAULT_MAX_ARRAY, plot_settings)
+from wbv_ros.core.plotbins import (
+    bin_labels,
+    bin_spectrum,
+    log_groups,
+    plot_settings,
+    PLOTJUGGLER_DEFAULT_MAX_ARRAY,
+)
 from wbv_ros.core.rig import record, RigConfig
 from wbv_ros.core.spectral import Transmissibility
 from wbv_ros.offline.analyze import feed

@@ -14,8 +14,14 @@ import scipy.signal
 import scipy.stats
 
 from wbv_ros.core.errors import ConfigError, DataError
-from wbv_ros.core.spectral import (Averaging, CrossSpectralAccumulator, find_peaks,
-                                   geometric_mean, transmissibility, WelchConfig)
+from wbv_ros.core.spectral import (
+    Averaging,
+    CrossSpectralAccumulator,
+    find_peaks,
+    geometric_mean,
+    transmissibility,
+    WelchConfig,
+)
 
 
 def _record(n: int, p: int = 3, q: int = 4, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:

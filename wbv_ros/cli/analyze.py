@@ -24,9 +24,17 @@ from pathlib import Path
 import sys
 from typing import Any
 
-from wbv_ros.cli.options import (_add_pipeline_options, _float, _node_values,  # noqa: F401
-                                 COMFORT_NODE, namespace_arg, output_path,
-                                 TRANSMISSIBILITY_NODE)
+from wbv_ros.cli.options import (  # noqa: F401
+    add_pipeline_options,
+    COMFORT_NODE,
+    namespace_arg,
+    node_values,
+    output_path,
+    parse_float,
+    TRANSMISSIBILITY_NODE,
+)
+
+__all__ = ['cmd_analyze', 'register']
 
 
 def _exposure_s(args: argparse.Namespace, comfort: dict[str, Any]) -> float | list[float] | None:
@@ -35,7 +43,7 @@ def _exposure_s(args: argparse.Namespace, comfort: dict[str, Any]) -> float | li
     if args.exposure_hours is None:
         daily = float(comfort['exposure.daily_duration_s'])
         return daily if daily > 0 else None
-    hours = [_float(h, '--exposure-hours') for h in str(args.exposure_hours).split(',')]
+    hours = [parse_float(h, '--exposure-hours') for h in str(args.exposure_hours).split(',')]
     if not all(math.isfinite(h) and 0.0 < h <= 24.0 for h in hours):
         raise ConfigError(f'--exposure-hours {args.exposure_hours}: each value must be within '
                           '(0, 24] h')
@@ -52,6 +60,7 @@ def _exposure_s(args: argparse.Namespace, comfort: dict[str, Any]) -> float | li
 def cmd_analyze(args: argparse.Namespace) -> int:
     """Transmissibility and comfort of recordings (JSON and report)."""
     import dataclasses
+
     from wbv_ros.core.align import screen_samples
     from wbv_ros.core.params import comfort_config
     from wbv_ros.offline import analyze as A
@@ -60,13 +69,13 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     from wbv_ros.offline.recording import mounting_note, mounting_options, read_recording
     from wbv_ros.offline.report import write_json, write_report
     overrides = parse_topic_overrides(args.topic)
-    vals, comfort_vals = _node_values(args)
+    vals, comfort_vals = node_values(args)
     settings = comfort_config(comfort_vals).meter  # the comfort node's own validator
     if args.posture is not None:
         settings = dataclasses.replace(settings, posture=args.posture, location=None)
     exposure = _exposure_s(args, comfort_vals)
     columns = A.parse_columns(args.columns) if args.columns else None
-    file_fs = None if args.fs in (None, 'auto') else _float(args.fs, '--fs')
+    file_fs = None if args.fs in (None, 'auto') else parse_float(args.fs, '--fs')
     results = []
     config = None
     sources = []
@@ -157,7 +166,7 @@ def _iso5982(doc: dict[str, Any], results: Any, posture: str, mass_kg: float | N
 
 
 def _print_comfort(doc: dict[str, Any]) -> None:
-    """The comfort table: values, exposure time next to A(8), overload (*) and flags."""
+    """Print the comfort table: values, exposure time next to A(8), overload (*) and flags."""
     comfort = doc.get('comfort') or {}
     if not comfort:
         return
@@ -247,5 +256,5 @@ def register(sub: Any) -> None:
     p.add_argument('--json', type=output_path, help='write wbv_ros.analysis/1 JSON here')
     p.add_argument('--report', type=output_path, help='write PNG plots and index.html here')
     p.add_argument('--quiet', action='store_true', help='print nothing on success')
-    _add_pipeline_options(p)
+    add_pipeline_options(p)
     p.set_defaults(func=cmd_analyze)

@@ -9,6 +9,8 @@ from typing import Any
 
 from wbv_ros.cli.options import output_path
 
+__all__ = ['cmd_demo', 'register']
+
 
 def cmd_demo(args: argparse.Namespace) -> int:
     """Run the live graph on the simulated rig and print what a user would look at."""

@@ -16,6 +16,8 @@ from typing import Any, NoReturn, Sequence
 
 from wbv_ros.core.errors import WbvError
 
+__all__ = ['build_parser', 'main']
+
 
 class _Parser(argparse.ArgumentParser):
     """An ArgumentParser whose usage errors are one line and exit code 2."""
@@ -25,7 +27,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The ``wbv-ros`` argument parser."""
+    """Build the ``wbv-ros`` argument parser."""
     parser = _Parser(prog='wbv-ros', description='Whole-body-vibration monitoring: live '
                      'nodes, bag replay and analysis.')
     sub = parser.add_subparsers(dest='command', required=True, parser_class=_Parser)
@@ -37,7 +39,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _command_modules() -> list[Any]:
     """
-    The subcommand modules, in the order ``wbv-ros --help`` lists them.
+    Return the subcommand modules, in the order ``wbv-ros --help`` lists them.
 
     Each has a ``register(sub)`` that adds its parser(s) to ``sub`` and sets ``func``.
     """

@@ -15,10 +15,12 @@ from typing import Any
 
 from wbv_ros.cli.options import output_path
 
+__all__ = ['cmd_model', 'model_report', 'register']
+
 
 def model_report(model: Any) -> dict[str, Any]:
     """
-    The ``wbv-ros model --json`` document of a built model.
+    Build the ``wbv-ros model --json`` document of a built model.
 
     Returns
     -------

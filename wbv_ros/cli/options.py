@@ -8,10 +8,14 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from wbv_ros.offline.recording import parse_float as _float
+from wbv_ros.offline.recording import parse_float
+
+__all__ = ['add_pipeline_options', 'COMFORT_NODE', 'namespace_arg', 'node_values', 'output_path',
+           'parse_float', 'pipeline_values', 'TRANSMISSIBILITY_NODE']
 
 
-def _add_pipeline_options(p: argparse.ArgumentParser) -> None:
+def add_pipeline_options(p: argparse.ArgumentParser) -> None:
+    """Add the pipeline options of analyze, identify and diagnose (``--fs``, Welch, topics)."""
     p.add_argument('--params-file', type=Path,
                    help='node parameter YAML (/**: or wbv_transmissibility: / wbv_comfort: '
                         'sections with ros__parameters) to take settings from')
@@ -46,13 +50,18 @@ def namespace_arg(text: str) -> str:
     return '' if ns == '/' else ns
 
 
-TRANSMISSIBILITY_NODE, COMFORT_NODE = 'wbv_transmissibility', 'wbv_comfort'
+TRANSMISSIBILITY_NODE = 'wbv_transmissibility'
+COMFORT_NODE = 'wbv_comfort'
 
 
-def _node_values(args: argparse.Namespace) -> tuple[dict[str, Any], dict[str, Any]]:
+def node_values(args: argparse.Namespace) -> tuple[dict[str, Any], dict[str, Any]]:
     """Transmissibility and comfort parameter values (defaults, params file, options)."""
-    from wbv_ros.core.params import (COMFORT_PARAMS, defaults, load_node_params,
-                                     TRANSMISSIBILITY_PARAMS)
+    from wbv_ros.core.params import (
+        COMFORT_PARAMS,
+        defaults,
+        load_node_params,
+        TRANSMISSIBILITY_PARAMS,
+    )
     tables = {TRANSMISSIBILITY_NODE: TRANSMISSIBILITY_PARAMS, COMFORT_NODE: COMFORT_PARAMS}
     if args.params_file:
         by_node, notes = load_node_params(args.params_file, tables)
@@ -63,16 +72,16 @@ def _node_values(args: argparse.Namespace) -> tuple[dict[str, Any], dict[str, An
     else:
         vals, comfort = defaults(TRANSMISSIBILITY_PARAMS), defaults(COMFORT_PARAMS)
         vals['fs_hz'] = 'auto'
-    return _pipeline_values(args, vals), comfort
+    return pipeline_values(args, vals), comfort
 
 
-def _pipeline_values(args: argparse.Namespace, vals: dict[str, Any] | None = None
-                     ) -> dict[str, Any]:
+def pipeline_values(args: argparse.Namespace, vals: dict[str, Any] | None = None
+                    ) -> dict[str, Any]:
     """Transmissibility values with the command-line options applied (identify, diagnose)."""
     if vals is None:
-        vals = _node_values(args)[0]
+        vals = node_values(args)[0]
     if args.fs is not None:
-        vals['fs_hz'] = args.fs if args.fs == 'auto' else _float(args.fs, '--fs')
+        vals['fs_hz'] = args.fs if args.fs == 'auto' else parse_float(args.fs, '--fs')
     if args.nperseg is not None:
         vals['welch.nperseg'] = args.nperseg
     if args.overlap is not None:
@@ -86,7 +95,7 @@ def _pipeline_values(args: argparse.Namespace, vals: dict[str, Any] | None = Non
     from wbv_ros.core.params import check_band
     if args.band is not None:
         parts = args.band.split(',')
-        nums = [_float(b, '--band') for b in parts] if len(parts) == 2 else parts
+        nums = [parse_float(b, '--band') for b in parts] if len(parts) == 2 else parts
         vals['band_hz'] = list(check_band(nums, f'--band {args.band}'))
     else:  # from a params file (or the default): refused here even when no pipeline runs
         src = f'{args.params_file}: ' if getattr(args, 'params_file', None) else ''
@@ -95,8 +104,15 @@ def _pipeline_values(args: argparse.Namespace, vals: dict[str, Any] | None = Non
 
 
 def output_path(text: str) -> Path:
-    """An output path option (``--json``, ``--report``, ``--out``): refused when empty."""
+    """Parse an output path option (``--json``, ``--report``, ``--out``): refused when empty."""
     if not text.strip():
         # argparse prints it as one line with exit 2 (Path('') would mean '.')
         raise argparse.ArgumentTypeError('empty output path')
     return Path(text)
+
+
+# The old private names: cli/identify.py and cli/diagnose.py still import them.
+_add_pipeline_options = add_pipeline_options
+_float = parse_float
+_node_values = node_values
+_pipeline_values = pipeline_values

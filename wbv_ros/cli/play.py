@@ -9,6 +9,8 @@ from typing import Any
 
 from wbv_ros.cli.options import namespace_arg
 
+__all__ = ['cmd_play', 'register']
+
 
 def cmd_play(args: argparse.Namespace) -> int:
     """Publish a bag into the live graph."""

@@ -16,6 +16,8 @@ from typing import Any
 
 from wbv_ros.cli.options import output_path
 
+__all__ = ['cmd_simulate', 'MAX_DURATION_S', 'register']
+
 MAX_DURATION_S = 3600.0
 
 
@@ -24,8 +26,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from wbv_ros.core.errors import ConfigError
     from wbv_ros.core.predict import parse_overrides, prediction_system, RIG_MODEL
     from wbv_ros.core.rig import CHAIN, model_segments, record, RigConfig
-    from wbv_ros.offline.bag import (check_replaceable_bag, default_topics, ImuSeries,
-                                     write_imu_bag)
+    from wbv_ros.offline.bag import check_replaceable_bag, default_topics, ImuSeries, write_imu_bag
     # Bounded: the whole recording is simulated in memory (≈ 100 MB per hour of 4 IMUs).
     if not 0 < args.duration <= MAX_DURATION_S:
         raise ConfigError(f'--duration {args.duration} must be in (0, {MAX_DURATION_S:g}] s')
@@ -49,7 +50,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
                               f'({",".join(have)})')
     else:
         segments = tuple(have)
-    rms = _floats(args.rms, '--rms', 3)
+    rms_x, rms_y, rms_z = _floats(args.rms, '--rms', 3)  # exactly 3: _floats checks it
+    rms = (rms_x, rms_y, rms_z)
     cfg = RigConfig(segments=segments, seed=args.seed, rms_mps2=rms, model=model)
     rec = record(cfg, args.duration, start_ns=int(args.start * 1e9))
     topics = default_topics(cfg.segments)

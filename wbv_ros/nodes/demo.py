@@ -25,6 +25,8 @@ import numpy as np
 
 from wbv_ros.core.pipeline import analytic_peaks
 
+__all__ = ['check_demo_options', 'run_demo']
+
 
 def check_demo_options(args: argparse.Namespace) -> None:
     """
@@ -56,10 +58,9 @@ def run_demo(args: argparse.Namespace) -> int:
     if args.domain_id is not None:
         os.environ['ROS_DOMAIN_ID'] = str(args.domain_id)
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    from diagnostic_msgs.msg import DiagnosticArray
     import rclpy
     import rclpy.parameter
-    from diagnostic_msgs.msg import DiagnosticArray
-
     from sensor_msgs.msg import Imu
 
     from wbv_ros.core.predict import RIG_MODEL
@@ -242,14 +243,14 @@ def _print_prediction(pr: dict[str, Any]) -> None:
 
 
 def _comfort_summary(msgs: list[Any]) -> dict[str, dict[str, str]]:
-    """The last ``/wbv/comfort`` message received over DDS, as {location: {key: value}}."""
+    """Return the last ``/wbv/comfort`` message received over DDS, as {location: {key: value}}."""
     if not msgs:
         return {}
     return {st.name: {kv.key: kv.value for kv in st.values} for st in msgs[-1].status}
 
 
 def _flags(kv: dict[str, str]) -> str:
-    """The flags of one /wbv/comfort status: overload and the additional-methods advice."""
+    """Format the flags of one /wbv/comfort status: overload and the additional-methods advice."""
     parts = []
     if kv.get('overload', 'no') != 'no':
         parts.append(f"overload {kv['overload']}")

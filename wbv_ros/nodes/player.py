@@ -19,12 +19,13 @@ from __future__ import annotations
 
 import argparse
 import importlib
-
 from pathlib import Path
 import time
 from typing import Any
 
 from wbv_ros.core.errors import BagError, ConfigError
+
+__all__ = ['check_play_options', 'play', 'RATE_RANGE', 'relative_topic']
 
 
 def _msg_class(msgtype: str) -> Any:
@@ -81,19 +82,19 @@ def check_play_options(args: argparse.Namespace) -> None:
 def play(args: argparse.Namespace) -> int:
     """Run the player; returns the exit code."""
     check_play_options(args)
-    from rosbags.highlevel import AnyReader
-    from rosbags.typesys import get_typestore, Stores
     import rclpy
     from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import get_typestore, Stores
     from rosgraph_msgs.msg import Clock
 
     from wbv_ros.nodes.messages import time_msg
     from wbv_ros.nodes.runtime import DEFAULT_NAMESPACE
-    from wbv_ros.offline.bag import _anyreader
+    from wbv_ros.offline.bag import open_anyreader
 
     remap = _remaps(args.remap)
     path = Path(args.bag)
-    reader: AnyReader = _anyreader([path])
+    reader: AnyReader = open_anyreader([path])
     store = get_typestore(Stores.ROS2_JAZZY)
     namespace = getattr(args, 'namespace', DEFAULT_NAMESPACE)
     # --ros-args (e.g. -r __ns:=/rig2) apply to the player as to any node.
@@ -159,7 +160,8 @@ def _play_once(node: Any, reader: Any, conns: list[Any], pubs: dict[str, Any],
         delay = due - time.monotonic()
         if delay > 0.0005:
             time.sleep(delay)
-        if clock_pub is not None and time.monotonic() >= next_clock:
+        if clock_pub is not None and clock_period is not None \
+                and time.monotonic() >= next_clock:
             clock_pub.publish(Clock(clock=time_msg(t_bag)))
             next_clock = time.monotonic() + clock_period
         data = store.ros1_to_cdr(raw, conn.msgtype) if ros1 else raw

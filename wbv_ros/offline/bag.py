@@ -19,7 +19,7 @@ from operator import itemgetter
 from pathlib import Path
 import shutil
 import tempfile
-from typing import Any, Callable, Iterable, Mapping, Sequence
+from typing import Any, Callable, Iterable, Mapping, Sequence, TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -29,8 +29,11 @@ from wbv_ros.core.files import check_output_dir
 from wbv_ros.core.imu import ImuSeries
 from wbv_ros.offline.imucodec import decode_packed, encode_many, IMU_TYPE, ImuCodecError
 
+if TYPE_CHECKING:  # rosbags is imported where a bag is opened (start-up time)
+    from rosbags.highlevel import AnyReader
+
 __all__ = ['bag_topics', 'body_topic', 'check_replaceable_bag', 'default_topics', 'imu_cdr',
-           'IMU_TYPE', 'ImuSeries', 'parse_topic_overrides', 'PLATFORM_TOPIC',
+           'IMU_TYPE', 'ImuSeries', 'open_anyreader', 'parse_topic_overrides', 'PLATFORM_TOPIC',
            'read_imu_streams', 'write_imu_bag']
 
 PLATFORM_TOPIC = '/wbv/platform/imu'
@@ -71,7 +74,15 @@ def parse_topic_overrides(items: Iterable[str]) -> dict[str, str]:
     return out
 
 
-def _anyreader(paths: Sequence[Path]):  # type: ignore[no-untyped-def]
+def open_anyreader(paths: Sequence[Path]) -> AnyReader:
+    """
+    Open the bags ``paths`` with rosbags' :class:`AnyReader` (ROS 2 Jazzy types for ROS 1 bags).
+
+    Raises
+    ------
+    BagError
+        A bag is missing or cannot be read (truncated, corrupt).
+    """
     from rosbags.highlevel import AnyReader, AnyReaderError
     from rosbags.typesys import get_typestore, Stores
     missing = [str(p) for p in paths if not Path(p).exists()]
@@ -91,7 +102,7 @@ def _anyreader(paths: Sequence[Path]):  # type: ignore[no-untyped-def]
 
 def bag_topics(path: Path) -> dict[str, str]:
     """Topic → message type of a bag."""
-    reader = _anyreader([path])
+    reader = open_anyreader([path])
     try:
         return {c.topic: c.msgtype for c in reader.connections}
     finally:
@@ -131,7 +142,7 @@ def read_imu_streams(path: Path, topics: Mapping[str, str] | TopicChooser,
     if on_malformed not in ON_MALFORMED:
         raise ConfigError(f'on_malformed={on_malformed!r} must be one of {ON_MALFORMED}')
     path = Path(path)
-    reader = _anyreader([path])
+    reader = open_anyreader([path])
     try:
         by_topic = {c.topic: c for c in reader.connections}
         if callable(topics):
@@ -170,7 +181,7 @@ Packed = tuple[NDArray[np.uint8], NDArray[np.int64], NDArray[np.int64]]
 
 def _read_packed(reader: Any, conns: Sequence[Any], path: Path) -> dict[str, Packed]:
     """
-    The serialized messages of ``conns``, by topic, in the order rosbags would yield them.
+    Read the serialized messages of ``conns``, by topic, in the order rosbags would yield them.
 
     Raises
     ------

@@ -20,9 +20,19 @@ from typing import Any, Mapping
 
 from wbv_ros.core.align import SATURATION_MPS2, screen_samples
 from wbv_ros.core.errors import BagError, ConfigError
-from wbv_ros.core.mounting import (describe, gravity_estimate, level_mounting, Mounting,
-                                   parse_mountings, parse_window)
+from wbv_ros.core.mounting import (
+    describe,
+    gravity_estimate,
+    level_mounting,
+    Mounting,
+    parse_mountings,
+    parse_window,
+)
 from wbv_ros.offline.bag import ImuSeries
+
+__all__ = ['add_columns_option', 'add_mounting_options', 'as_source', 'body_recording',
+           'mounting_note', 'mounting_options', 'MountingOptions', 'parse_float', 'plain_file_fs',
+           'read_recording', 'Recording', 'recording_source', 'RecordingSource']
 
 
 @dataclass(frozen=True)
@@ -80,7 +90,7 @@ def add_mounting_options(p: argparse.ArgumentParser) -> None:
 def mounting_options(args: argparse.Namespace, vals: Mapping[str, Any] | None = None
                      ) -> MountingOptions:
     """
-    Validated :class:`MountingOptions` from the command line (and a params file's values).
+    Build validated :class:`MountingOptions` from the command line (and a params file's values).
 
     The ``mounting`` parameter of a ``--params-file`` comes first; ``--mounting`` items replace
     it location by location.
@@ -106,7 +116,7 @@ def mounting_options(args: argparse.Namespace, vals: Mapping[str, Any] | None = 
 
 
 def plain_file_fs(fs: Any) -> float | None:
-    """The sample rate of plain files from ``--fs`` (None for unset or 'auto')."""
+    """Return the sample rate of plain files from ``--fs`` (None for unset or 'auto')."""
     return None if fs in (None, 'auto') else parse_float(str(fs), '--fs')
 
 
@@ -246,13 +256,13 @@ class RecordingSource:
 
 
 def as_source(source: RecordingSource | Mapping[str, str]) -> RecordingSource:
-    """A :class:`RecordingSource`, from one or from a bare role → topic mapping."""
+    """Return a :class:`RecordingSource`, from one or from a bare role → topic mapping."""
     return source if isinstance(source, RecordingSource) else RecordingSource(dict(source))
 
 
 def recording_source(args: argparse.Namespace, vals: Mapping[str, Any]) -> RecordingSource:
     """
-    The :class:`RecordingSource` of ``identify`` / ``diagnose`` from their options.
+    Build the :class:`RecordingSource` of ``identify`` / ``diagnose`` from their options.
 
     Raises
     ------
