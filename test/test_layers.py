@@ -28,13 +28,7 @@ FORBIDDEN_EXTERNAL = {'core': ROS | {'rosbags'}, 'offline': ROS}
 # now, as (file, imported module). To be emptied when the parallel work lands; an entry that no
 # longer occurs fails too, so the list never outlives its reason.
 ALLOWED: set[tuple[str, str]] = set()
-ALLOWED_PRIVATE: set[tuple[str, str]] = {
-    # offline/report.py now has the public pyplot and format_number: switch the import lines.
-    ('wbv_ros/cli/diagnose.py', 'wbv_ros.offline.report._figure'),
-    ('wbv_ros/cli/identify.py', 'wbv_ros.offline.report._figure'),
-    ('wbv_ros/cli/identify.py', 'wbv_ros.offline.report._num'),
-    ('wbv_ros/cli/identify.py', 'wbv_ros.core.identify._template_overrides'),
-}
+ALLOWED_PRIVATE: set[tuple[str, str]] = set()
 
 
 def _module_name(path: Path) -> str:
