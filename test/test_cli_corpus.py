@@ -630,10 +630,8 @@ def test_recordings_sharing_some_channels_combine_those(capsys, tmp_path, clean)
     assert all(math.isfinite(v) for v in z_channel(doc)['h1_magnitude'] if v is not None)
 
 
-# The aligner's robust rate estimator (core/align.py) is being built separately: until it is
-# merged, a wandering rate restarts the averages at every step and no estimate is left.
-@pytest.mark.xfail(reason='robust rate estimator with hysteresis in core/align.py, built '
-                   'separately', raises=AssertionError, strict=False)
+# The aligner's rate estimator has hysteresis (core/align.py): a wandering rate neither
+# restarts the averages at every step nor leaves no estimate.
 def test_a_rate_wandering_30_percent_per_second_keeps_an_estimate(capsys, tmp_path):
     # Sampled exactly at wandering instants: each second its own rate, 200 Hz +-30 %, picked
     # from a 4 kHz truth (no interpolation error of the input itself).

@@ -27,7 +27,8 @@ gap > max_bridge_s     **break**: no grid samples inside it, the partial Welch
                        the grid instants inside it)
 jump back in stamps    **drop** the samples until the stamps pass the newest one seen
                        (``out_of_order``), then **break** (``jumps_back``, ``breaks``):
-                       a sensor or rig restarted back in time is not spliced
+                       a sensor or rig restarted back in time is not spliced; a
+                       glitch (what was dropped spans <= max_bridge_s) is a gap
 missing samples        **count** them (``missing``): a gap (over ``gap_factor`` nominal
                        periods, up to ``MISSING_MAX_S``) of n periods lost n - 1 samples
 rate change            **restart the averages** from that stamp on (``rate_changes``):
@@ -302,6 +303,7 @@ class _Stream:
     rate_n: int = 0
     rate: '_RateTracker' = field(default_factory=lambda: _RateTracker())
     rejoin_after: int | None = None  # newest stamp before a jump back: the next is a break
+    behind: int = 0  # samples dropped behind rejoin_after (a glitch is short, a restart long)
     counters: StreamCounters = field(default_factory=StreamCounters)
 
 
@@ -432,9 +434,13 @@ class StreamAligner:
         t, v = sc.t, sc.v
         rejoin = None
         if st.rejoin_after is not None and t[-1] > st.rejoin_after:
-            # The first kept sample after a jump back starts a new piece (a break).
-            rejoin = int(np.searchsorted(t, st.rejoin_after, side='right'))
-            st.rejoin_after = None
+            # The first kept sample after a jump back starts a new piece (a break) — unless
+            # what was dropped behind spans less than a bridgeable gap: one bad stamp is a
+            # glitch (its hole is bridged as any gap), a restarted clock is not spliced.
+            period = st.nominal_dt or 0.0
+            if st.behind * period > self.config.max_bridge_s * 1e9 or not period:
+                rejoin = int(np.searchsorted(t, st.rejoin_after, side='right'))
+            st.rejoin_after, st.behind = None, 0
         self._append(st, t, v, rejoin)
 
     def _note_jumps_back(self, st: _Stream, t_ns: ArrayLike) -> None:
@@ -451,9 +457,12 @@ class StreamAligner:
             # each jump counts once: a sample back after one that was not
             st.counters.jumps_back += int(np.count_nonzero(back[1:] & ~back[:-1])
                                           + (1 if back[0] and st.rejoin_after is None else 0))
-            first = int(np.argmax(back))
+        first = int(np.argmax(back)) if back.any() else 0
+        if back.any():
             st.rejoin_after = int(run[first]) if st.rejoin_after is None \
                 else max(st.rejoin_after, int(run[first]))
+        if st.rejoin_after is not None:
+            st.behind += int(np.count_nonzero(t[first:] <= st.rejoin_after))
 
     def _append(self, st: _Stream, t: NDArray[np.int64], v: NDArray[np.float64],
                 rejoin: int | None = None) -> None:
