@@ -38,8 +38,13 @@ from typing import Any
 import numpy as np
 
 from wbv_ros.core.errors import FitError
-from wbv_ros.core.fit import (combine_geometric_mean, default_free, identify, IdentifyOptions,
-                              prediction_error)
+from wbv_ros.core.fit import (
+    combine_geometric_mean,
+    default_free,
+    identify,
+    IdentifyOptions,
+    prediction_error,
+)
 from wbv_ros.core.fit.synthetic import synthetic_frf
 from wbv_ros.core.models import build_model
 
@@ -52,7 +57,7 @@ PLANAR_UB = {'k1': 1e6, 'k2': 1e6, 'k3': 1e6, 'c1': 5e5, 'c2': 5e5, 'c3': 5e5, '
 
 
 def thesis_bounds(family: str, free: tuple[str, ...]) -> dict[str, tuple[float, float]]:
-    """The thesis' optimisation bounds (Eqs. 4.25 ff. and 5.27/5.28)."""
+    """Return the thesis' optimisation bounds (Eqs. 4.25 ff. and 5.27/5.28)."""
     if family.startswith('supine_planar'):
         return {k: (1e-3, PLANAR_UB[k]) for k in free}
     return {k: ((1.0, 1e6) if k.startswith('k') else (1e-3, 1e6)) for k in free}

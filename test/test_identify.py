@@ -17,8 +17,14 @@ import numpy as np
 import pytest
 
 from wbv_ros.core.errors import FitError
-from wbv_ros.core.fit import (combine_geometric_mean, default_free, FrfData, identify,
-                              IdentifyOptions, prediction_error)
+from wbv_ros.core.fit import (
+    combine_geometric_mean,
+    default_free,
+    FrfData,
+    identify,
+    IdentifyOptions,
+    prediction_error,
+)
 from wbv_ros.core.fit.synthetic import synthetic_frf
 from wbv_ros.core.models import build_model, load_model_file, save_model_file
 

@@ -11,10 +11,10 @@ import sys
 import numpy as np
 import pytest
 
+from wbv_ros.cli import main
 from wbv_ros.core.fit.synthetic import synthetic_recording
 from wbv_ros.core.models import build_model, load_model_file
 from wbv_ros.offline.bag import default_topics, ImuSeries, write_imu_bag
-from wbv_ros.cli import main
 
 FAMILY = 'seated_headneck_2dof_passive'
 AX = {'x': 0, 'y': 1, 'z': 2}

@@ -20,6 +20,8 @@ from typing import Any, Sequence
 
 from wbv_ros.cli.options import _add_pipeline_options, _float, _pipeline_values
 
+__all__ = ['CHI2_WARN', 'cmd_identify', 'fit_setup', 'fit_warnings', 'register']
+
 
 def fit_setup(args: argparse.Namespace) -> tuple[Any, Any, dict[str, Any],
                                                  tuple[float, float]]:
@@ -50,11 +52,11 @@ def fit_setup(args: argparse.Namespace) -> tuple[Any, Any, dict[str, Any],
 def cmd_identify(args: argparse.Namespace) -> int:
     """Identify model parameters from recordings (model file, JSON, report)."""
     from wbv_ros.core.errors import ConfigError
+    from wbv_ros.core.files import json_safe
     from wbv_ros.core.fit import identify, IdentifyOptions, prediction_error
     from wbv_ros.core.models import save_model_file
     from wbv_ros.offline.fitsetup import spectra
     from wbv_ros.offline.progress import print_written, Steps
-    from wbv_ros.core.files import json_safe
     from wbv_ros.offline.report import atomic_write, write_json
     from wbv_ros.offline.report_identify import write_report
     from wbv_ros.offline.subject import with_subjects

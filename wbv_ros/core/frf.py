@@ -87,6 +87,7 @@ class FrfData:
     rel_var: FloatArray | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
+        """Check the shapes: h and coherence (nf, q, p), multiple coherence (nf, q)."""
         nf = np.shape(self.f)[0] if np.ndim(self.f) == 1 else -1
         q, p = len(self.output_labels), len(self.input_labels)
         if nf < 0 or np.shape(self.h) != (nf, q, p) or np.shape(self.coherence) != (nf, q, p):
@@ -330,7 +331,7 @@ def frf_with_halves(u: FloatArray, y: FloatArray, fs: float, nperseg: int,
 def midpoint_halves(stamps: Sequence[NDArray[np.int64]], span: tuple[int, int]
                     ) -> list[tuple[BoolArray, BoolArray]]:
     """
-    The held-out split: every stream cut at the middle of the common time span.
+    Return the held-out split: every stream cut at the middle of the common time span.
 
     Parameters
     ----------

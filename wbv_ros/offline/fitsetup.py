@@ -153,6 +153,7 @@ def recording_frf_halves(bag: str, overrides: Any, vals: dict[str, Any]
 
     def frf(res: Any, source: str) -> FrfData:
         import dataclasses
+
         from wbv_ros.core.diagnose.cross import multi_input_rel_var
         d = FrfData.from_transmissibility(res.transmissibility, source=source, welch=config)
         cs = res.pipeline.cross_spectra()

@@ -25,7 +25,9 @@ __all__ = ['write_report']
 def write_report(directory: Path, result: IdentificationResult, records: Sequence[FrfData],
                  holdout: Sequence[FrfData], doc: dict[str, Any]) -> list[Path]:
     """
-    PNG per body segment (measured, identified with its 95 % band, held out), ``report.md``
+    Write the identification report: plots, ``report.md`` and ``index.html``.
+
+    One PNG per body segment (measured, identified with its 95 % band, held out), ``report.md``
     and ``index.html`` (template ``identify.html``) with the provenance.
 
     Parameters
@@ -118,7 +120,7 @@ def _segment_figure(plt: Any, directory: Path, seg: str, result: IdentificationR
 
 def _measured_lines(axes: Any, out: str, inp: str, colour: str, records: Sequence[FrfData],
                     holdout: Sequence[FrfData], lo: float, hi: float) -> None:
-    """The measured H1 and coherence of one channel in every recording (held out dotted)."""
+    """Draw the measured H1 and coherence of one channel in every recording (held out dotted)."""
     for k, rec in enumerate(list(records) + list(holdout)):
         if out not in rec.output_labels or inp not in rec.input_labels:
             continue

@@ -12,11 +12,23 @@ Identification of catalog-model parameters from measured transmissibility.
 """
 
 from wbv_ros.core.fit.evaluate import prediction_error
-from wbv_ros.core.fit.identify import (COMBINES, IdentificationResult, identify,
-                                       IdentifyOptions, OBJECTIVES, SCHEMA)
-from wbv_ros.core.fit.params import (default_free, default_free_all, derived_quantities,
-                                     parameter_bounds, resolve_model, template_overrides,
-                                     UNIT_BOUNDS)
+from wbv_ros.core.fit.identify import (
+    COMBINES,
+    IdentificationResult,
+    identify,
+    IdentifyOptions,
+    OBJECTIVES,
+    SCHEMA,
+)
+from wbv_ros.core.fit.params import (
+    default_free,
+    default_free_all,
+    derived_quantities,
+    parameter_bounds,
+    resolve_model,
+    template_overrides,
+    UNIT_BOUNDS,
+)
 from wbv_ros.core.frf import combine_geometric_mean, FrfData
 
 __all__ = ['COMBINES', 'combine_geometric_mean', 'default_free', 'default_free_all',

@@ -87,6 +87,7 @@ class ModelEval:
                 self.factors[key] = (np.vstack(vecs), np.concatenate(lams), own)
 
     def build(self, phi: ArrayLike) -> BiodynamicModel:
+        """Build the subject's model with the free parameters set to ``phi`` (SI units)."""
         ov = dict(self.base)
         ov.update({k: float(v) for k, v in zip(self.free, np.asarray(phi, float))})
         return build_model(self.family, self.subject['mass_kg'], self.subject['height_m'],
@@ -201,12 +202,14 @@ class ModelEval:
 
 
 def _rmul(a: FloatArray, x: ComplexArray) -> ComplexArray:
-    """``a @ x`` for real ``a`` and complex ``x`` by two real GEMMs (zgemm is slow here)."""
+    """Compute ``a @ x`` for real ``a`` and complex ``x`` by two real GEMMs (zgemm is slow)."""
     return (a @ np.ascontiguousarray(x.real)) + 1j * (a @ np.ascontiguousarray(x.imag))
 
 
 @dataclass
 class FitRecord:
+    """One recording prepared for the fit: selected bins and channels, targets, weights."""
+
     data: FrfData
     ev: ModelEval
     f: FloatArray                      # selected bins [Hz]
@@ -224,6 +227,12 @@ class FitRecord:
 def select_channels(model: BiodynamicModel, data: FrfData, band: tuple[float, float],
                     channels: Sequence[tuple[str, str]] | None
                     ) -> list[tuple[int, int, int, int]]:
+    """
+    Select the channels to fit: ``(data q, data p, model out, model in)`` index tuples.
+
+    Either the named ``(output, input)`` ``channels``, or every channel the data and the model
+    share that the model couples structurally within ``band`` [Hz] (not an exact zero).
+    """
     pairs = []
     grid = np.geomspace(max(band[0], 1e-3), band[1], 60)
     hmod = np.abs(model.frequency_response(grid))
@@ -246,6 +255,13 @@ def make_record(rec: FrfData, ev: ModelEval, band: tuple[float, float],
                 channels: Sequence[tuple[str, str]] | None, objective: str,
                 min_coherence: float, min_averages: float, n_free: int,
                 welch_kernel: bool = True) -> FitRecord:
+    """
+    Prepare one recording for the fit: bins in ``band`` [Hz], channels, mask and weights.
+
+    Raises :class:`~wbv_ros.core.errors.FitError` when the recording cannot carry the fit: no
+    channel in common with the model, too few Welch averages, too few bins or too low a
+    coherence (below ``min_coherence`` in most bins).
+    """
     name = rec.source or 'recording'
     pairs = select_channels(ev.m0, rec, band, channels)
     if not pairs:
@@ -301,6 +317,13 @@ def make_record(rec: FrfData, ev: ModelEval, band: tuple[float, float],
 
 def residuals(recs: Sequence[FitRecord], params: ParamMap, u: FloatArray, objective: str,
               jac: bool) -> tuple[FloatArray, FloatArray | None]:
+    """
+    Compute the stacked residual of all records at ``u`` and, with ``jac``, its Jacobian.
+
+    ``objective`` 'log': real and imaginary parts of ``log(H_meas / H_model) / sigma``;
+    otherwise the thesis' normalised magnitude and phase differences. Non-finite residuals are
+    replaced by +-1e6 so that the solver steps back.
+    """
     phi, dphi = params.to_phi(u)
     rs, js = [], []
     for rec in recs:
@@ -341,6 +364,7 @@ def residuals(recs: Sequence[FitRecord], params: ParamMap, u: FloatArray, object
 
 
 def thesis_value(recs: Sequence[FitRecord], params: ParamMap, u: FloatArray) -> float:
+    """Compute the thesis' objective at ``u``: the sum of squares over every finite bin."""
     tot = 0.0
     for rec in recs:
         thesis_rec = dataclasses.replace(rec, mask=np.isfinite(rec.hm) & (np.abs(rec.hm) > 0))

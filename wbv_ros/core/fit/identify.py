@@ -57,11 +57,17 @@ import scipy.optimize
 import scipy.stats
 
 from wbv_ros.core.errors import ConfigError, FitError, ModelError
-from wbv_ros.core.fit.evaluate import FitRecord, make_record, ModelEval, residuals, thesis_value
 from wbv_ros.core.files import json_safe as _f
-from wbv_ros.core.fit.params import default_free, derived_quantities, make_params, \
-    parameter_bounds, ParamMap, template_overrides
 from wbv_ros.core.fit import start as fit_start
+from wbv_ros.core.fit.evaluate import FitRecord, make_record, ModelEval, residuals, thesis_value
+from wbv_ros.core.fit.params import (
+    default_free,
+    derived_quantities,
+    make_params,
+    parameter_bounds,
+    ParamMap,
+    template_overrides,
+)
 from wbv_ros.core.frf import combine_geometric_mean, FrfData
 from wbv_ros.core.models import build_model
 from wbv_ros.core.models.model import BiodynamicModel, Parameter
@@ -242,7 +248,7 @@ class IdentificationResult:
         return out
 
     def fit_summary(self) -> dict[str, Any]:
-        """The model-file ``fit`` block (plain YAML types)."""
+        """Return the model-file ``fit`` block (plain YAML types)."""
         strong = []
         n = len(self.free)
         for i in range(n):
@@ -270,7 +276,7 @@ class IdentificationResult:
         }
 
     def to_dict(self) -> dict[str, Any]:
-        """The ``wbv_ros.identification/1`` document (JSON types; inf/NaN as None)."""
+        """Return the ``wbv_ros.identification/1`` document (JSON types; inf/NaN as None)."""
         sides = self.bound_sides()
         return {
             'schema': SCHEMA,
@@ -399,7 +405,7 @@ class IdentifyOptions:
 
     def checked_band(self) -> tuple[float, float]:
         """
-        The band after checking every choice.
+        Return the band [Hz] after checking every choice.
 
         Raises
         ------
@@ -510,8 +516,11 @@ def identify(model: str | BiodynamicModel, data: FrfData | Sequence[FrfData],
 
 def _start_values(template: BiodynamicModel, free: Sequence[str], opt: IdentifyOptions,
                   start: Mapping[str, float] | None = None) -> FloatArray:
-    """Start phi of the free parameters: ``start`` (default the options'), else the
-    template's."""
+    """
+    Return the start phi of the free parameters.
+
+    ``start`` (default the options'), else the template's value.
+    """
     start = opt.start if start is None else start
     return np.array([float(start[n]) if start and n in start
                      else template.params[n].value for n in free])
@@ -519,7 +528,7 @@ def _start_values(template: BiodynamicModel, free: Sequence[str], opt: IdentifyO
 
 def _set_up(template: BiodynamicModel, data: FrfData | Sequence[FrfData],
             opt: IdentifyOptions, band: tuple[float, float]) -> _Problem:
-    """Records, evaluators per subject, free parameters, their transform and the start."""
+    """Set up the problem: records, evaluators per subject, free parameters, transform, start."""
     records = [data] if isinstance(data, FrfData) else list(data)
     if not records:
         raise FitError('no recordings to identify from')
@@ -574,8 +583,9 @@ def _set_up(template: BiodynamicModel, data: FrfData | Sequence[FrfData],
 
 def _multistart(prob: _Problem) -> tuple[scipy.optimize.OptimizeResult, int, int]:
     """
-    least_squares from the start and jittered starts; the best solution, starts that ran,
-    function evaluations.
+    Run least_squares from the start and from jittered starts.
+
+    Returns the best solution, the number of starts that ran and of function evaluations.
     """
     opt, u0, lo_u, hi_u = prob.opt, prob.u0, prob.lo_u, prob.hi_u
     n_starts = 1 if opt.starts == 'auto' else int(opt.starts)
@@ -624,7 +634,7 @@ def _multistart(prob: _Problem) -> tuple[scipy.optimize.OptimizeResult, int, int
 
 def _result(prob: _Problem, sol: scipy.optimize.OptimizeResult, tried: int, nfev: int,
             data: FrfData | Sequence[FrfData]) -> IdentificationResult:
-    """The result at the solution: standard errors, correlations, the fitted model."""
+    """Build the result at the solution: standard errors, correlations, the fitted model."""
     opt, params, recs, free_t = prob.opt, prob.params, prob.recs, prob.free
     phi, dphi = params.to_phi(sol.x)
     r, jmat = residuals(recs, params, sol.x, opt.objective, jac=True)
@@ -698,8 +708,12 @@ def _refit_determined(prob: _Problem, result: IdentificationResult,
 
 
 def _mark_bounds(result: IdentificationResult) -> IdentificationResult:
-    """Say in each at-bound parameter's model-file ``source`` that the bound, not the data,
-    set its value (the file must not pass a bound off as an identified value)."""
+    """
+    Mark at-bound parameters: the bound, not the data, set their value.
+
+    Said in each such parameter's model-file ``source`` (the file must not pass a bound off as
+    an identified value).
+    """
     sides = result.bound_sides()
     if not sides:
         return result

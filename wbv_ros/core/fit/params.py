@@ -61,7 +61,7 @@ _TRI = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
 
 def default_free(model: BiodynamicModel) -> tuple[str, ...]:
     """
-    The parameters a catalog structure identifies by default.
+    Return the parameters a catalog structure identifies by default.
 
     Stiffness, damping and muscle parameters of the structure (not anthropometry, posture or
     sensor offsets). Litter structures follow the thesis' two-stage procedure (Sec. 4.3.2,
@@ -128,6 +128,8 @@ def derived_quantities(model: BiodynamicModel, values: Mapping[str, float]
 
 @dataclass
 class ParamBlock:
+    """One block of the optimizer vector: a log or linear scalar, or a 3x3 Cholesky factor."""
+
     kind: str                      # 'log' | 'linear' | 'chol'
     names: tuple[str, ...]
     lo: FloatArray
@@ -149,12 +151,13 @@ class ParamMap:
         return 6 if b.kind == 'chol' else 1
 
     def bounds(self) -> tuple[FloatArray, FloatArray]:
+        """Return the lower and upper bounds of u (nu,) each."""
         lo = np.concatenate([b.lo for b in self.blocks])
         hi = np.concatenate([b.hi for b in self.blocks])
         return lo, hi
 
     def to_phi(self, u: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """phi (n,) and dphi/du (n, nu)."""
+        """Return phi (n,) and dphi/du (n, nu)."""
         phi = np.zeros(len(self.free))
         dphi = np.zeros((len(self.free), self.nu))
         j = 0
@@ -182,6 +185,7 @@ class ParamMap:
         return phi, dphi
 
     def to_u(self, phi: FloatArray) -> FloatArray:
+        """Return u (nu,) for phi (n,) (a Cholesky block's matrix floored to positive definite)."""
         u = []
         for b in self.blocks:
             if b.kind == 'log':
@@ -220,6 +224,13 @@ def _chol_from_u(v: FloatArray) -> tuple[FloatArray, list[FloatArray]]:
 
 def make_params(ev: ModelEval, free: tuple[str, ...], bnd: Mapping[str, tuple[float, float]],
                 phi0: FloatArray, parametrization: str, notes: list[str]) -> ParamMap:
+    """
+    Build the map of the free parameters to the optimizer vector u.
+
+    ``parametrization`` 'log' puts complete 3x3 joint stiffness and damping groups into
+    Cholesky blocks and the other parameters on a log scale ('linear': all linear); lower bounds
+    are raised to static stability. ``notes`` receives what was chosen.
+    """
     blocks: list[ParamBlock] = []
     used: set[str] = set()
     if parametrization == 'log':
@@ -296,7 +307,7 @@ def _stability_floor(ev: ModelEval, free: Sequence[str],
 def resolve_model(spec: str, mass_kg: float | None = None, height_m: float | None = None,
                   posture: str | None = None) -> BiodynamicModel:
     """
-    The template model of a fit or a diagnosis: a catalog name or a model file.
+    Return the template model of a fit or a diagnosis: a catalog name or a model file.
 
     Parameters
     ----------

@@ -26,6 +26,8 @@ from wbv_ros.core.models import simulate, StateSpace
 from wbv_ros.core.models.model import BiodynamicModel
 from wbv_ros.core.spectral import CrossSpectralAccumulator, transmissibility, WelchConfig
 
+__all__ = ['band_limited_noise', 'synthetic_frf', 'synthetic_recording']
+
 FloatArray = NDArray[np.float64]
 
 
@@ -61,7 +63,7 @@ def synthetic_recording(model: BiodynamicModel, duration_s: float, fs: float = 1
                         seed: int = 0, settle_s: float = 5.0
                         ) -> tuple[FloatArray, FloatArray, tuple[str, ...], tuple[str, ...]]:
     """
-    Simulated platform and body accelerations of a model on a random-vibration rig.
+    Simulate platform and body accelerations of a model on a random-vibration rig.
 
     Parameters
     ----------
