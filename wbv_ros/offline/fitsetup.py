@@ -12,7 +12,7 @@ recordings in worker processes or on a Dask cluster.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -100,7 +100,8 @@ def spectra(bags: Sequence[str], overrides: Any, vals: dict[str, Any],
             raise ConfigError("--scheduler needs dask.distributed: pip install "
                               "'wbv_ros[dask]'") from None
         try:
-            client = Client(scheduler, timeout=20)
+            # distributed's Client has no annotations (an untyped call under strict mypy)
+            client: Any = cast(Any, Client)(scheduler, timeout=20)
         except (OSError, TimeoutError) as err:
             raise ConfigError(f'--scheduler {scheduler}: cannot connect ({err})') from None
         try:

@@ -201,7 +201,7 @@ class ModelEval:
         return h, dh
 
 
-def _rmul(a: FloatArray, x: ComplexArray) -> ComplexArray:
+def _rmul(a: FloatArray, x: NDArray[np.complexfloating[Any, Any]]) -> ComplexArray:
     """Compute ``a @ x`` for real ``a`` and complex ``x`` by two real GEMMs (zgemm is slow)."""
     return (a @ np.ascontiguousarray(x.real)) + 1j * (a @ np.ascontiguousarray(x.imag))
 
@@ -213,7 +213,7 @@ class FitRecord:
     data: FrfData
     ev: ModelEval
     f: FloatArray                      # selected bins [Hz]
-    rows: FloatArray                   # selected bin indices into data.f
+    rows: NDArray[np.intp]             # selected bin indices into data.f
     pairs: list[tuple[int, int, int, int]]   # (data q, data p, model out, model in)
     mask: NDArray[np.bool_]            # (nf_sel, npairs) usable residuals
     hm: ComplexArray                   # (nf_sel, npairs) measured

@@ -49,7 +49,7 @@ import dataclasses
 from dataclasses import dataclass, field
 import math
 import time
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -541,8 +541,8 @@ def _set_up(template: BiodynamicModel, data: FrfData | Sequence[FrfData],
         raise ConfigError(f'free parameters repeat: {list(free_t)}')
     bnd: dict[str, tuple[float, float]] = {}
     for name in free_t:
-        bnd[name] = tuple(opt.bounds[name]) if opt.bounds and name in opt.bounds else \
-            parameter_bounds(template, name)
+        bnd[name] = cast(tuple[float, float], tuple(opt.bounds[name])) \
+            if opt.bounds and name in opt.bounds else parameter_bounds(template, name)
     base = template_overrides(template)
     # staged start of the 3-D models (issue 14): the planar sub-models fitted alone first
     staged: Mapping[str, float] | None = None
@@ -823,7 +823,7 @@ def _covariance(jmat: FloatArray, u: FloatArray, lo: FloatArray, hi: FloatArray
 
 def _at_bound(params: ParamMap, u: FloatArray, lo: FloatArray, hi: FloatArray
               ) -> tuple[str, ...]:
-    out = []
+    out: list[str] = []
     j = 0
     span = hi - lo
     for b in params.blocks:

@@ -249,9 +249,9 @@ def make_params(ev: ModelEval, free: tuple[str, ...], bnd: Mapping[str, tuple[fl
                              'carry, L Cholesky factor): posture statically stable')
             else:
                 notes.append('joint damping C = L L^T (Cholesky factor): C stays PSD')
-            lo = np.array([math.log(1e-4), -1e3, -1e3, math.log(1e-4), -1e3, math.log(1e-4)])
-            hi = np.array([math.log(1e3), 1e3, 1e3, math.log(1e3), 1e3, math.log(1e3)])
-            blocks.append(ParamBlock('chol', names, lo, hi, offset))
+            lo_u = np.array([math.log(1e-4), -1e3, -1e3, math.log(1e-4), -1e3, math.log(1e-4)])
+            hi_u = np.array([math.log(1e3), 1e3, 1e3, math.log(1e3), 1e3, math.log(1e3)])
+            blocks.append(ParamBlock('chol', names, lo_u, hi_u, offset))
             used.update(names)
     lo_stab = _stability_floor(ev, free, bnd)
     for i, name in enumerate(free):
