@@ -53,6 +53,10 @@ from numpy.typing import ArrayLike, NDArray
 from wbv_ros.core.counters import Counters
 from wbv_ros.core.errors import ConfigError, DataError
 
+__all__ = ['AlignConfig', 'AlignedBlock', 'Event', 'LossCounter', 'MISSING_MAX_S',
+           'RATE_CONFIRM_S', 'RATE_MAX_GROUPS', 'RATE_SPAN_S', 'RATE_WINDOW', 'SATURATION_MPS2',
+           'screen_samples', 'Screened', 'StreamAligner', 'StreamCounters']
+
 RATE_WINDOW = 64
 """Intervals per rate group (the median interval of each consecutive group of 64)."""
 RATE_SPAN_S = 10.0
@@ -101,6 +105,7 @@ class AlignConfig:
     max_lag_s: float = 30.0
 
     def __post_init__(self) -> None:
+        """Check the values (ConfigError, one line)."""
         for name in ('fs', 'max_bridge_s', 'gap_factor', 'rate_tolerance', 'max_lag_s'):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
@@ -550,7 +555,8 @@ class StreamAligner:
         """
         num, a_ns = self._grid_ratio
         a, b = np.divmod(k, num)
-        return a * a_ns + (b * a_ns + num // 2) // num
+        t: NDArray[np.int64] = a * a_ns + (b * a_ns + num // 2) // num
+        return t
 
     def pull(self) -> Iterator[AlignedBlock | Event]:
         """

@@ -37,6 +37,9 @@ from wbv_ros.core.comfort import ComfortMetrics, LocationPreset, metrics_from_va
 from wbv_ros.core.errors import DataError
 from wbv_ros.core.files import atomic_write
 
+__all__ = ['parse_part', 'part_dict', 'read_record', 'record_doc', 'RecordError', 'SCHEMA',
+           'write_record']
+
 SCHEMA = 'wbv_ros.exposure_record/1'
 
 
@@ -46,7 +49,7 @@ class RecordError(DataError):
 
 def part_dict(m: ComfortMetrics) -> dict[str, Any]:
     """
-    The record entry of one partial exposure.
+    Build the record entry of one partial exposure.
 
     Parameters
     ----------
@@ -69,7 +72,7 @@ def part_dict(m: ComfortMetrics) -> dict[str, Any]:
 def record_doc(parts: Mapping[str, Sequence[ComfortMetrics]], written_unix_s: float
                ) -> dict[str, Any]:
     """
-    The record document.
+    Build the record document.
 
     Parameters
     ----------

@@ -14,11 +14,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-
 from wbv_ros.core.errors import ConfigError
 from wbv_ros.core.pipeline import PipelineConfig
 from wbv_ros.core.plotbins import plot_settings
-from wbv_ros.core.spectral import WelchConfig
+from wbv_ros.core.spectral import parse_averaging, WelchConfig
+
+__all__ = ['check_band', 'check_ranges', 'comfort_config', 'COMFORT_PARAMS',
+           'DEFAULT_FLOAT_TOPICS', 'defaults', 'diagnosis_config', 'DIAGNOSIS_PARAMS',
+           'DiagnosisConfig', 'load_node_params', 'load_params_file', 'MOUNTING_PARAMS', 'Param',
+           'pipeline_config', 'RIG_PARAMS', 'TRANSMISSIBILITY_PARAMS']
 
 
 @dataclass(frozen=True)
@@ -215,7 +219,7 @@ def check_ranges(table: Sequence[Param], vals: Mapping[str, Any]) -> None:
 
 def check_band(band: Any, name: str | None = None) -> tuple[float, float]:
     """
-    A band ``[lo, hi]`` [Hz]: two finite numbers with ``0 <= lo < hi``.
+    Check a band ``[lo, hi]`` [Hz]: two finite numbers with ``0 <= lo < hi``.
 
     Raises
     ------
@@ -256,7 +260,8 @@ def pipeline_config(vals: Mapping[str, Any]) -> PipelineConfig:
         fs=float(vals['fs_hz']), segments=tuple(vals['segments']),
         input_axes=tuple(vals['input_axes']), output_axes=tuple(vals['output_axes']),
         nperseg=nperseg, noverlap=min(noverlap, nperseg - 1), window=str(vals['welch.window']),
-        detrend=str(vals['welch.detrend']), averaging=str(vals['welch.averaging']),
+        detrend=str(vals['welch.detrend']),
+        averaging=parse_averaging(str(vals['welch.averaging'])),
         n_sliding=int(vals['welch.n_sliding']), tau_segments=float(vals['welch.tau_segments']),
         max_bridge_s=float(vals['align.max_bridge_s']),
         gap_factor=float(vals['align.gap_factor']),

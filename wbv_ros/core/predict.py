@@ -74,6 +74,11 @@ from wbv_ros.core.errors import ConfigError, DataError, ModelError
 from wbv_ros.core.models import BiodynamicModel, build_model, list_models, StateSpace
 from wbv_ros.core.params import MOUNTING_PARAMS, Param
 
+__all__ = ['AXES', 'FloatArray', 'is_model_file', 'LIFT', 'load_model', 'METHODS',
+           'parse_overrides', 'PredictedBlock', 'PREDICTION_PARAMS', 'prediction_system',
+           'Predictor', 'predictor_from_params', 'PredictorConfig', 'PredictorCounters',
+           'RIG_MODEL']
+
 FloatArray = NDArray[np.float64]
 AXES = ('x', 'y', 'z')
 METHODS = ('foh', 'zoh')
@@ -128,7 +133,7 @@ def _convert(text: str) -> Any:
 
 
 def is_model_file(spec: str) -> bool:
-    """True when ``spec`` names a model file rather than a catalog structure."""
+    """Tell whether ``spec`` names a model file rather than a catalog structure."""
     return spec.endswith(('.yaml', '.yml')) or os.sep in spec or Path(spec).is_file()
 
 
@@ -136,7 +141,7 @@ def load_model(spec: str, mass_kg: float | None = None, height_m: float | None =
                posture: str | None = None, overrides: Mapping[str, Any] | None = None
                ) -> BiodynamicModel:
     """
-    A model from a catalog name or a model file, for one subject.
+    Build a model from a catalog name or a model file, for one subject.
 
     Parameters
     ----------
@@ -199,7 +204,7 @@ def prediction_system(spec: str, mass_kg: float | None = None, height_m: float |
                       posture: str | None = None,
                       overrides: Mapping[str, Any] | None = None) -> StateSpace:
     """
-    The continuous system a :class:`Predictor` runs for a model name.
+    Build the continuous system a :class:`Predictor` runs for a model name.
 
     ``'rig'`` is the simulated rig's default chain (:func:`wbv_ros.core.rig.chain_state_space`,
     no subject options); anything else goes through :func:`load_model`.
@@ -250,6 +255,7 @@ class PredictorConfig:
     saturation_mps2: float = SATURATION_MPS2
 
     def __post_init__(self) -> None:
+        """Check the values (ConfigError, one line)."""
         if self.method not in METHODS:
             raise ConfigError(f'method={self.method!r} must be one of {METHODS}')
         if isinstance(self.rate_window, bool) or not isinstance(self.rate_window, int) \
@@ -334,7 +340,7 @@ class _Disc:
 
     def step(self, r: int) -> FloatArray:
         """
-        Combined matrix of ``r`` <= ``LIFT`` samples: ``[x, u_1..u_r] @ W = [y_1..y_r, x']``.
+        Return the matrix of ``r`` <= ``LIFT`` samples: ``[x, u_1..u_r] @ W = [y_1..y_r, x']``.
 
         One small product per short block (a live message or a few) instead of four products
         of sliced, strided matrices; built on first use (a live stream uses a few sizes).
@@ -447,10 +453,10 @@ class Predictor:
         fix = target - h0
         self.static_gain = h0
         # Lifted outputs in segment-major x, y, z columns (missing axes: the zero column p).
-        cols = np.concatenate([self._out_idx[seg] for seg in self.segments])
-        self._out_cols = cols
-        self._q = int(cols.size)
-        miss = np.flatnonzero(cols == system.noutputs)
+        out_cols = np.concatenate([self._out_idx[seg] for seg in self.segments])
+        self._out_cols = out_cols
+        self._q = int(out_cols.size)
+        miss = np.flatnonzero(out_cols == system.noutputs)
         self._nan_cols = miss if miss.size else None
         self._seg_slices = tuple((seg, slice(3 * i, 3 * i + 3))
                                  for i, seg in enumerate(self.segments))
@@ -686,7 +692,7 @@ class Predictor:
     def _push_block(self, t: NDArray[np.int64], v: FloatArray
                     ) -> dict[str, PredictedBlock] | None:
         """
-        A regular block with steady intervals: the cheap path of :meth:`push` (None: general).
+        Predict a block with steady intervals: the cheap path of :meth:`push` (None: general).
 
         Every sample finite and unclipped (one reduction: NaN fails the comparison too), every
         interval within the rate tolerance of the nominal one (so no group median can change
@@ -803,7 +809,8 @@ class Predictor:
         """
         if self._disc is not None or len(self._held_t) < 2:
             return self._assemble([], [])
-        self._set_nominal(np.diff(np.asarray(self._held_t, dtype=np.int64)))
+        held = np.asarray(self._held_t, dtype=np.int64)
+        self._set_nominal(held[1:] - held[:-1])  # np.diff, typed as int64
         out_t: list[int] = []
         out_y: list[FloatArray] = []
         run = self._release(None, out_t, out_y)
@@ -855,9 +862,10 @@ class Predictor:
         disc = self._disc
         assert disc is not None and self._nominal is not None
         c = self.counters
-        reset = self._dyn_t is None
-        if not reset:
-            d = ti - self._dyn_t
+        last = self._dyn_t
+        reset = last is None
+        if last is not None:
+            d = ti - last
             reset = d >= self.config.gap_factor * self._nominal
             if reset:
                 c.gaps += 1
@@ -985,7 +993,7 @@ class Predictor:
 
     def predict(self, t_ns: ArrayLike, acc: ArrayLike) -> dict[str, PredictedBlock]:
         """
-        A whole record at once: :meth:`reset`, :meth:`push`, :meth:`flush`.
+        Predict a whole record at once: :meth:`reset`, :meth:`push`, :meth:`flush`.
 
         Returns
         -------
@@ -1033,7 +1041,7 @@ def _axis_index(label: str, prefix: str, what: str) -> int:
 
 
 def _foh_feedthrough(a: FloatArray, b: FloatArray, dt: float) -> FloatArray:
-    """The G of scipy's first-order-hold state ``xi = x - G u`` (its ``ms13`` block)."""
+    """Return the G of scipy's first-order-hold state ``xi = x - G u`` (its ``ms13`` block)."""
     import scipy.linalg
     n, m = b.shape
     em = np.zeros((n + 2 * m, n + 2 * m))
@@ -1041,7 +1049,8 @@ def _foh_feedthrough(a: FloatArray, b: FloatArray, dt: float) -> FloatArray:
     em[:n, n:n + m] = b * dt
     em[n:n + m, n + m:] = np.eye(m)
     ms = scipy.linalg.expm(em)
-    return ms[:n, n + m:]
+    g: FloatArray = ms[:n, n + m:]
+    return g
 
 
 # ---------------------------------------------------------------------------- node parameters

@@ -31,6 +31,10 @@ from wbv_ros.core.errors import ConfigError
 from wbv_ros.core.imu import ImuSeries
 from wbv_ros.core.models.statespace import BlockSimulator, StateSpace
 
+__all__ = ['AXES', 'CHAIN', 'chain_state_space', 'ChainAxis', 'cont2discrete_bilinear',
+           'DEFAULT_CHAIN', 'GRAVITY', 'ImuSpec', 'model_segments', 'record', 'RigConfig',
+           'SimulatedRig']
+
 GRAVITY = 9.80665
 AXES = ('x', 'y', 'z')
 CHAIN = ('pelvis', 'sternum', 'head')
@@ -115,7 +119,7 @@ DEFAULT_CHAIN = {
 
 def chain_state_space(chain: Mapping[str, ChainAxis] | None = None) -> StateSpace:
     """
-    The rig's chain as one continuous ``StateSpace`` (the prediction node's model 'rig').
+    Build the rig's chain as one continuous ``StateSpace`` (the prediction node's model 'rig').
 
     Parameters
     ----------
@@ -222,6 +226,7 @@ class RigConfig:
     model: StateSpace | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
+        """Normalize the segments to a tuple and check the values (ConfigError, one line)."""
         object.__setattr__(self, 'segments', tuple(self.segments))
         allowed = CHAIN if self.model is None else model_segments(self.model)
         if any(s not in allowed for s in self.segments) or not self.segments:
@@ -239,7 +244,8 @@ class RigConfig:
                 raise ConfigError(f'IMU rate {spec.rate_hz} Hz must exceed twice the band '
                                   f'edge {hi} Hz')
 
-    def transmissibility(self, f_hz: NDArray[np.float64]) -> dict[tuple[str, str], NDArray]:
+    def transmissibility(self, f_hz: NDArray[np.float64]
+                         ) -> dict[tuple[str, str], NDArray[np.complex128]]:
         """
         Analytic transmissibility ``{('head.z', 'platform.z'): H(f), ...}``.
 
@@ -303,7 +309,8 @@ class SimulatedRig:
                               for lab in cfg.model.input_labels]
         self.start_ns = int(start_ns)
         self._n_internal = 0
-        self._prev = None  # last internal sample (time s, values) for interpolation
+        # the last internal sample (time s, values) for interpolation
+        self._prev: tuple[float, NDArray[np.float64]] | None = None
         specs = [cfg.platform] + list(cfg.body[:len(cfg.segments)])
         self._names = ('platform',) + cfg.segments
         self._specs = dict(zip(self._names, specs))
@@ -405,7 +412,8 @@ def cont2discrete_bilinear(abcd: tuple[NDArray[np.float64], ...], fs: float
 class _ModalSim:
     """A discrete single-input system run as decoupled complex modes with carried state."""
 
-    def __init__(self, a: NDArray, b: NDArray, c: NDArray, d: NDArray) -> None:
+    def __init__(self, a: NDArray[np.float64], b: NDArray[np.float64], c: NDArray[np.float64],
+                 d: NDArray[np.float64]) -> None:
         lam, v = scipy.linalg.eig(a)
         self._lam = lam
         self._beta = np.linalg.solve(v, b[:, 0].astype(complex))
@@ -414,7 +422,7 @@ class _ModalSim:
         self._x = np.zeros(lam.size, dtype=complex)
 
     def run(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Outputs (n, q) for inputs u (n,), continuing from the carried state."""
+        """Compute outputs (n, q) for inputs u (n,), continuing from the carried state."""
         modes = np.empty((self._lam.size, u.size), dtype=complex)
         for i, (lam, beta) in enumerate(zip(self._lam, self._beta)):
             # y_k = x_{k+1} = λ x_k + β u_k, started from zi = λ x_0.
@@ -423,7 +431,8 @@ class _ModalSim:
             modes[i, 0] = self._x[i]
             modes[i, 1:] = nxt[:-1]
             self._x[i] = nxt[-1]
-        return np.real(self._cv @ modes).T + u[:, None] * self._d[None, :]
+        y: NDArray[np.float64] = np.real(self._cv @ modes).T + u[:, None] * self._d[None, :]
+        return y
 
 
 def _check_model(model: StateSpace) -> None:
@@ -471,7 +480,7 @@ class _LiftedSim:
         self.x = np.zeros(n)
 
     def run(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Outputs (n, p) for inputs (n, m), continuing from the carried state."""
+        """Compute outputs (n, p) for inputs (n, m), continuing from the carried state."""
         big_l, (m, p) = self._l, (self.sys.ninputs, self.sys.noutputs)
         nblk = u.shape[0] // big_l
         y = np.empty((u.shape[0], p))

@@ -14,6 +14,7 @@ health on ``/diagnostics``. Naming the missing physics needs the offline
 
 from __future__ import annotations
 
+from functools import partial
 from pathlib import Path
 import sys
 from typing import Any
@@ -30,15 +31,25 @@ from wbv_ros.core.errors import ConfigError, ModelError, WbvError
 from wbv_ros.core.frf import FrfData
 from wbv_ros.core.models import build_model, load_model_file
 from wbv_ros.nodes.messages import from_multiarray, status
-from wbv_ros.nodes.runtime import (declare, DIAGNOSTICS_TOPIC, guarded_subscription,
-                                   hardware_id, InputGuard, node_kwargs, OK, spin_node,
-                                   status_name, values, WARN)
+from wbv_ros.nodes.runtime import (
+    declare,
+    DIAGNOSTICS_TOPIC,
+    guarded_subscription,
+    hardware_id,
+    InputGuard,
+    node_kwargs,
+    OK,
+    spin_node,
+    status_name,
+    values,
+    WARN,
+)
 
 __all__ = ['DiagnosisNode', 'main']
 
 
 def _model(cfg: P.DiagnosisConfig) -> Any:
-    """The running model named by the parameters (ConfigError when it cannot be built)."""
+    """Build the running model named by the parameters (ConfigError when it cannot be)."""
     try:
         if cfg.model.endswith(('.yaml', '.yml')) or Path(cfg.model).is_file():
             return load_model_file(cfg.model)
@@ -67,7 +78,7 @@ class DiagnosisNode(Node):
         self._latest: dict[str, Any] = {}
         for key in ('frequency', 'h1', 'coherence', 'multiple_coherence'):
             guarded_subscription(self, self.guard, key, Float64MultiArray, f'{prefix}/{key}',
-                                 lambda msg, key=key: self._latest.__setitem__(key, msg), qos)
+                                 partial(self._latest.__setitem__, key), qos)
         self._summary_sub = guarded_subscription(self, self.guard, 'summary', DiagnosticArray,
                                                  f'{prefix}/summary', self._on_summary, qos)
         self._pub = self.create_publisher(DiagnosticArray, cfg.output_topic, qos)

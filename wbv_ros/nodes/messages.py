@@ -3,7 +3,7 @@
 """
 Message ↔ array conversions shared by the nodes (and duck-typed for rosbags messages).
 
-Layouts are documented in README.md ("Topics and message layouts").
+Layouts are documented in README.md, "Nodes" (each node's topic table).
 """
 
 from __future__ import annotations
@@ -21,6 +21,9 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from wbv_ros.core.pipeline import ChannelSummary
 from wbv_ros.core.spectral import Transmissibility
 from wbv_ros.offline.imucodec import imu_sample as codec_imu_sample
+
+__all__ = ['from_multiarray', 'imu_msg', 'imu_sample', 'key_values', 'multiarray', 'stamp_ns',
+           'status', 'summary_msg', 'time_msg', 'transmissibility_msgs']
 
 
 def stamp_ns(stamp: Any) -> int:
@@ -50,7 +53,7 @@ def time_msg(t_ns: int) -> Time:
 
 
 def imu_msg(t_ns: int, acc: Iterable[float], frame_id: str = 'imu') -> Imu:
-    """An Imu with only the linear acceleration filled in (orientation marked unknown)."""
+    """Build an Imu with only the linear acceleration filled in (orientation marked unknown)."""
     msg = Imu()
     msg.header.stamp = time_msg(t_ns)
     msg.header.frame_id = frame_id
@@ -63,7 +66,7 @@ def imu_msg(t_ns: int, acc: Iterable[float], frame_id: str = 'imu') -> Imu:
 
 
 def multiarray(data: NDArray[np.float64], labels: Iterable[str]) -> Float64MultiArray:
-    """A row-major ``Float64MultiArray`` with one labelled dimension per array axis."""
+    """Build a row-major ``Float64MultiArray`` with one labelled dimension per array axis."""
     data = np.ascontiguousarray(data, dtype=np.float64)
     msg = Float64MultiArray()
     dims = []
@@ -140,7 +143,7 @@ def summary_msg(summaries: Iterable[ChannelSummary], n_averages: float, t_ns: in
 
 def status(name: str, level: int, message: str, values: Mapping[str, Any],
            hardware_id: str = '') -> DiagnosticStatus:
-    """A DiagnosticStatus from plain values."""
+    """Build a DiagnosticStatus from plain values."""
     st = DiagnosticStatus(level=bytes([level]) if isinstance(level, int) else level,
                           name=name, message=message, hardware_id=hardware_id)
     st.values = key_values(values)

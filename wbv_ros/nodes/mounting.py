@@ -24,13 +24,15 @@ from wbv_ros.core.mounting import GravityTracker, Mounting, parse_mountings
 from wbv_ros.core.params import Param
 from wbv_ros.nodes.runtime import values
 
+__all__ = ['KEYS', 'mounting_config', 'NodeMounting']
+
 KEYS = ('mounting', 'gravity.window_s')
 
 
 def mounting_config(vals: dict[str, Any], known: Sequence[str] | None = None
                     ) -> tuple[dict[str, Mounting], float]:
     """
-    Validated mountings and gravity window from parameter values.
+    Validate the mountings and gravity window from parameter values.
 
     Raises
     ------
@@ -136,7 +138,7 @@ class NodeMounting:
         return out
 
     def warnings(self, name: str) -> list[str]:
-        """The gravity warnings of one sensor (upside down, tilted, gain)."""
+        """Return the gravity warnings of one sensor (upside down, tilted, gain)."""
         tr = self.trackers.get(name)
         est = tr.estimate() if tr is not None else None
         return list(est.warnings) if est is not None else []

@@ -10,20 +10,19 @@ the same subject options as the prediction node.
 from __future__ import annotations
 
 import sys
-from typing import Any, Callable
+from typing import Any, Callable, cast
 
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import Imu
 
 from wbv_ros.core.errors import ConfigError, ModelError
+from wbv_ros.core.imu import ImuSeries
 from wbv_ros.core.params import RIG_PARAMS
 from wbv_ros.core.predict import parse_overrides, prediction_system, RIG_MODEL
-from wbv_ros.core.imu import ImuSeries
 from wbv_ros.core.rig import model_segments, RigConfig, SimulatedRig
 from wbv_ros.nodes.messages import imu_msg
-from wbv_ros.nodes.runtime import (declare, node_kwargs, spin_node, validating_callback,
-                                   values)
+from wbv_ros.nodes.runtime import declare, node_kwargs, spin_node, validating_callback, values
 
 __all__ = ['RIG_PARAMS', 'SimulatedRigNode', 'main', 'rig_config_from_params']
 
@@ -92,7 +91,7 @@ class SimulatedRigNode(Node):
 
 def rig_config_from_params(v: dict[str, Any]) -> RigConfig:
     """
-    The rig configuration of the node's parameter values.
+    Build the rig configuration of the node's parameter values.
 
     Raises
     ------
@@ -115,8 +114,9 @@ def rig_config_from_params(v: dict[str, Any]) -> RigConfig:
         if not segments:
             raise ConfigError(f"model {v['model']!r} has segments {list(have)}, none of "
                               f"segments={list(v['segments'])}")
-    return RigConfig(segments=segments, seed=int(v['seed']),
-                     rms_mps2=tuple(float(x) for x in v['rms_mps2']), model=model)
+    # x, y, z [m/s^2] (typed as RigConfig's three; the count is not checked here)
+    rms = cast('tuple[float, float, float]', tuple(float(x) for x in v['rms_mps2']))
+    return RigConfig(segments=segments, seed=int(v['seed']), rms_mps2=rms, model=model)
 
 
 def main(args: list[str] | None = None) -> None:
