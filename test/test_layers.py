@@ -28,11 +28,7 @@ FORBIDDEN_EXTERNAL = {'core': ROS | {'rosbags'}, 'offline': ROS}
 # now, as (file, imported module). To be emptied when the parallel work lands; an entry that no
 # longer occurs fails too, so the list never outlives its reason.
 ALLOWED: set[tuple[str, str]] = set()
-ALLOWED_PRIVATE: set[tuple[str, str]] = {
-    # offline/report.py now has the public pyplot and format_number: switch the import lines.
-    # the one Imu codec/reader in offline (issue 12, Deliver 2) replaces this.
-    ('wbv_ros/nodes/player.py', 'wbv_ros.offline.bag._anyreader'),
-}
+ALLOWED_PRIVATE: set[tuple[str, str]] = set()
 
 
 def _module_name(path: Path) -> str:

@@ -1,12 +1,12 @@
 # Copyright 2026 wbv_ros contributors
 # SPDX-License-Identifier: Apache-2.0
 """
-``wbv-ros diagnose BAG… --model MODEL``: where a re-fitted model fails, and which physics is
-missing (``wbv_ros.core.diagnose``).
+``wbv-ros diagnose BAG… --model MODEL`` (:mod:`wbv_ros.core.diagnose`).
 
-Each bag is analysed whole and in two time halves (disjoint Welch segments: the held-out data
-of the 2-fold check); its vibration magnitude is the vector-sum r.m.s. of the platform
-acceleration (DC removed), so bags recorded at different magnitudes test level dependence.
+Where a re-fitted model fails, and which physics is missing. Each bag is analysed whole and
+in two time halves (disjoint Welch segments: the held-out data of the 2-fold check); its
+vibration magnitude is the vector-sum r.m.s. of the platform acceleration (DC removed), so
+bags recorded at different magnitudes test level dependence.
 Outputs (JSON, report) are written only after the diagnosis succeeded, each atomically.
 """
 
@@ -14,16 +14,18 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 from wbv_ros.cli.options import _add_pipeline_options, _float
+
+__all__ = ['cmd_diagnose', 'register']
 
 
 def cmd_diagnose(args: argparse.Namespace) -> int:
     """Diagnose model mismatch in recordings (JSON and report)."""
+    from wbv_ros.cli.identify import fit_setup
     from wbv_ros.core.diagnose import diagnose, EFFECTS
     from wbv_ros.core.errors import ConfigError
-    from wbv_ros.cli.identify import fit_setup
     from wbv_ros.offline.fitsetup import recording_frf_halves
     from wbv_ros.offline.progress import bar, print_written, Steps
     from wbv_ros.offline.report import write_json
@@ -50,7 +52,7 @@ def cmd_diagnose(args: argparse.Namespace) -> int:
            for b in bar(args.bags, 'spectra', unit='rec')]
     records = [o[0] for o in out]
     halves = [(o[1], o[2]) for o in out]
-    use_halves = None if any(h[0] is None for h in halves) else halves
+    use_halves = None if any(h[0] is None for h in halves) else cast(list[Any], halves)
     levels = levels_arg or [o[3] for o in out]
     with Steps('candidates', 'fit') as steps:
         diag = diagnose(template, records, halves=use_halves, levels=levels, band_hz=band,
