@@ -155,8 +155,8 @@ def _cli_values(side: dict[str, Any]) -> dict[str, Any]:
     """Pipeline values of the suite's diagnose command line (all axes, auto rate)."""
     ns = argparse.Namespace(params_file=None, fs='auto', nperseg=_nperseg(side), overlap=None,
                             window=None, inputs=None, outputs=None, band=None)
-    from wbv_ros.cli.options import _pipeline_values
-    vals = _pipeline_values(ns)
+    from wbv_ros.cli.options import pipeline_values
+    vals = pipeline_values(ns)
     vals['input_axes'] = ['x', 'y', 'z']
     vals['output_axes'] = ['x', 'y', 'z']
     return vals

@@ -40,6 +40,11 @@ def test_pending_list_names_files_that_exist():
     assert not missing, f'ruff.toml PENDING names files that are gone: {missing}'
 
 
+def test_no_file_is_excused_from_the_linters():
+    # Issue 12 emptied the list: every file is checked (ruff, mypy, __all__) like the others.
+    assert _pending() == []
+
+
 def test_ruff_check():
     _need('ruff')
     r = subprocess.run([sys.executable, '-m', 'ruff', 'check', '--no-cache',

@@ -16,7 +16,7 @@ import argparse
 from pathlib import Path
 from typing import Any, cast
 
-from wbv_ros.cli.options import _add_pipeline_options, _float
+from wbv_ros.cli.options import add_pipeline_options, parse_float
 
 __all__ = ['cmd_diagnose', 'register']
 
@@ -45,7 +45,7 @@ def cmd_diagnose(args: argparse.Namespace) -> int:
             raise ConfigError(f'--effects {bad[0]!r}: not an effect ({",".join(EFFECTS[2:])})')
     levels_arg = None
     if args.levels:
-        levels_arg = [_float(x, '--levels') for x in args.levels.split(',')]
+        levels_arg = [parse_float(x, '--levels') for x in args.levels.split(',')]
         if len(levels_arg) != len(args.bags) or any(not x > 0 for x in levels_arg):
             raise ConfigError(f'--levels needs one magnitude > 0 per bag ({len(args.bags)})')
     out = [recording_frf_halves(b, overrides, vals)
@@ -128,5 +128,5 @@ def register(sub: Any) -> None:
     p.add_argument('--json', type=Path, help='write wbv_ros.diagnosis/1 JSON here')
     p.add_argument('--report', type=Path, help='write PNG plots and index.html here')
     p.add_argument('--quiet', action='store_true', help='print nothing on success')
-    _add_pipeline_options(p)
+    add_pipeline_options(p)
     p.set_defaults(func=cmd_diagnose)

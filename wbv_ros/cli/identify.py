@@ -18,7 +18,7 @@ from pathlib import Path
 import sys
 from typing import Any, Sequence
 
-from wbv_ros.cli.options import _add_pipeline_options, _float, _pipeline_values
+from wbv_ros.cli.options import add_pipeline_options, parse_float, pipeline_values
 
 __all__ = ['CHI2_WARN', 'cmd_identify', 'fit_setup', 'fit_warnings', 'register']
 
@@ -37,12 +37,12 @@ def fit_setup(args: argparse.Namespace) -> tuple[Any, Any, dict[str, Any],
     from wbv_ros.offline.fitsetup import model_axes
     from wbv_ros.offline.recording import recording_source
     template = resolve_model(args.model, args.mass, args.height, args.posture)
-    vals = _pipeline_values(args)
+    vals = pipeline_values(args)
     overrides = recording_source(args, vals)
     model_axes(vals, template, bool(args.inputs), bool(args.outputs))
     band = (0.5, 20.0)
     if args.band:
-        parts = [_float(b, '--band') for b in args.band.split(',')]
+        parts = [parse_float(b, '--band') for b in args.band.split(',')]
         if len(parts) != 2:
             raise ConfigError(f'--band {args.band!r} must be lo,hi')
         band = (parts[0], parts[1])
@@ -119,7 +119,7 @@ def _bounds(items: Sequence[str]) -> dict[str, tuple[float, float]]:
         parts = rest.split(',')
         if not sep or not name or len(parts) != 2:
             raise ConfigError(f'--bound {item!r} must be NAME=LO,HI')
-        lo, hi = (_float(x, '--bound') for x in parts)
+        lo, hi = (parse_float(x, '--bound') for x in parts)
         if not lo < hi:
             raise ConfigError(f'--bound {item!r}: LO must be below HI')
         out[name.strip()] = (lo, hi)
@@ -221,5 +221,5 @@ def register(sub: Any) -> None:
                         "(needs the extra wbv_ros[dask])")
     p.add_argument('--workers', type=int, help='local worker processes (default: CPUs)')
     p.add_argument('--quiet', action='store_true', help='print nothing on success')
-    _add_pipeline_options(p)
+    add_pipeline_options(p)
     p.set_defaults(func=cmd_identify)

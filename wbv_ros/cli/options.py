@@ -109,10 +109,3 @@ def output_path(text: str) -> Path:
         # argparse prints it as one line with exit 2 (Path('') would mean '.')
         raise argparse.ArgumentTypeError('empty output path')
     return Path(text)
-
-
-# The old private names: cli/identify.py and cli/diagnose.py still import them.
-_add_pipeline_options = add_pipeline_options
-_float = parse_float
-_node_values = node_values
-_pipeline_values = pipeline_values
