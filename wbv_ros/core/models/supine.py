@@ -72,6 +72,7 @@ _SRC14 = 'Wang 2012 Table 14'
 _SRC17 = 'Wang 2012 Table 17'
 _SEGMENTS = ('head', 'torso', 'pelvis')
 _SENSORS = ('head', 'sternum', 'pelvis')
+_AXES = 'xyz'
 
 
 def _check_posture(subject: dict[str, Any]) -> None:
@@ -125,13 +126,7 @@ def build_planar(name: str, family: str, subject: dict[str, Any], ps: ParamSet,
     delay = ps.option('delay_s', 0.0, kind=float)
     order = ps.option('pade_order', 4, choices=tuple(range(1, 11)))
     geo = _geometry(ps, subject)
-    par = {}
-    for key, val in TABLE13.items():
-        rot_el = key[1] == 'r'
-        unit_k = ('N m/rad' if rot_el else 'N/m') if key[0] == 'k' else (
-            'N m s/rad' if rot_el else 'N s/m')
-        what = {'r': 'rotational joint', 't': 'translational joint'}.get(key[1], 'contact')
-        par[key] = ps.value(key, val, unit_k, _SRC13, what, nonnegative=True)
+    par = _planar_params(ps)
     mu_k = [1.0, 1.0, 1.0]
     mu_c = [1.0, 1.0, 1.0]
     notes = [f"rigid-support K, C assembled from joint Jacobians; "
@@ -140,42 +135,88 @@ def build_planar(name: str, family: str, subject: dict[str, Any], ps: ParamSet,
         else 'lumped'
     if form == 'lumped' and 'litter_form' not in ps.overrides:
         ps.options.pop('litter_form', None)     # the default form: model files stay as they were
+    board: tuple[float, float, float] | None = None
     if litter and form == 'series':
-        kb_sum, cb_sum = 0.0, 0.0
-        for i in range(3):
-            kb_sum += ps.value(f'kb{i + 1}', TABLE14[f'kb{i + 1}'], 'N/m', _SRC14,
-                               'litter spring', positive=True)
-            cb_sum += ps.value(f'cb{i + 1}', TABLE14[f'cb{i + 1}'], 'N s/m', _SRC14,
-                               'litter damper', positive=True)
-        m_board = ps.value('mb_kg', LITTER_BOARD_KG, 'kg', _SRC_BOARD, 'litter board mass',
-                           positive=True)
-        notes.append('litter in series: contacts k_i, c_i act between each segment and a '
-                     'board mass (vertical translation), the board rides on the Table 14 '
-                     f'springs/dampers in parallel (sum k_b = {kb_sum:.4g} N/m, sum c_b = '
-                     f'{cb_sum:.4g} N s/m); board mass {m_board:.3g} kg')
+        board = _series_board(ps, notes)
     elif litter:
-        mode = ps.option('litter_mu', 'table14', choices=('table14', 'table15_printed'))
-        if mode == 'table14':
-            for i in range(3):
-                kb = ps.value(f'kb{i + 1}', TABLE14[f'kb{i + 1}'], 'N/m', _SRC14,
-                              'litter spring', positive=True)
-                cb = ps.value(f'cb{i + 1}', TABLE14[f'cb{i + 1}'], 'N s/m', _SRC14,
-                              'litter damper', positive=True)
-                mu_k[i] = kb / (par[f'k{i + 1}'] + kb)
-                mu_c[i] = cb / (par[f'c{i + 1}'] + cb)
-            notes.append('litter mu from Table 14 (k_b/(k+k_b), c_b/(c+c_b)) = Table 15 rows '
-                         'swapped')
-        else:
-            for i in range(3):
-                mu_k[i] = ps.value(f'mu_k{i + 1}', TABLE15_PRINTED[f'mu_k{i + 1}'], '1',
-                                   'Wang 2012 Table 15 as printed', 'spring softening',
-                                   positive=True)
-                mu_c[i] = ps.value(f'mu_c{i + 1}', TABLE15_PRINTED[f'mu_c{i + 1}'], '1',
-                                   'Wang 2012 Table 15 as printed', 'damper softening',
-                                   positive=True)
-            notes.append('litter mu from Table 15 as printed (rows swapped against Table 14: '
-                         'does not reproduce the experiment)')
-    series = litter and form == 'series'
+        _lumped_litter_mu(ps, par, mu_k, mu_c, notes)
+    asm = _planar_assembly(geo, par, mu_k, mu_c, board)
+    ps.finish()
+    return BiodynamicModel(
+        name, family, dict(subject), ps.params, ps.options, asm.dof_labels, asm.mass,
+        asm.damping, asm.stiffness, asm.b_input, asm.s_q, asm.s_u, asm.input_labels,
+        tuple(asm.sensor_labels), (), delay, order, tuple(notes))
+
+
+def _planar_params(ps: ParamSet) -> dict[str, float]:
+    """Read the Table 13 contact and joint springs/dampers (SI units, rad for rotations)."""
+    par = {}
+    for key, val in TABLE13.items():
+        rot_el = key[1] == 'r'
+        unit_k = ('N m/rad' if rot_el else 'N/m') if key[0] == 'k' else (
+            'N m s/rad' if rot_el else 'N s/m')
+        what = {'r': 'rotational joint', 't': 'translational joint'}.get(key[1], 'contact')
+        par[key] = ps.value(key, val, unit_k, _SRC13, what, nonnegative=True)
+    return par
+
+
+def _series_board(ps: ParamSet, notes: list[str]) -> tuple[float, float, float]:
+    """
+    Read the series litter board: mass [kg], summed springs [N/m] and dampers [N s/m].
+
+    Appends the model note describing the series form to ``notes``.
+    """
+    kb_sum, cb_sum = 0.0, 0.0
+    for i in range(3):
+        kb_sum += ps.value(f'kb{i + 1}', TABLE14[f'kb{i + 1}'], 'N/m', _SRC14,
+                           'litter spring', positive=True)
+        cb_sum += ps.value(f'cb{i + 1}', TABLE14[f'cb{i + 1}'], 'N s/m', _SRC14,
+                           'litter damper', positive=True)
+    m_board = ps.value('mb_kg', LITTER_BOARD_KG, 'kg', _SRC_BOARD, 'litter board mass',
+                       positive=True)
+    notes.append('litter in series: contacts k_i, c_i act between each segment and a '
+                 'board mass (vertical translation), the board rides on the Table 14 '
+                 f'springs/dampers in parallel (sum k_b = {kb_sum:.4g} N/m, sum c_b = '
+                 f'{cb_sum:.4g} N s/m); board mass {m_board:.3g} kg')
+    return m_board, kb_sum, cb_sum
+
+
+def _lumped_litter_mu(ps: ParamSet, par: dict[str, float], mu_k: list[float],
+                      mu_c: list[float], notes: list[str]) -> None:
+    """Fill the lumped litter softening factors mu^k, mu^c [1] in place (Eq. 4.26)."""
+    mode = ps.option('litter_mu', 'table14', choices=('table14', 'table15_printed'))
+    if mode == 'table14':
+        for i in range(3):
+            kb = ps.value(f'kb{i + 1}', TABLE14[f'kb{i + 1}'], 'N/m', _SRC14,
+                          'litter spring', positive=True)
+            cb = ps.value(f'cb{i + 1}', TABLE14[f'cb{i + 1}'], 'N s/m', _SRC14,
+                          'litter damper', positive=True)
+            mu_k[i] = kb / (par[f'k{i + 1}'] + kb)
+            mu_c[i] = cb / (par[f'c{i + 1}'] + cb)
+        notes.append('litter mu from Table 14 (k_b/(k+k_b), c_b/(c+c_b)) = Table 15 rows '
+                     'swapped')
+    else:
+        for i in range(3):
+            mu_k[i] = ps.value(f'mu_k{i + 1}', TABLE15_PRINTED[f'mu_k{i + 1}'], '1',
+                               'Wang 2012 Table 15 as printed', 'spring softening',
+                               positive=True)
+            mu_c[i] = ps.value(f'mu_c{i + 1}', TABLE15_PRINTED[f'mu_c{i + 1}'], '1',
+                               'Wang 2012 Table 15 as printed', 'damper softening',
+                               positive=True)
+        notes.append('litter mu from Table 15 as printed (rows swapped against Table 14: '
+                     'does not reproduce the experiment)')
+
+
+def _planar_assembly(geo: dict[str, float], par: dict[str, float], mu_k: list[float],
+                     mu_c: list[float], board: tuple[float, float, float] | None
+                     ) -> Assembly:
+    """
+    Assemble M, C, K, the input and the sensors of the planar model.
+
+    ``board`` is (mass [kg], sum k_b [N/m], sum c_b [N s/m]) of the series litter board, or
+    None for rigid support or the lumped litter.
+    """
+    series = board is not None
     dofs: tuple[str, ...] = ('head.z', 'torso.z', 'pelvis.z', 'head.pitch', 'torso.pitch',
                              'pelvis.pitch')
     if series:
@@ -188,7 +229,8 @@ def build_planar(name: str, family: str, subject: dict[str, Any], ps: ParamSet,
         asm.add_inertia(geo[f'I{i + 1}'] * np.outer(e[3 + i], e[3 + i]))
         gap = e[i] - e[6] if series else e[i]
         asm.add_element(gap, mu_k[i] * par[f'k{i + 1}'], mu_c[i] * par[f'c{i + 1}'])
-    if series:
+    if board is not None:
+        m_board, kb_sum, cb_sum = board
         asm.add_body(m_board, e[6], [[1.0]])
         asm.add_element(e[6], kb_sum, cb_sum)
     g1 = e[1] - e[0] + geo['la2x'] * e[4] - geo['lb1x'] * e[3]
@@ -199,11 +241,7 @@ def build_planar(name: str, family: str, subject: dict[str, Any], ps: ParamSet,
     asm.add_element(e[5] - e[4], par['kr2'], par['cr2'])
     for i, lab in enumerate(_SENSORS):
         asm.add_sensor(f'{lab}.z', e[i] + geo[f'px{i + 1}'] * e[3 + i], [1.0])
-    ps.finish()
-    return BiodynamicModel(
-        name, family, dict(subject), ps.params, ps.options, asm.dof_labels, asm.mass,
-        asm.damping, asm.stiffness, asm.b_input, asm.s_q, asm.s_u, asm.input_labels,
-        tuple(asm.sensor_labels), (), delay, order, tuple(notes))
+    return asm
 
 
 def build_3d(name: str, family: str, subject: dict[str, Any], ps: ParamSet,
@@ -222,95 +260,17 @@ def build_3d(name: str, family: str, subject: dict[str, Any], ps: ParamSet,
     order = ps.option('pade_order', 4, choices=tuple(range(1, 11)))
     roll = ps.option('roll_support_nm_per_rad', 0.0, kind=float)
     geo = _geometry(ps, subject)
-    axes = 'xyz'
-    contact_k = np.zeros((3, 3))
-    contact_c = np.zeros((3, 3))
-    for s_i, seg in enumerate(_SEGMENTS):
-        for a_i, ax in enumerate(axes):
-            kv, cv = TABLE17[seg][a_i]
-            contact_k[s_i, a_i] = ps.value(f'k{ax}{s_i + 1}', kv, 'N/m', _SRC17,
-                                           f'{seg} contact', nonnegative=True)
-            contact_c[s_i, a_i] = ps.value(f'c{ax}{s_i + 1}', cv, 'N s/m', _SRC17,
-                                           f'{seg} contact', nonnegative=True)
-    joint: dict[str, np.ndarray] = {}
-    for kind, unit_k, unit_c in (('r', 'N m/rad', 'N m s/rad'), ('t', 'N/m', 'N s/m')):
-        for n in (1, 2):
-            kk = np.zeros(3)
-            cc = np.zeros(3)
-            for a_i, ax in enumerate(axes):
-                kv, cv = TABLE17[f'{kind}j{n}'][a_i]
-                kk[a_i] = ps.value(f'k{kind}{ax}{n}', kv, unit_k, _SRC17, 'joint',
-                                   nonnegative=True)
-                cc[a_i] = ps.value(f'c{kind}{ax}{n}', cv, unit_c, _SRC17, 'joint',
-                                   nonnegative=True)
-            joint[f'k{kind}{n}'] = kk
-            joint[f'c{kind}{n}'] = cc
-    mu_k = np.ones((3, 3))
-    mu_c = np.ones((3, 3))
-    if litter:
-        for s_i in range(3):
-            for a_i, ax in enumerate(axes):
-                mk, mc = TABLE18[s_i + 1][a_i]
-                mu_k[s_i, a_i] = ps.value(f'mu_k{ax}{s_i + 1}', mk, '1', 'Wang 2012 Table 18',
-                                          'litter spring softening', positive=True)
-                mu_c[s_i, a_i] = ps.value(f'mu_c{ax}{s_i + 1}', mc, '1', 'Wang 2012 Table 18',
-                                          'litter damper softening', positive=True)
-    labels = []
-    for seg in _SEGMENTS:
-        labels += [f'{seg}.{ax}' for ax in axes] + [f'{seg}.r{ax}' for ax in axes]
-    asm = Assembly(tuple(labels), ('platform.x', 'platform.y', 'platform.z'))
-
-    def tr(s_i: int) -> np.ndarray:
-        out = np.zeros((3, 18))
-        out[:, 6 * s_i:6 * s_i + 3] = np.eye(3)
-        return out
-
-    def rot(s_i: int) -> np.ndarray:
-        out = np.zeros((3, 18))
-        out[:, 6 * s_i + 3:6 * s_i + 6] = np.eye(3)
-        return out
-
-    def point(s_i: int, vec: np.ndarray) -> np.ndarray:
-        # F + R(theta) L  ~  F + theta x L = F - [L]x theta
-        jac: np.ndarray = tr(s_i) - skew(vec) @ rot(s_i)
-        return jac
-
-    seg_i = [geo['I1'], geo['I2'], geo['I3']]
-    for s_i in range(3):
-        asm.add_body(geo[f'm{s_i + 1}'], tr(s_i), np.eye(3))
-        asm.add_inertia(rot(s_i).T @ (seg_i[s_i] * np.eye(3)) @ rot(s_i))
-        asm.add_element(tr(s_i), mu_k[s_i] * contact_k[s_i], mu_c[s_i] * contact_c[s_i])
-        if roll > 0.0:
-            asm.add_element(rot(s_i)[0], roll, 0.0)
-    lvec = {k: np.array([geo[k], 0.0, 0.0]) for k in ('lb1x', 'la2x', 'lb2x', 'la3x')}
-    gap1 = point(1, lvec['la2x']) - point(0, lvec['lb1x'])
-    gap2 = point(2, lvec['la3x']) - point(1, lvec['lb2x'])
-    asm.add_element(gap1, joint['kt1'], joint['ct1'])
-    asm.add_element(gap2, joint['kt2'], joint['ct2'])
-    asm.add_element(rot(1) - rot(0), joint['kr1'], joint['cr1'])
-    asm.add_element(rot(2) - rot(1), joint['kr2'], joint['cr2'])
-    for s_i, lab in enumerate(_SENSORS):
-        pvec = np.array([geo[f'px{s_i + 1}'], 0.0, 0.0])
-        jac = point(s_i, pvec)
-        for a_i, ax in enumerate(axes):
-            asm.add_sensor(f'{lab}.{ax}', jac[a_i], unit(3, a_i))
+    contact_k, contact_c = _contacts_3d(ps)
+    joint = _joints_3d(ps)
+    mu_k, mu_c = _litter_mu_3d(ps, litter)
+    asm = _assembly_3d(geo, mu_k * contact_k, mu_c * contact_c, joint, roll)
     notes = ['physical linearisation (no Appendix C pre-load terms); Table 18 as printed']
     mass, stiff, damp, b_in, s_q = asm.mass, asm.stiffness, asm.damping, asm.b_input, asm.s_q
     dofs = asm.dof_labels
     if roll == 0.0:
-        # common roll: theta_x of all three segments together; K, C, B, Sq do not see it
-        phi = np.zeros(18)
-        for s_i in range(3):
-            phi[6 * s_i + 3] = 1.0
-        resid = max(np.abs(stiff @ phi).max(), np.abs(damp @ phi).max(),
-                    np.abs(s_q @ phi).max(), np.abs(b_in.T @ phi).max())
-        if resid < 1e-9 * max(1.0, np.abs(stiff).max()):
-            basis = _complement(mass, phi)
-            mass = basis.T @ mass @ basis
-            stiff = basis.T @ stiff @ basis
-            damp = basis.T @ damp @ basis
-            b_in = basis.T @ b_in
-            s_q = s_q @ basis
+        reduced = _drop_common_roll(mass, stiff, damp, b_in, s_q)
+        if reduced is not None:
+            mass, stiff, damp, b_in, s_q = reduced
             dofs = tuple(f'reduced.{i}' for i in range(17))
             notes.append('unrestrained whole-body roll eliminated (mass-orthogonal complement)')
     ps.finish()
@@ -318,6 +278,130 @@ def build_3d(name: str, family: str, subject: dict[str, Any], ps: ParamSet,
         name, family, dict(subject), ps.params, ps.options, dofs, 0.5 * (mass + mass.T),
         0.5 * (damp + damp.T), 0.5 * (stiff + stiff.T), b_in, s_q, asm.s_u, asm.input_labels,
         tuple(asm.sensor_labels), (), delay, order, tuple(notes))
+
+
+def _contacts_3d(ps: ParamSet) -> tuple[np.ndarray, np.ndarray]:
+    """Read the Table 17 contacts: (segment, axis) springs [N/m] and dampers [N s/m]."""
+    contact_k = np.zeros((3, 3))
+    contact_c = np.zeros((3, 3))
+    for s_i, seg in enumerate(_SEGMENTS):
+        for a_i, ax in enumerate(_AXES):
+            kv, cv = TABLE17[seg][a_i]
+            contact_k[s_i, a_i] = ps.value(f'k{ax}{s_i + 1}', kv, 'N/m', _SRC17,
+                                           f'{seg} contact', nonnegative=True)
+            contact_c[s_i, a_i] = ps.value(f'c{ax}{s_i + 1}', cv, 'N s/m', _SRC17,
+                                           f'{seg} contact', nonnegative=True)
+    return contact_k, contact_c
+
+
+def _joints_3d(ps: ParamSet) -> dict[str, np.ndarray]:
+    """Read the Table 17 joints: per-axis k/c of RJ-1/2 (rad) and TJ-1/2 (m), keyed 'kr1'."""
+    joint: dict[str, np.ndarray] = {}
+    for kind, unit_k, unit_c in (('r', 'N m/rad', 'N m s/rad'), ('t', 'N/m', 'N s/m')):
+        for n in (1, 2):
+            kk = np.zeros(3)
+            cc = np.zeros(3)
+            for a_i, ax in enumerate(_AXES):
+                kv, cv = TABLE17[f'{kind}j{n}'][a_i]
+                kk[a_i] = ps.value(f'k{kind}{ax}{n}', kv, unit_k, _SRC17, 'joint',
+                                   nonnegative=True)
+                cc[a_i] = ps.value(f'c{kind}{ax}{n}', cv, unit_c, _SRC17, 'joint',
+                                   nonnegative=True)
+            joint[f'k{kind}{n}'] = kk
+            joint[f'c{kind}{n}'] = cc
+    return joint
+
+
+def _litter_mu_3d(ps: ParamSet, litter: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Read the Table 18 softening factors mu^k, mu^c [1] per (segment, axis); ones if rigid."""
+    mu_k = np.ones((3, 3))
+    mu_c = np.ones((3, 3))
+    if litter:
+        for s_i in range(3):
+            for a_i, ax in enumerate(_AXES):
+                mk, mc = TABLE18[s_i + 1][a_i]
+                mu_k[s_i, a_i] = ps.value(f'mu_k{ax}{s_i + 1}', mk, '1', 'Wang 2012 Table 18',
+                                          'litter spring softening', positive=True)
+                mu_c[s_i, a_i] = ps.value(f'mu_c{ax}{s_i + 1}', mc, '1', 'Wang 2012 Table 18',
+                                          'litter damper softening', positive=True)
+    return mu_k, mu_c
+
+
+def _tr(s_i: int) -> np.ndarray:
+    """Select the translations (3, 18) of segment ``s_i``."""
+    out = np.zeros((3, 18))
+    out[:, 6 * s_i:6 * s_i + 3] = np.eye(3)
+    return out
+
+
+def _rot(s_i: int) -> np.ndarray:
+    """Select the rotations (3, 18) of segment ``s_i``."""
+    out = np.zeros((3, 18))
+    out[:, 6 * s_i + 3:6 * s_i + 6] = np.eye(3)
+    return out
+
+
+def _point(s_i: int, vec: np.ndarray) -> np.ndarray:
+    """Return the Jacobian (3, 18) of the point at ``vec`` [m] from the centre of ``s_i``."""
+    # F + R(theta) L  ~  F + theta x L = F - [L]x theta
+    jac: np.ndarray = _tr(s_i) - skew(vec) @ _rot(s_i)
+    return jac
+
+
+def _assembly_3d(geo: dict[str, float], contact_k: np.ndarray, contact_c: np.ndarray,
+                 joint: dict[str, np.ndarray], roll: float) -> Assembly:
+    """
+    Assemble M, C, K, the inputs and the sensors of the 3D model.
+
+    ``contact_k``/``contact_c`` are the (litter-softened) contacts per (segment, axis) [N/m,
+    N s/m]; ``roll`` the torsional support about x [N m/rad] (0: none).
+    """
+    labels = []
+    for seg in _SEGMENTS:
+        labels += [f'{seg}.{ax}' for ax in _AXES] + [f'{seg}.r{ax}' for ax in _AXES]
+    asm = Assembly(tuple(labels), ('platform.x', 'platform.y', 'platform.z'))
+    seg_i = [geo['I1'], geo['I2'], geo['I3']]
+    for s_i in range(3):
+        asm.add_body(geo[f'm{s_i + 1}'], _tr(s_i), np.eye(3))
+        asm.add_inertia(_rot(s_i).T @ (seg_i[s_i] * np.eye(3)) @ _rot(s_i))
+        asm.add_element(_tr(s_i), contact_k[s_i], contact_c[s_i])
+        if roll > 0.0:
+            asm.add_element(_rot(s_i)[0], roll, 0.0)
+    lvec = {k: np.array([geo[k], 0.0, 0.0]) for k in ('lb1x', 'la2x', 'lb2x', 'la3x')}
+    gap1 = _point(1, lvec['la2x']) - _point(0, lvec['lb1x'])
+    gap2 = _point(2, lvec['la3x']) - _point(1, lvec['lb2x'])
+    asm.add_element(gap1, joint['kt1'], joint['ct1'])
+    asm.add_element(gap2, joint['kt2'], joint['ct2'])
+    asm.add_element(_rot(1) - _rot(0), joint['kr1'], joint['cr1'])
+    asm.add_element(_rot(2) - _rot(1), joint['kr2'], joint['cr2'])
+    for s_i, lab in enumerate(_SENSORS):
+        pvec = np.array([geo[f'px{s_i + 1}'], 0.0, 0.0])
+        jac = _point(s_i, pvec)
+        for a_i, ax in enumerate(_AXES):
+            asm.add_sensor(f'{lab}.{ax}', jac[a_i], unit(3, a_i))
+    return asm
+
+
+def _drop_common_roll(mass: np.ndarray, stiff: np.ndarray, damp: np.ndarray,
+                      b_in: np.ndarray, s_q: np.ndarray
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                                 np.ndarray] | None:
+    """
+    Eliminate the common roll coordinate (mass-orthogonal complement, 17 DOF).
+
+    Returns the reduced (M, K, C, B, Sq), or None when K, C, B or Sq do see the roll.
+    """
+    # common roll: theta_x of all three segments together; K, C, B, Sq do not see it
+    phi = np.zeros(18)
+    for s_i in range(3):
+        phi[6 * s_i + 3] = 1.0
+    resid = max(np.abs(stiff @ phi).max(), np.abs(damp @ phi).max(),
+                np.abs(s_q @ phi).max(), np.abs(b_in.T @ phi).max())
+    if not resid < 1e-9 * max(1.0, np.abs(stiff).max()):     # NaN: keep the full model
+        return None
+    basis = _complement(mass, phi)
+    return (basis.T @ mass @ basis, basis.T @ stiff @ basis, basis.T @ damp @ basis,
+            basis.T @ b_in, s_q @ basis)
 
 
 def _complement(mass: np.ndarray, phi: np.ndarray) -> np.ndarray:
