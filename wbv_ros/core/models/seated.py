@@ -266,34 +266,14 @@ def build_3d(name: str, family: str, subject: dict[str, Any], ps: ParamSet,
     inertia_form = ps.option('inertia_form', 'physical', choices=('physical', 'printed'))
     damping_opt = ps.option('damping', 'psd_projection', choices=('psd_projection', 'as_printed'))
     delay, order = _common_options(ps)
-    kmat = np.zeros((3, 3))
-    cmat = np.zeros((3, 3))
-    for key, val in TABLE9_K.items():
-        i, j = int(key[1]) - 1, int(key[2]) - 1
-        kmat[i, j] = kmat[j, i] = ps.value(key, val, 'N m/rad', _SRC_T9, 'joint stiffness')
-    for key, val in TABLE9_C.items():
-        i, j = int(key[1]) - 1, int(key[2]) - 1
-        cmat[i, j] = cmat[j, i] = ps.value(key, val, 'N m s/rad', _SRC_T9, 'joint damping')
+    kmat, cmat = _table9(ps)
     src_post = 'assumed posture (not published; thesis_check section 5)'
     angles = [ps.value(f'theta{i + 1}_deg', POSTURES_3D[posture][i], 'deg', src_post,
                        ('flexion', 'lateral flexion', 'axial rotation')[i], derived=True)
               for i in range(3)]
     m = ps.value('m_kg', anth.HEADNECK_MASS_FRACTION * mass_b, 'kg', 'head-neck 8.1 %',
                  'head-neck mass', derived=True, positive=True)
-    seg1 = anth.headneck_1dof(mass_b, height, 'deleva')
-    if geometry == 'printed':
-        scale = height / anth.SEATED_3D_SUBJECT[1]
-        l_n, l_h = 0.10 * scale, 0.05 * scale
-        m_n = anth.NECK_MASS_FRACTION * mass_b
-        m_h = anth.HEAD_MASS_FRACTION * mass_b
-        src_g = 'printed formula L_c = (m_n L_n + m_h L_h)/m, L_n 0.10 m, L_h 0.05 m (assumed)'
-        big_l0, lc0 = l_n + l_h, (m_n * l_n + m_h * l_h) / (m_n + m_h)
-    else:
-        src_g = 'de Leva head-neck COM (lumped: L = L_c)'
-        big_l0 = lc0 = seg1.l0
-    big_l = ps.value('L_m', big_l0, 'm', src_g, 'C7 to C0 (sensor)', derived=True,
-                     positive=True)
-    lc = ps.value('Lc_m', lc0, 'm', src_g, 'C7 to head-neck COM', derived=True, positive=True)
+    big_l, lc = _lengths_3d(ps, mass_b, height, geometry)
     inert = anth.headneck_3d_inertia(mass_b, height)
     ivals = [ps.value(f'i{j + 1}{j + 1}', inert[j], 'kg m^2', 'de Leva r_trans/r_sag/r_long',
                       'centroidal inertia', derived=True, positive=True) for j in range(3)]
@@ -318,19 +298,7 @@ def build_3d(name: str, family: str, subject: dict[str, Any], ps: ParamSet,
     asm.add_joint_matrices(kmat, cmat)
     for ax, lab in enumerate(('head.x', 'head.y', 'head.z')):
         asm.add_sensor(lab, big_l * jac[ax], unit(3, ax))
-    muscles: tuple[MuscleImpedance, ...] = ()
-    if muscle:
-        mus = []
-        for j in range(3):
-            k_a = ps.value(f'k_a{j + 1}', TABLE10['k_a'][j], 'N m/rad', _SRC_T10,
-                           'muscle CC spring', nonnegative=True)
-            c_m = ps.value(f'c_m{j + 1}', TABLE10['c_m'][j], 'N m s/rad', _SRC_T10,
-                           'muscle CC damper', nonnegative=True)
-            p = ps.value(f'P{j + 1}', TABLE10['p'][j], 's^2', _SRC_T10, 'I_m / K_b',
-                         nonnegative=True)
-            mus.append(MuscleImpedance(unit(3, j), k_a, c_m, p))
-        muscles = tuple(mus)
-        notes.append('muscle law per axis (Eq. 3.18 first line, form A)')
+    muscles = _muscles_3d(ps, notes) if muscle else ()
     ps.finish()
     asm.symmetrize()
     return BiodynamicModel(
@@ -338,3 +306,56 @@ def build_3d(name: str, family: str, subject: dict[str, Any], ps: ParamSet,
         asm.damping, asm.stiffness, asm.b_input, asm.s_q, asm.s_u, asm.input_labels,
         tuple(asm.sensor_labels), muscles, delay, order, tuple(notes),
         printed_damping=printed_c if damping_opt == 'psd_projection' else None)
+
+
+def _table9(ps: ParamSet) -> tuple[np.ndarray, np.ndarray]:
+    """Read the symmetric Table 9 joint stiffness [N m/rad] and damping [N m s/rad] (3, 3)."""
+    kmat = np.zeros((3, 3))
+    cmat = np.zeros((3, 3))
+    for key, val in TABLE9_K.items():
+        i, j = int(key[1]) - 1, int(key[2]) - 1
+        kmat[i, j] = kmat[j, i] = ps.value(key, val, 'N m/rad', _SRC_T9, 'joint stiffness')
+    for key, val in TABLE9_C.items():
+        i, j = int(key[1]) - 1, int(key[2]) - 1
+        cmat[i, j] = cmat[j, i] = ps.value(key, val, 'N m s/rad', _SRC_T9, 'joint damping')
+    return kmat, cmat
+
+
+def _lengths_3d(ps: ParamSet, mass_b: float, height: float, geometry: str
+                ) -> tuple[float, float]:
+    """
+    Read the lengths C7 -> C0 (sensor) ``L`` and C7 -> COM ``L_c`` [m] of the 3D model.
+
+    ``geometry`` is 'printed' (L_n, L_h scaled by stature) or 'lumped' (de Leva COM).
+    """
+    seg1 = anth.headneck_1dof(mass_b, height, 'deleva')
+    if geometry == 'printed':
+        scale = height / anth.SEATED_3D_SUBJECT[1]
+        l_n, l_h = 0.10 * scale, 0.05 * scale
+        m_n = anth.NECK_MASS_FRACTION * mass_b
+        m_h = anth.HEAD_MASS_FRACTION * mass_b
+        src_g = 'printed formula L_c = (m_n L_n + m_h L_h)/m, L_n 0.10 m, L_h 0.05 m (assumed)'
+        big_l0, lc0 = l_n + l_h, (m_n * l_n + m_h * l_h) / (m_n + m_h)
+    else:
+        src_g = 'de Leva head-neck COM (lumped: L = L_c)'
+        big_l0 = lc0 = seg1.l0
+    big_l = ps.value('L_m', big_l0, 'm', src_g, 'C7 to C0 (sensor)', derived=True,
+                     positive=True)
+    lc = ps.value('Lc_m', lc0, 'm', src_g, 'C7 to head-neck COM', derived=True, positive=True)
+    return big_l, lc
+
+
+def _muscles_3d(ps: ParamSet, notes: list[str]) -> tuple[MuscleImpedance, ...]:
+    """Read the Table 10 muscle law per axis (Eq. 3.18, form A); append its note to ``notes``."""
+    mus = []
+    for j in range(3):
+        k_a = ps.value(f'k_a{j + 1}', TABLE10['k_a'][j], 'N m/rad', _SRC_T10,
+                       'muscle CC spring', nonnegative=True)
+        c_m = ps.value(f'c_m{j + 1}', TABLE10['c_m'][j], 'N m s/rad', _SRC_T10,
+                       'muscle CC damper', nonnegative=True)
+        p = ps.value(f'P{j + 1}', TABLE10['p'][j], 's^2', _SRC_T10, 'I_m / K_b',
+                     nonnegative=True)
+        mus.append(MuscleImpedance(unit(3, j), k_a, c_m, p))
+    muscles = tuple(mus)
+    notes.append('muscle law per axis (Eq. 3.18 first line, form A)')
+    return muscles
