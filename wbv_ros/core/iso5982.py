@@ -195,15 +195,31 @@ def deviation(f_hz: np.ndarray, h: np.ndarray, coherence: np.ndarray | None = No
     f, mag = f[ok], mag[ok]
     coh = None if coherence is None else np.asarray(coherence, dtype=float)[ok]
     warnings: list[str] = []
-    in_domain = True
+    used, logdev = _centre_deviations(f, mag, coh, band_hz, warnings)
+    in_domain = _domain_check(level_rms, mass_kg, posture, bool(used), warnings)
+    d = np.abs(np.array(logdev)) if logdev else None
+    return Deviation(
+        rms_log_deviation=None if d is None else float(np.sqrt(np.mean(d ** 2))),
+        max_deviation=None if d is None else float(np.max(d)),
+        max_deviation_hz=None if d is None else used[int(np.argmax(d))],
+        mean_log_deviation=None if d is None else float(np.mean(logdev)),
+        centres_hz=used, in_domain=in_domain, warnings=warnings,
+        level_rms_mps2=None if level_rms is None else float(level_rms),
+        mass_kg=None if mass_kg is None else float(mass_kg))
+
+
+def _centre_deviations(f: np.ndarray, mag: np.ndarray, coh: np.ndarray | None,
+                       band_hz: Sequence[float],
+                       warnings: list[str]) -> tuple[list[float], list[float]]:
+    """Log deviations from the curve at the compared centres (appends to ``warnings``)."""
     lo = max(BAND_HZ[0], float(band_hz[0]), float(f.min()) if f.size else math.inf)
     hi = min(BAND_HZ[1], float(band_hz[1]), float(f.max()) if f.size else -math.inf)
     centres = np.array([c for c in CENTRES_HZ if lo * 0.999 <= c <= hi * 1.001])
     if lo > BAND_HZ[0] * 1.001 or hi < BAND_HZ[1] * 0.999:
         warnings.append(f'compared over {lo:.3g}-{hi:.3g} Hz only: the curve spans '
                         f'{BAND_HZ[0]:g}-{BAND_HZ[1]:g} Hz')
-    used = []
-    logdev = []
+    used: list[float] = []
+    logdev: list[float] = []
     if centres.size and f.size >= 2:
         lm = np.interp(np.log(centres), np.log(f), np.log(mag))
         keep = np.ones(centres.size, bool)
@@ -215,6 +231,13 @@ def deviation(f_hz: np.ndarray, h: np.ndarray, coherence: np.ndarray | None = No
         ref = np.log(np.abs(seat_to_head(centres)))
         logdev = list((lm - ref)[keep])
         used = [float(c) for c in centres[keep]]
+    return used, logdev
+
+
+def _domain_check(level_rms: float | None, mass_kg: float | None, posture: str,
+                  compared: bool, warnings: list[str]) -> bool:
+    """Whether the comparison lies in the curve's domain (appends to ``warnings``)."""
+    in_domain = True
     if level_rms is None:
         warnings.append('excitation level unknown')
     elif not LEVEL_RMS[0] <= level_rms <= LEVEL_RMS[1]:
@@ -230,18 +253,10 @@ def deviation(f_hz: np.ndarray, h: np.ndarray, coherence: np.ndarray | None = No
     if posture != 'seated':
         in_domain = False
         warnings.append(f'posture {posture}: the curve is for seated subjects')
-    if not used:
+    if not compared:
         in_domain = False
         warnings.append('no one-third-octave centre of 0.5-20 Hz could be compared')
-    d = np.abs(np.array(logdev)) if logdev else None
-    return Deviation(
-        rms_log_deviation=None if d is None else float(np.sqrt(np.mean(d ** 2))),
-        max_deviation=None if d is None else float(np.max(d)),
-        max_deviation_hz=None if d is None else used[int(np.argmax(d))],
-        mean_log_deviation=None if d is None else float(np.mean(logdev)),
-        centres_hz=used, in_domain=in_domain, warnings=warnings,
-        level_rms_mps2=None if level_rms is None else float(level_rms),
-        mass_kg=None if mass_kg is None else float(mass_kg))
+    return in_domain
 
 
 def recording_level(records: Sequence[tuple[np.ndarray, np.ndarray]]) -> float | None:

@@ -279,56 +279,93 @@ def global_start(template: BiodynamicModel, records: Sequence[Any], free: Sequen
     if options is None:
         from wbv_ros.core.fit.identify import IdentifyOptions  # import cycle, as _subfit
         options = IdentifyOptions()
-    opts = options
-    start, strategy, channels, seed = (options.start, options.start_strategy,
-                                       options.channels, options.seed)
-    bounds = dict(opts.bounds or {})
-    min_coh = float(opts.min_coherence)
+    start = options.start
     base = {n: float(start[n]) if start and n in start else float(template.params[n].value)
             for n in free}
     ref_tmpl = _with_values(template, base)
-    groups = decompose(ref_tmpl, free, channels, band_hz)
-    if not groups or (strategy == 'auto' and len(groups) == 1):
+    groups = decompose(ref_tmpl, free, options.channels, band_hz)
+    if not groups or (options.start_strategy == 'auto' and len(groups) == 1):
         return base, []
-    screen_recs = [_coarse(r, coarse) for r in records]
+    screen = _Screen(n_screen, n_keep, decades, coarse, chi2_ok, screen_nfev)
+    values, notes = _staged(ref_tmpl, template, records, groups, base, band_hz, options, screen)
+    return _better_of(ref_tmpl, base, values, notes, records, band_hz, options)
+
+
+@dataclasses.dataclass(frozen=True)
+class _Screen:
+    """Screening settings of :func:`global_start` (see there)."""
+
+    n_screen: int
+    n_keep: int
+    decades: float
+    coarse: int
+    chi2_ok: float
+    screen_nfev: int
+
+
+def _staged(ref_tmpl: BiodynamicModel, template: BiodynamicModel, records: Sequence[Any],
+            groups: Sequence[Group], base: Mapping[str, float], band_hz: Sequence[float],
+            opts: IdentifyOptions, screen: _Screen) -> tuple[dict[str, float], list[str]]:
+    """Fit or screen each group in turn; the staged values and what was done."""
+    min_coh = float(opts.min_coherence)
+    screen_recs = [_coarse(r, screen.coarse) for r in records]
     values = dict(base)
     notes = []
     for gi, grp in enumerate(groups):
+        head = (f'staged start: group {gi + 1}/{len(groups)} ({len(grp.free)} parameters, '
+                f'{len(grp.channels)} channels)')
         cands: list[dict[str, float]] = []
         if len(groups) > 1:
             # the planar sub-model alone on its own channels
             fit = _subfit(ref_tmpl, records, grp, base, band_hz, opts, None)
             if fit is not None:
                 cands.append(fit[0])
-                if fit[1] <= chi2_ok:
+                if fit[1] <= screen.chi2_ok:
                     values.update({n: fit[0][n] for n in grp.free})
-                    notes.append(f'staged start: group {gi + 1}/{len(groups)} '
-                                 f'({len(grp.free)} parameters, {len(grp.channels)} channels) '
-                                 f'fitted alone: chi2/residual {fit[1]:.3g}')
+                    notes.append(f'{head} fitted alone: chi2/residual {fit[1]:.3g}')
                     continue
-        # screening: the start and Sobol points ranked on the coarse grid, the best fitted
-        pts = [base] + _sobol_starts(grp, base, template, bounds, n_screen, decades, seed + gi)
-        ranked = sorted(((_chi2(ref_tmpl, p, screen_recs, band_hz, grp.channels, min_coh), k)
-                         for k, p in enumerate(pts)), key=lambda t: t[0])
-        for chi, k in ranked[:n_keep]:
-            if not math.isfinite(chi):
-                continue
-            short = _subfit(ref_tmpl, screen_recs, grp, pts[k], band_hz,
-                            dataclasses.replace(opts, welch_kernel=False), screen_nfev)
-            if short is not None:
-                cands.append(short[0])
+        cands += _screened(ref_tmpl, template, screen_recs, grp, base, band_hz, opts, screen,
+                           opts.seed + gi)
         if not cands:
             continue
         scored = [(_chi2(ref_tmpl, c, screen_recs, band_hz, grp.channels, min_coh), c)
                   for c in cands]
         best_chi, best_vals = min(scored, key=lambda t: t[0])
         values.update({n: best_vals[n] for n in grp.free})
-        notes.append(f'staged start: group {gi + 1}/{len(groups)} ({len(grp.free)} parameters, '
-                     f'{len(grp.channels)} channels) screened: {n_screen} Sobol starts, '
+        notes.append(f'{head} screened: {screen.n_screen} Sobol starts, '
                      f'{len(cands)} fitted, best chi2/residual {best_chi:.3g} (coarse grid)')
-    # keep the caller's start when it is the better one (never worse than no strategy)
-    c_base = _chi2(ref_tmpl, base, records, band_hz, channels, min_coh)
-    c_new = _chi2(ref_tmpl, values, records, band_hz, channels, min_coh)
+    return values, notes
+
+
+def _screened(ref_tmpl: BiodynamicModel, template: BiodynamicModel,
+              screen_recs: Sequence[Any], grp: Group, base: Mapping[str, float],
+              band_hz: Sequence[float], opts: IdentifyOptions, screen: _Screen,
+              seed: int) -> list[dict[str, float]]:
+    """Short fits from the best of the start and Sobol points ranked on the coarse grid."""
+    bounds = dict(opts.bounds or {})
+    min_coh = float(opts.min_coherence)
+    pts = [base] + _sobol_starts(grp, base, template, bounds, screen.n_screen,
+                                 screen.decades, seed)
+    ranked = sorted(((_chi2(ref_tmpl, p, screen_recs, band_hz, grp.channels, min_coh), k)
+                     for k, p in enumerate(pts)), key=lambda t: t[0])
+    out = []
+    for chi, k in ranked[:screen.n_keep]:
+        if not math.isfinite(chi):
+            continue
+        short = _subfit(ref_tmpl, screen_recs, grp, pts[k], band_hz,
+                        dataclasses.replace(opts, welch_kernel=False), screen.screen_nfev)
+        if short is not None:
+            out.append(short[0])
+    return out
+
+
+def _better_of(ref_tmpl: BiodynamicModel, base: dict[str, float], values: dict[str, float],
+               notes: list[str], records: Sequence[Any], band_hz: Sequence[float],
+               opts: IdentifyOptions) -> tuple[dict[str, float], list[str]]:
+    """Keep the caller's start when it is the better one (never worse than no strategy)."""
+    min_coh = float(opts.min_coherence)
+    c_base = _chi2(ref_tmpl, base, records, band_hz, opts.channels, min_coh)
+    c_new = _chi2(ref_tmpl, values, records, band_hz, opts.channels, min_coh)
     if not c_new < c_base:
         return base, notes + [f'staged start not used (chi2/residual {c_new:.3g} >= start '
                               f'{c_base:.3g})']
