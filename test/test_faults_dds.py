@@ -511,3 +511,14 @@ def test_descriptor_errors_at_start_up_exit_2_with_one_line():
         lines = [ln for ln in err.splitlines() if ln.strip()]
         assert proc.returncode == 2, (mod, arg, err[-2000:])
         assert len(lines) == 1 and lines[0].startswith('error:') and name in lines[0], err
+
+
+def test_a_qos_override_does_not_leak_into_later_nodes(ros):
+    # rclpy applies qos_overrides to the profile it is given, in place: a node given the
+    # shared IMU_QOS would make every later node of the process subscribe reliable (and hear
+    # nothing from a best-effort player).
+    from wbv_ros.nodes.runtime import IMU_QOS
+    before = (IMU_QOS.reliability, IMU_QOS.depth)
+    g = Graph(ros, reliable=True, comfort=True)
+    g.close()
+    assert (IMU_QOS.reliability, IMU_QOS.depth) == before

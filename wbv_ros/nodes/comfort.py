@@ -83,7 +83,7 @@ from wbv_ros.nodes.runtime import (
     ERROR,
     hardware_id,
     imu_frame_id,
-    IMU_QOS,
+    imu_qos,
     InputGuard,
     node_kwargs,
     OK,
@@ -267,7 +267,7 @@ class ComfortNode(Node):
                 # raw: a malformed message fails in the guarded callback, not the executor
                 self._subs[name] = self.create_subscription(
                     Imu, self._topic(name), self.guard.wrap(name, self._callback(name)),
-                    IMU_QOS, raw=True,
+                    imu_qos(), raw=True,
                     qos_overriding_options=QoSOverridingOptions.with_default_policies())
 
     def _post_set(self, changes: list[Any]) -> None:

@@ -68,7 +68,7 @@ def run_demo(args: argparse.Namespace) -> int:
     from wbv_ros.nodes.messages import imu_sample
     from wbv_ros.nodes.prediction import PredictionNode
     from wbv_ros.nodes.rig import SimulatedRigNode
-    from wbv_ros.nodes.runtime import DEFAULT_NAMESPACE, DIAGNOSTICS_TOPIC, IMU_QOS, make_executor
+    from wbv_ros.nodes.runtime import DEFAULT_NAMESPACE, DIAGNOSTICS_TOPIC, imu_qos, make_executor
     from wbv_ros.nodes.transmissibility import TransmissibilityNode
 
     rclpy.init(args=None)
@@ -103,7 +103,7 @@ def run_demo(args: argparse.Namespace) -> int:
         for seg, rows in predicted.items():
             def on_pred(raw: bytes, rows: list[Any] = rows) -> None:
                 rows.append(imu_sample(raw))
-            monitor.create_subscription(Imu, f'predicted/{seg}/imu', on_pred, IMU_QOS,
+            monitor.create_subscription(Imu, f'predicted/{seg}/imu', on_pred, imu_qos(),
                                         raw=True)
         ex = make_executor('events')
         for n in nodes:

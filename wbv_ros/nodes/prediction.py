@@ -50,7 +50,7 @@ from wbv_ros.nodes.runtime import (
     DIAGNOSTICS_TOPIC,
     hardware_id,
     imu_frame_id,
-    IMU_QOS,
+    imu_qos,
     InputGuard,
     node_kwargs,
     OK,
@@ -88,7 +88,7 @@ class PredictionNode(Node):
         self._malformed_seen = 0
         self._sub = self.create_subscription(
             Imu, self._vals['platform_topic'], self.guard.wrap('platform', self._on_raw),
-            IMU_QOS, raw=True,
+            imu_qos(), raw=True,
             qos_overriding_options=QoSOverridingOptions.with_default_policies())
         self._diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC,
                                                QoSProfile(depth=10))
@@ -225,7 +225,7 @@ class PredictionNode(Node):
             for seg in measured:
                 self._trace.subs.append(self.create_subscription(
                     Imu, self._vals['body_topic'].replace('{segment}', seg),
-                    self.guard.wrap(seg, self._trace.buf[seg].append), IMU_QOS, raw=True,
+                    self.guard.wrap(seg, self._trace.buf[seg].append), imu_qos(), raw=True,
                     qos_overriding_options=QoSOverridingOptions.with_default_policies()))
             return
         rows = self._trace.rows()

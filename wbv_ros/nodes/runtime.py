@@ -31,6 +31,7 @@ Graph conventions every wbv_ros node follows: namespace, names, diagnostics.
 from __future__ import annotations
 
 import argparse
+import copy
 import struct
 import sys
 import threading
@@ -54,8 +55,8 @@ from wbv_ros.core.params import Param
 
 __all__ = ['ALARMS_SUFFIX', 'declare', 'DEFAULT_NAMESPACE', 'descriptor', 'deserializing',
            'DIAGNOSTICS_TOPIC', 'ERROR', 'guarded_subscription', 'hardware_id', 'imu_frame_id',
-           'IMU_QOS', 'IMU_QUEUE_DEPTH', 'InputGuard', 'make_executor', 'node_kwargs', 'OK',
-           'spin_node', 'STALE_S', 'status_name', 'validating_callback', 'values', 'WARN']
+           'IMU_QOS', 'imu_qos', 'IMU_QUEUE_DEPTH', 'InputGuard', 'make_executor', 'node_kwargs',
+           'OK', 'spin_node', 'STALE_S', 'status_name', 'validating_callback', 'values', 'WARN']
 
 # ``diagnostic_msgs/DiagnosticStatus`` levels as integers (every node's statuses); one name
 # a line so that test_tooling's __all__ check sees them bound.
@@ -70,6 +71,19 @@ up to this many messages per stream is received whole (test/test_faults_dds.py).
 IMU_QOS = QoSProfile(depth=IMU_QUEUE_DEPTH, reliability=qos_profile_sensor_data.reliability,
                      durability=qos_profile_sensor_data.durability,
                      history=qos_profile_sensor_data.history)
+
+
+def imu_qos() -> QoSProfile:
+    """
+    Return a fresh copy of :data:`IMU_QOS` for one subscription.
+
+    rclpy applies ``qos_overrides`` to the profile it is given, in place: a shared constant
+    would carry one node's override (reliable, say) into every later subscription of the
+    process.
+    """
+    return copy.copy(IMU_QOS)
+
+
 STALE_S = 3.0
 """Default ``stale_s``: a stream silent for longer than this is WARN on /diagnostics [s]."""
 NodeT = TypeVar('NodeT', bound=Node)

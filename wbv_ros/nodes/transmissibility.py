@@ -37,6 +37,7 @@ from wbv_ros.nodes.runtime import (
     hardware_id,
     imu_frame_id,
     IMU_QOS,
+    imu_qos,
     InputGuard,
     make_executor,
     node_kwargs,
@@ -109,7 +110,7 @@ class TransmissibilityNode(Node):
                 topic = self._vals['platform_topic'] if name == 'platform' else \
                     self._vals['body_topic'].replace('{segment}', name)
                 self._subs[name] = self.create_subscription(
-                    Imu, topic, self.guard.wrap(name, self._callback(name)), IMU_QOS, raw=True,
+                    Imu, topic, self.guard.wrap(name, self._callback(name)), imu_qos(), raw=True,
                     qos_overriding_options=QoSOverridingOptions.with_default_policies())
 
     def _post_set(self, changes: list[Any]) -> None:
