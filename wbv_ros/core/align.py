@@ -51,7 +51,7 @@ from typing import Iterator, Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from wbv_ros.core.counters import Counters
+from wbv_ros.core.counters import ScreenCounters
 from wbv_ros.core.errors import ConfigError, DataError
 
 __all__ = ['AlignConfig', 'AlignedBlock', 'Event', 'LossCounter', 'MISSING_MAX_S',
@@ -123,15 +123,9 @@ class AlignConfig:
 
 
 @dataclass
-class StreamCounters(Counters):
+class StreamCounters(ScreenCounters):
     """What happened to one stream's samples (every reaction of the module docstring)."""
 
-    received: int = 0
-    accepted: int = 0
-    duplicates: int = 0
-    out_of_order: int = 0
-    non_finite: int = 0
-    saturated: int = 0
     bridged_gaps: int = 0
     breaks: int = 0
     rate_changes: int = 0

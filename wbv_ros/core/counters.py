@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields
 
-__all__ = ['Counters']
+__all__ = ['Counters', 'ScreenCounters']
 
 
 @dataclass
@@ -28,3 +28,15 @@ class Counters:
         """Add ``n`` to counter ``name`` when this class has it (the shared screen's counts)."""
         if hasattr(self, name):
             setattr(self, name, getattr(self, name) + n)
+
+
+@dataclass
+class ScreenCounters(Counters):
+    """The shared sample screen's counts, first in every consumer that screens its samples."""
+
+    received: int = 0
+    accepted: int = 0
+    duplicates: int = 0
+    out_of_order: int = 0
+    non_finite: int = 0
+    saturated: int = 0

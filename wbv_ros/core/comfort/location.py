@@ -37,7 +37,7 @@ from wbv_ros.core.align import SATURATION_MPS2, screen_samples
 from wbv_ros.core.comfort.iso import LocationPreset, preset
 from wbv_ros.core.comfort.meter import ComfortMeter, ComfortMetrics
 from wbv_ros.core.comfort.running import RunningMethod
-from wbv_ros.core.counters import Counters
+from wbv_ros.core.counters import ScreenCounters
 from wbv_ros.core.errors import ConfigError
 from wbv_ros.core.pipeline import AXES
 
@@ -57,15 +57,9 @@ nanosecond rounding of a steady stream's stamps)."""
 
 
 @dataclass
-class MeterCounters(Counters):
+class MeterCounters(ScreenCounters):
     """Sample counters of a :class:`LocationMeter`."""
 
-    received: int = 0
-    accepted: int = 0
-    duplicates: int = 0
-    out_of_order: int = 0
-    non_finite: int = 0
-    saturated: int = 0
     gaps: int = 0
     rate_changes: int = 0
 
