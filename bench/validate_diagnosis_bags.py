@@ -313,8 +313,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix='wbv-suite-') as tmp:
         work = args.keep or Path(tmp)
-        for i, case in enumerate(cases):
-            r = run_case(case, args.seed * 1000 + i, work, args.duration,
+        for case in cases:
+            # the seed follows the case id, so --only reproduces a case of the full suite
+            r = run_case(case, args.seed * 1000 + int(case.cid[1:]), work, args.duration,
                          args.diagnose_args.split())
             rows.append(r)
             print(f"# {r['cid']} {r['truth']} | {r['level']}: {r['verdict']} "

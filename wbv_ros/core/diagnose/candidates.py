@@ -14,6 +14,7 @@ the ``candidates`` list of the ``wbv_ros.diagnosis/1`` document, built by ``to_d
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
+import dataclasses
 from dataclasses import dataclass, field
 import math
 from typing import Any, TYPE_CHECKING
@@ -23,9 +24,12 @@ from numpy.typing import NDArray
 
 from wbv_ros.core.diagnose.effects import (
     add_hill_muscle,
+    add_partial_support,
+    add_reflex_loop,
     add_support_compliance,
     add_wobbling_mass,
     body_mass_on_axis,
+    Contact,
 )
 from wbv_ros.core.fit.params import template_overrides
 from wbv_ros.core.models import build_model, list_models
@@ -36,7 +40,7 @@ if TYPE_CHECKING:
 
 ComplexArray = NDArray[np.complex128]
 
-__all__ = ['Candidate', 'candidate_structures', 'Evidence', 'Extra', 'Family', 'HeldOutCheck',
+__all__ = ['Candidate', 'candidate_structures', 'contact_elements', 'Evidence', 'Extra', 'Family', 'HeldOutCheck',
            'HILL_INERTIA', 'Skipped', 'Structure', 'SYNC_TOLERANCE_S']
 
 
@@ -309,6 +313,9 @@ def candidate_structures(fam: Family, passive: Sequence[str], pairs: Sequence[tu
     z_in = next((i for i in tmpl.input_labels if i.endswith('.z')), tmpl.input_labels[0])
     if not tmpl.muscles:
         out.append(_support_structure(fam, passive, z_in))
+        cushion = _cushion_structure(fam, passive, z_in)
+        if cushion is not None:
+            out.append(cushion)
     else:
         skipped.append(Skipped('support_compliance', 'model has muscle elements'))
     out += _wobbling_structures(fam, passive, pairs, z_in)
@@ -326,6 +333,8 @@ def candidate_structures(fam: Family, passive: Sequence[str], pairs: Sequence[tu
     # active muscle on the first joint (seated passive structures): Hill network, thesis law
     if tmpl.family.endswith('_passive') and not tmpl.muscles:
         out.append(_hill_structure(fam, passive))
+        # the delayed reflex on the same joint: time delay inside the neuromuscular loop
+        out.append(_reflex_structure(fam, passive))
     if tmpl.family.endswith('_passive') and tmpl.family.replace('_passive', '_muscle') \
             in list_models():
         out += _thesis_muscle_structures(fam, passive)
@@ -397,6 +406,78 @@ def _support_structure(fam: Family, passive: Sequence[str], z_in: str) -> Struct
          Extra('support_c', 'N s/m', 1.0, 1e6, True, 'support damping')),
         support_build, starts,
         f'a compliant support (mass on a spring-damper) under the body along {z_in}')
+
+
+def contact_elements(fam: Family) -> list[Contact]:
+    """
+    The model's contact elements (parameters described 'contact'): gap vector, k, c.
+
+    The gap comes from the stiffness matrix's change per unit of the contact stiffness
+    (rank one, ``e e^T``); the damper is the parameter of the same index (``k2`` - ``c2``).
+    """
+    tmpl = fam.template
+    out = []
+    for name, p in tmpl.params.items():
+        if p.unit != 'N/m' or p.description != 'contact' or p.derived or p.value <= 0:
+            continue
+        damper = 'c' + name[1:]
+        dk = fam.build({name: p.value + 1.0}).stiffness - fam.build({name: p.value}).stiffness
+        lam, vec = np.linalg.eigh(0.5 * (dk + dk.T))
+        if lam[-1] <= 0 or np.sum(np.abs(lam) > 1e-6 * lam[-1]) != 1:
+            continue                 # not a single spring between the body and the support
+        gap = vec[:, -1] * math.sqrt(lam[-1])
+        gap = gap * np.sign(gap[np.argmax(np.abs(gap))])
+        c = tmpl.params[damper].value if damper in tmpl.params else 0.0
+        out.append(Contact(name, gap, p.value, c))
+    return out
+
+
+def _cushion_structure(fam: Family, passive: Sequence[str], z_in: str) -> Structure | None:
+    """
+    Build a compliant layer with its own mass under the trunk (every contact but the head's).
+
+    None when the model has no separate head contact (then it is the whole-body support).
+    """
+    tmpl = fam.template
+    contacts = contact_elements(fam)
+    labels = tmpl.dof_labels
+
+    def on_head(ct: Contact) -> bool:
+        return labels[int(np.argmax(np.abs(ct.gap)))].startswith('head')
+
+    trunk = [ct for ct in contacts if not on_head(ct)]
+    if not trunk or len(trunk) == len(contacts):
+        return None
+    base_build = _passive_build(fam, passive)
+    dof = [int(np.argmax(np.abs(ct.gap))) for ct in trunk]
+    be = tmpl.b_input[:, tmpl.input_labels.index(z_in)]
+    m_on = float(sum(abs(be[d]) for d in dof))
+
+    def cushion_build(vals: Mapping[str, float], level: float | None) -> BiodynamicModel:
+        model = base_build(vals, level)
+        now = [dataclasses.replace(ct, k=model.params[ct.name].value,
+                                   c=model.params['c' + ct.name[1:]].value
+                                   if 'c' + ct.name[1:] in model.params else 0.0)
+               for ct in trunk]
+        return add_partial_support(model, now, vals['cushion_m_kg'], vals['cushion_k'],
+                                   vals['cushion_c'], z_in)
+
+    starts = []
+    for f_s in (7.0, 14.0):
+        m_c = max(0.04 * m_on, 0.5)
+        k = (m_c + m_on) * (2 * math.pi * f_s) ** 2
+        starts.append({'cushion_m_kg': m_c, 'cushion_k': k,
+                       'cushion_c': 2 * 0.3 * math.sqrt(k * (m_c + m_on))})
+    on = ', '.join(labels[d].split('.')[0] for d in dof)
+    return Structure(
+        'support_compliance', 'support_compliance@cushion',
+        (Extra('cushion_m_kg', 'kg', max(0.005 * m_on, 0.1), max(0.5 * m_on, 2.0), True,
+               f'mass of the compliant layer under the {on}'),
+         Extra('cushion_k', 'N/m', 1e2, 1e8, True, 'layer stiffness'),
+         Extra('cushion_c', 'N s/m', 1.0, 1e6, True, 'layer damping')),
+        cushion_build, starts,
+        f'a compliant layer with its own mass (cushion, mattress) under the {on} along {z_in}, '
+        'the head on the rigid support')
 
 
 def _wobbling_structures(fam: Family, passive: Sequence[str], pairs: Sequence[tuple[str, str]],
@@ -508,6 +589,37 @@ def _hill_structure(fam: Family, passive: Sequence[str]) -> Structure:
                      {'hill_k_se': 10 * k0, 'hill_c_ce': 3 * c0, 'hill_k_pe': k0}],
         f'a Hill-type muscle on {tmpl.dof_labels[0]} (series elastic spring to a '
         'contractile damper parallel to a parallel elastic spring)')
+
+
+def _reflex_structure(fam: Family, passive: Sequence[str]) -> Structure:
+    """
+    Time delay inside the neuromuscular loop: a delayed reflex torque on the first joint.
+
+    The reflex feeds back the joint's own angle and rate with a latency (research: neck
+    stretch / vestibulo-collic reflexes, 20-80 ms); only its delayed part differs from the
+    passive joint, which the passive parameters re-fit.
+    """
+    tmpl = fam.template
+    base_build = _passive_build(fam, passive)
+    k0 = max((p.value for k, p in tmpl.params.items() if p.unit == 'N m/rad'
+              and not p.derived), default=10.0)
+    c0 = max((p.value for k, p in tmpl.params.items() if p.unit == 'N m s/rad'
+              and not p.derived), default=0.5)
+
+    def reflex_build(vals: Mapping[str, float], level: float | None) -> BiodynamicModel:
+        return add_reflex_loop(base_build(vals, level), 0, vals['reflex_k'], vals['reflex_c'],
+                               vals['reflex_delay_s'])
+
+    return Structure(
+        'time_delay', 'time_delay@reflex',
+        (Extra('reflex_k', 'N m/rad', 1e-3 * k0, 10.0 * k0, True, 'reflex position gain'),
+         Extra('reflex_c', 'N m s/rad', 1e-4 * c0, 10.0 * c0, True, 'reflex velocity gain'),
+         Extra('reflex_delay_s', 's', 0.0, 0.2, False, 'reflex loop latency',
+               SYNC_TOLERANCE_S)),
+        reflex_build, [{'reflex_k': 0.3 * k0, 'reflex_c': 0.3 * c0, 'reflex_delay_s': 0.02},
+                       {'reflex_k': 0.3 * k0, 'reflex_c': 0.3 * c0, 'reflex_delay_s': 0.05}],
+        f'a reflex torque on {tmpl.dof_labels[0]} fed back with a latency (time delay inside '
+        'the neuromuscular loop: -(k_r + c_r s) e^(-s T) on the joint)')
 
 
 def _thesis_muscle_structures(fam: Family, passive: Sequence[str]) -> list[Structure]:
