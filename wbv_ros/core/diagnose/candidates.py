@@ -608,12 +608,12 @@ def _reflex_structure(fam: Family, passive: Sequence[str]) -> Structure:
 
     def reflex_build(vals: Mapping[str, float], level: float | None) -> BiodynamicModel:
         return add_reflex_loop(base_build(vals, level), 0, vals['reflex_k'], vals['reflex_c'],
-                               vals['reflex_delay_s'])
+                               vals['reflex_delay_s'], static=True)
 
     return Structure(
         'time_delay', 'time_delay@reflex',
-        (Extra('reflex_k', 'N m/rad', 1e-3 * k0, 10.0 * k0, True, 'reflex position gain'),
-         Extra('reflex_c', 'N m s/rad', 1e-4 * c0, 10.0 * c0, True, 'reflex velocity gain'),
+        (Extra('reflex_k', 'N m/rad', 1e-3 * k0, k0, True, 'reflex position gain'),
+         Extra('reflex_c', 'N m s/rad', 1e-4 * c0, c0, True, 'reflex velocity gain'),
          Extra('reflex_delay_s', 's', 0.0, 0.2, False, 'reflex loop latency',
                SYNC_TOLERANCE_S)),
         reflex_build, [{'reflex_k': 0.3 * k0, 'reflex_c': 0.3 * c0, 'reflex_delay_s': 0.02},

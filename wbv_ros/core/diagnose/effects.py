@@ -411,7 +411,7 @@ def reflex_poles(model: BiodynamicModel, order: int = REFLEX_PADE_ORDER
 
 
 def add_reflex_loop(model: BiodynamicModel, joint: int, k_r: float, c_r: float,
-                    delay_s: float) -> BiodynamicModel:
+                    delay_s: float, static: bool = False) -> BiodynamicModel:
     """
     Add a delayed reflex torque on a joint coordinate (feedback inside the loop).
 
@@ -427,6 +427,10 @@ def add_reflex_loop(model: BiodynamicModel, joint: int, k_r: float, c_r: float,
         Reflex velocity gain [N m s/rad], >= 0.
     delay_s : float
         Loop latency [s], >= 0.
+    static : bool
+        The model's joint stiffness and damping already hold the reflex's undelayed part
+        (its static stiffness is measured with the reflex active): the passive joint is the
+        model's minus ``k_r``, ``c_r``, and the reflex adds ``(k_r + c_r s)(e^(-s T) - 1)``.
 
     Returns
     -------
@@ -450,6 +454,12 @@ def add_reflex_loop(model: BiodynamicModel, joint: int, k_r: float, c_r: float,
     g = np.zeros(model.ndof)
     g[joint] = 1.0
     loop = ReflexLoop(g, float(k_r), float(c_r), 0.0, float(delay_s))
+    if static:
+        # the model's joint values are the joint's total (passive + undelayed reflex): only the
+        # delay's dynamic part is new, so the re-fitted passive values stay where they are
+        stiff = model.stiffness - k_r * np.outer(g, g)
+        damp = model.damping - c_r * np.outer(g, g)
+        model = dataclasses.replace(model, stiffness=stiff, damping=damp)
     params = dict(model.params)
     src = 'diagnosis: reflex loop'
     for name, val, unit, what in (('reflex_k', k_r, 'N m/rad', 'reflex position gain'),

@@ -119,6 +119,41 @@ _SEPARATE = {
         'not',
 }
 _DEFAULT_SEPARATE = 'a repeat with a second sensor on the affected segment'
+#: Variant pairs whose elements share their low-frequency form and are told apart by a
+#: larger BIC gap: a Hill muscle's and a delayed reflex's joint impedances agree to second
+#: order in s (stiffness, damping, a negative inertia) and part only at w T ~ 1.
+_PAIR_MARGIN = {frozenset({'muscle@hill', 'time_delay@reflex'}): 10.0}
+_SEPARATE_VARIANTS = {
+    frozenset({'muscle@hill', 'time_delay@reflex'}):
+        'a platform step or impulse (a reflex torque and its EMG start only after the loop '
+        'latency, a muscle\'s visco-elastic force at once), or excitation up to ~1/(2 T) where '
+        'the two joint impedances part',
+}
+
+
+def _margin(a: Candidate, b: Candidate) -> float:
+    """BIC gap under which two candidates are not told apart."""
+    return _PAIR_MARGIN.get(frozenset({a.evidence.variant, b.evidence.variant}), BIC_AMBIGUOUS)
+
+
+def _prefer(accepted: list[Candidate]) -> None:
+    """
+    Put a Hill muscle before a reflex delay within their margin when the latency is not resolved.
+
+    A time delay is named only when its latency stands 3 standard errors off zero; otherwise
+    the same joint impedance is the muscle's, and the words say both fit.
+    """
+    if len(accepted) < 2 or accepted[0].evidence.variant != 'time_delay@reflex':
+        return
+    lat = accepted[0].params.get('reflex_delay_s', {})
+    se = lat.get('se')
+    if se is not None and math.isfinite(se) and lat['value'] > 3.0 * se:
+        return
+    for k, c in enumerate(accepted[1:], start=1):
+        if c.evidence.variant == 'muscle@hill' and _bic(accepted[0]) - _bic(c) < _margin(
+                accepted[0], c):
+            accepted.insert(0, accepted.pop(k))
+            return
 
 
 # ---------------------------------------------------------------------------------- result
@@ -546,7 +581,7 @@ def _check_heldout(ctx: _Context, cands: Sequence[Candidate | Skipped], fits: Ma
     for c in prelim:
         ev = c.evidence
         assert ev.delta_bic is not None
-        if accepted and ev.delta_bic < _bic(accepted[0]) - BIC_AMBIGUOUS:
+        if accepted and ev.delta_bic < _bic(accepted[0]) - _margin(accepted[0], c):
             ev.rejected_because = (
                 f'explains less than {accepted[0].effect} (Delta BIC '
                 f'{ev.delta_bic:.1f} vs {_bic(accepted[0]):.1f})')
@@ -564,6 +599,7 @@ def _check_heldout(ctx: _Context, cands: Sequence[Candidate | Skipped], fits: Ma
                 ev.rejected_because = 'no improvement on held-out data'
                 continue
         accepted.append(c)
+    _prefer(accepted)
     for c in accepted:
         c.accepted = True
     return accepted, ho_base
@@ -659,7 +695,7 @@ def _verdict(ctx: _Context, located: _Located, accepted: list[Candidate],
     """Name the effect from the accepted candidates, the bands and the cross channels."""
     mismatches = located.mismatches
     ambiguous = [c for c in accepted[1:] if c.effect != best.effect
-                 and _bic(best) - _bic(c) < BIC_AMBIGUOUS] if best else []
+                 and _bic(best) - _bic(c) < _margin(best, c)] if best else []
     if best is not None and not post_mm:
         effect = best.effect
         if not mismatches:
@@ -913,9 +949,11 @@ def _summary_main(template: BiodynamicModel, effect: str, best: Candidate | None
              f"chi2/residual {fit['before']:.3g} -> {fit['after']:.3g} (Delta BIC "
              f"{ev.delta_bic:.0f}, LRT p = {ev.p_holm:.1g}){ho}.")
     if ambiguous:
-        others = ', '.join(c.effect for c in ambiguous)
-        sep = _SEPARATE.get(frozenset({best.effect, ambiguous[0].effect}),
-                            _DEFAULT_SEPARATE)
+        others = ', '.join(c.effect if c.evidence.variant in (None, c.effect) else
+                           f'{c.effect} ({c.evidence.variant})' for c in ambiguous)
+        sep = _SEPARATE_VARIANTS.get(
+            frozenset({ev.variant, ambiguous[0].evidence.variant}),
+            _SEPARATE.get(frozenset({best.effect, ambiguous[0].effect}), _DEFAULT_SEPARATE))
         text += (f' These data cannot tell it from {others} (Delta BIC within '
-                 f'{BIC_AMBIGUOUS:g}); {sep} would separate them.')
+                 f'{_margin(best, ambiguous[0]):g}); {sep} would separate them.')
     return text
