@@ -40,8 +40,8 @@ if TYPE_CHECKING:
 
 ComplexArray = NDArray[np.complex128]
 
-__all__ = ['Candidate', 'candidate_structures', 'contact_elements', 'Evidence', 'Extra', 'Family', 'HeldOutCheck',
-           'HILL_INERTIA', 'Skipped', 'Structure', 'SYNC_TOLERANCE_S']
+__all__ = ['Candidate', 'candidate_structures', 'contact_elements', 'Evidence', 'Extra', 'Family',
+           'HeldOutCheck', 'HILL_INERTIA', 'Skipped', 'Structure', 'SYNC_TOLERANCE_S']
 
 
 #: Muscle inertia of the Hill candidate [kg m^2] (fixed: small against the head's, its
@@ -410,7 +410,7 @@ def _support_structure(fam: Family, passive: Sequence[str], z_in: str) -> Struct
 
 def contact_elements(fam: Family) -> list[Contact]:
     """
-    The model's contact elements (parameters described 'contact'): gap vector, k, c.
+    List the model's contact elements (parameters described 'contact'): gap vector, k, c.
 
     The gap comes from the stiffness matrix's change per unit of the contact stiffness
     (rank one, ``e e^T``); the damper is the parameter of the same index (``k2`` - ``c2``).

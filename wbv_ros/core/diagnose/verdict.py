@@ -133,7 +133,8 @@ _SEPARATE_VARIANTS = {
 
 def _margin(a: Candidate, b: Candidate) -> float:
     """BIC gap under which two candidates are not told apart."""
-    return _PAIR_MARGIN.get(frozenset({a.evidence.variant, b.evidence.variant}), BIC_AMBIGUOUS)
+    return _PAIR_MARGIN.get(frozenset({a.evidence.variant or '', b.evidence.variant or ''}),
+                            BIC_AMBIGUOUS)
 
 
 def _prefer(accepted: list[Candidate]) -> None:
@@ -952,7 +953,7 @@ def _summary_main(template: BiodynamicModel, effect: str, best: Candidate | None
         others = ', '.join(c.effect if c.evidence.variant in (None, c.effect) else
                            f'{c.effect} ({c.evidence.variant})' for c in ambiguous)
         sep = _SEPARATE_VARIANTS.get(
-            frozenset({ev.variant, ambiguous[0].evidence.variant}),
+            frozenset({ev.variant or '', ambiguous[0].evidence.variant or ''}),
             _SEPARATE.get(frozenset({best.effect, ambiguous[0].effect}), _DEFAULT_SEPARATE))
         text += (f' These data cannot tell it from {others} (Delta BIC within '
                  f'{_margin(best, ambiguous[0]):g}); {sep} would separate them.')
