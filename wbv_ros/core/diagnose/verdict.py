@@ -645,7 +645,9 @@ def _decide(ctx: _Context, located: _Located, tried: Sequence[Candidate | Skippe
     base_model = ctx.fam.build({k: ctx.base.values[k] for k in ctx.passive})
     cands = [c for c in tried if isinstance(c, Candidate)] + located.cross_cands + [
         s.candidate() for s in tried if isinstance(s, Skipped)]
-    cands.sort(key=lambda c: (not c.accepted, -(c.evidence.delta_bic or -1e9)))
+    # the named candidate first, then the other accepted ones (not distinguishable), by BIC
+    cands.sort(key=lambda c: (not c.accepted, c is not verdict.best,
+                              -(c.evidence.delta_bic or -1e9)))
     if verdict.ambiguous:
         assert verdict.best is not None
         ctx.notes.append('not distinguishable with these data: ' + ', '.join(
