@@ -29,6 +29,8 @@ CATALOGUE = {c.cid: c for c in C.catalogue()}
 #: case id -> what it is (the expected verdict is the case's own)
 SUBSET = {
     'c001': 'time_delay: body IMU stream latency 12 ms',
+    'c004': 'time_delay: neck reflex delayed 40 ms inside the loop (seated 1-DOF)',
+    'c025': 'support_compliance: cushion 3 kg at 8 Hz under the trunk',
     'c008': 'sensor_offset: head IMU 5 cm above the segment point (fore-aft cross channel)',
     'c020': 'wobbling_mass: 5 kg on the torso at 6 Hz',
     'c030': 'muscle: Hill-type neck muscle, k_se 20 N m/rad (seated 1-DOF)',
@@ -44,6 +46,8 @@ SUBSET = {
 PARAMS = {
     'c001': {'latency_head_s': (0.011, 0.013), 'latency_sternum_s': (0.011, 0.013)},
     'c014': {'incline_deg': (1.5, 2.5)},
+    'c004': {'reflex_delay_s': (0.03, 0.05)},
+    'c025': {'cushion_m_kg': (2.0, 4.5)},
 }
 #: effect classes whose case the diagnosis gets wrong today (see the README's validation)
 KNOWN_MISSES: dict[str, str] = {}
