@@ -63,6 +63,7 @@ from wbv_ros.core.diagnose.candidates import (
     Skipped,
     Structure,
     SYNC_TOLERANCE_S,
+    with_nuisance,
 )
 from wbv_ros.core.diagnose.cross import cross_evidence
 from wbv_ros.core.diagnose.locate import level_trend, scan, signature_bands
@@ -460,12 +461,15 @@ def _try_candidates(ctx: _Context, effects: Sequence[str] | None,
                                             ctx.resampled)
     if effects is not None:
         structs = [s for s in structs if s.effect in effects]
+    # every candidate nests the base: its clock-sync and resampling nuisances too
+    structs = [with_nuisance(s, ctx.base_struct) for s in structs]
     # the same candidates on the nominal values of the parameters the re-fit does not free:
     # a poor base fit has pushed them to absorb part of the effect
     nominal_structs: dict[str, Structure] = {}
     if ctx.refit and ctx.base.chi2_red > 2.0 and ctx.nominal_start:
-        nominal_structs = {s.label: s for s in candidate_structures(
-            Family(ctx.nominal), ctx.passive, ctx.pairs, ctx.levels, ctx.resampled)[0]}
+        nominal_structs = {s.label: with_nuisance(s, ctx.base_struct) for s in
+                           candidate_structures(Family(ctx.nominal), ctx.passive, ctx.pairs,
+                                                ctx.levels, ctx.resampled)[0]}
     cands: list[Candidate] = []
     fits: dict[str, Fit] = {}
     for n_done, st in enumerate(structs):
@@ -505,12 +509,12 @@ def _fit_candidate(ctx: _Context, st: Structure, on_nominal: Structure | None) -
 def _estimates(fc: Fit, st: Structure) -> dict[str, dict[str, Any]]:
     """Return the added parameters of a fitted candidate as the document writes them."""
     return {e.name: {'value': fc.values[e.name], 'se': fc.se[e.name], 'unit': e.unit,
-                     'description': e.description} for e in st.extras}
+                     'description': e.description} for e in st.own_extras}
 
 
 def _test_candidate(ctx: _Context, st: Structure, fc: Fit) -> Candidate:
     """Likelihood-ratio test and information criteria of a candidate against the base."""
-    q = len(st.extras)
+    q = len(st.own_extras)        # the base's nuisances are in both structures
     scale = max(1.0, fc.chi2_red)
     lr = max(ctx.base.chi2 - fc.chi2, 0.0) / (ctx.kappa * scale)
     n_eff = ctx.base.n / ctx.kappa
