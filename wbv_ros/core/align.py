@@ -43,6 +43,7 @@ buffer overflow        **drop** the oldest buffered samples when one stream runs
 
 from __future__ import annotations
 
+from bisect import bisect_left, insort
 from dataclasses import dataclass, field
 from fractions import Fraction
 import math
@@ -269,10 +270,11 @@ class LossCounter:
             groups = allv[:k * RATE_WINDOW].reshape(k, RATE_WINDOW)
             rest = allv[k * RATE_WINDOW:]
             self._pending, self._n = [rest], rest.size
-            for g in groups:
+            meds = np.median(groups, axis=1)  # every complete group at once (same values)
+            durs = groups.sum(axis=1)
+            for med, dur in zip(meds.tolist(), durs.tolist()):
                 # the aligner's default tolerance: a sustained change moves the nominal
-                self._nominal, _ = self._rate.add(float(np.median(g)), int(g.sum()),
-                                                  self._nominal, 0.2)
+                self._nominal, _ = self._rate.add(med, dur, self._nominal, 0.2)
 
 
 @dataclass(frozen=True)
@@ -317,19 +319,29 @@ class _RateTracker:
     settled: bool = False
     off_ns: int = 0  # consecutive time the window median has been off the nominal
     off_groups: int = 0
+    # meds kept sorted as well: the window median in O(log n) per group, not a partition of
+    # the whole window (np.median's value exactly: the middle one, or the mean of two)
+    ordered: list[float] = field(default_factory=list)
+
+    def _median(self) -> float:
+        o = self.ordered
+        n = len(o)
+        return o[n // 2] if n % 2 else (o[n // 2 - 1] + o[n // 2]) / 2
 
     def add(self, med: float, dur: int, nominal: float | None, tol: float
             ) -> tuple[float, bool]:
         """Add one group; return the nominal interval [ns] and whether the rate changed."""
+        med = float(med)
         self.meds.append(med)
         self.durs.append(dur)
+        insort(self.ordered, med)
         self.span_ns += dur
         span = int(RATE_SPAN_S * 1e9)
         while len(self.meds) > 1 and (self.span_ns - self.durs[0] >= span
                                       or len(self.meds) > RATE_MAX_GROUPS):
             self.span_ns -= self.durs.pop(0)
-            self.meds.pop(0)
-        wmed = float(np.median(self.meds))
+            del self.ordered[bisect_left(self.ordered, self.meds.pop(0))]
+        wmed = self._median()
         if nominal is None or not self.settled:
             self.settled = self.span_ns >= span and len(self.meds) >= 3
             return wmed, False
@@ -343,9 +355,10 @@ class _RateTracker:
         # Sustained: the new rate is that of the groups since it went off the nominal.
         keep = max(1, self.off_groups)
         self.meds, self.durs = self.meds[-keep:], self.durs[-keep:]
+        self.ordered = sorted(self.meds)
         self.span_ns = sum(self.durs)
         self.off_ns = self.off_groups = 0
-        return float(np.median(self.meds)), True
+        return self._median(), True
 
 
 @dataclass(frozen=True)

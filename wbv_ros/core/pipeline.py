@@ -173,6 +173,9 @@ class TransmissibilityPipeline:
         self.discarded_samples = 0
         self.restarts = 0
         self.block_listeners: list[Callable[[AlignedBlock], None]] = []
+        # called at each break / restart, in stream order with the blocks (after the
+        # pipeline's own reaction)
+        self.event_listeners: list[Callable[[Event], None]] = []
 
     def reset(self) -> None:
         """Forget everything: buffers, averages, counters."""
@@ -210,6 +213,8 @@ class TransmissibilityPipeline:
                     self._acc.reset()
                 else:
                     self.discarded_samples += self._acc.discard_partial()
+                for on_event in self.event_listeners:
+                    on_event(item)
                 continue
             v = item.values
             self.samples += v.shape[0]
@@ -242,6 +247,11 @@ class TransmissibilityPipeline:
     def n_segments(self) -> int:
         """Segments averaged since the last reset."""
         return self._acc.n_segments
+
+    @property
+    def version(self) -> int:
+        """Changes whenever :meth:`estimate` would (the accumulator's version)."""
+        return self._acc.version
 
     @property
     def n_averages(self) -> float:

@@ -36,7 +36,7 @@ from typing import Mapping, Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from wbv_ros.core.align import AlignedBlock
+from wbv_ros.core.align import AlignedBlock, Event
 from wbv_ros.core.comfort.iso import Triple
 from wbv_ros.core.comfort.meter import ComfortMetrics
 from wbv_ros.core.errors import DataError
@@ -130,11 +130,32 @@ def weighted_transmissibility(f: ArrayLike, h: ArrayLike, gxx: ArrayLike, weight
         & np.isfinite(g)
     if not np.any(sel):
         return math.nan
-    w2g = np.abs(analog_response(weighting, f[sel])) ** 2 * np.maximum(g[sel], 0.0)
+    w2g = _weighting_power(weighting, f)[sel] * np.maximum(g[sel], 0.0)
     den = float(np.sum(w2g))
     if not den > 0.0:
         return math.nan
     return math.sqrt(float(np.sum(mag2[sel] * w2g)) / den)
+
+
+_POWER_CACHE: dict[tuple[str, bytes], FloatArray] = {}
+
+
+def _weighting_power(weighting: str, f: FloatArray) -> FloatArray:
+    """
+    ``|W(f)|**2`` of an analog weighting on a frequency grid, kept per (weighting, grid).
+
+    A live estimate has one fixed grid: its weighting is evaluated once, not per update (the
+    values are those of ``analog_response`` elementwise, so indexing the whole grid later
+    gives the same numbers as evaluating the selected bins).
+    """
+    key = (weighting, f.tobytes())
+    w2 = _POWER_CACHE.get(key)
+    if w2 is None:
+        if len(_POWER_CACHE) >= 32:  # bounded: an offline run over many grids
+            _POWER_CACHE.clear()
+        w2 = _POWER_CACHE[key] = np.abs(analog_response(weighting, f)) ** 2
+        w2.setflags(write=False)
+    return w2
 
 
 def weighted_transmissibilities(tr: Transmissibility, gxx: ArrayLike,
@@ -177,9 +198,10 @@ class InputSpectrum:
     """
     Platform auto-spectra accumulated beside a transmissibility pipeline.
 
-    Registers a block listener on ``pipeline`` and averages the input axes' auto-spectra with
-    the pipeline's Welch settings. Call :meth:`sync` after each ``pipeline.push`` so that
-    restarts and breaks of the pipeline restart / cut this estimate too.
+    Registers a block and an event listener on ``pipeline`` and averages the input axes'
+    auto-spectra with the pipeline's Welch settings; a restart (break) of the pipeline restarts
+    (cuts) this estimate at the same grid sample, so its segments are the pipeline's for any
+    block split. :meth:`sync` follows a ``pipeline.reset()``.
 
     Parameters
     ----------
@@ -195,12 +217,23 @@ class InputSpectrum:
         self._restarts = pipeline.restarts
         self._discarded = pipeline.discarded_samples
         pipeline.block_listeners.append(self._on_block)
+        pipeline.event_listeners.append(self._on_event)
 
     def _on_block(self, block: AlignedBlock) -> None:
         self._acc.push(block.values[:, self._cols])
 
+    def _on_event(self, event: Event) -> None:
+        # Exactly where the pipeline reacts: a reaction in sync() (after the whole push) would
+        # also drop the samples that followed the event in the same push.
+        if event.kind == 'restart':
+            self._acc.reset()
+        else:
+            self._acc.discard_partial()
+        self._restarts = self.pipeline.restarts
+        self._discarded = self.pipeline.discarded_samples
+
     def sync(self) -> None:
-        """Follow the pipeline's restarts (reset) and breaks (drop the partial segment)."""
+        """Follow a reset of the pipeline (restarts and breaks are followed as they come)."""
         if self.pipeline.restarts != self._restarts:
             self._restarts = self.pipeline.restarts
             self._acc.reset()
@@ -216,6 +249,11 @@ class InputSpectrum:
     def ready(self) -> bool:
         """True once a segment has been averaged."""
         return self._acc.n_averages > 0
+
+    @property
+    def version(self) -> int:
+        """Changes whenever :meth:`gxx` would (a segment averaged, a reset)."""
+        return self._acc.version
 
     def gxx(self) -> FloatArray:
         """

@@ -238,6 +238,7 @@ class CrossSpectralAccumulator:
         self._weight_sq = 0.0
         self._n_segments = 0
         self._history: deque[tuple[ComplexArray, FloatArray]] = deque()
+        self._version = getattr(self, '_version', -1) + 1
 
     def discard_partial(self) -> int:
         """
@@ -263,6 +264,15 @@ class CrossSpectralAccumulator:
     def pending(self) -> int:
         """Samples waiting for the next segment."""
         return self._n
+
+    @property
+    def version(self) -> int:
+        """
+        Changes whenever :meth:`estimate` would (a segment averaged, a reset), never back.
+
+        A caller can keep what it derived from an estimate until the version changes.
+        """
+        return self._version
 
     def push(self, x: ArrayLike, y: ArrayLike | None = None) -> int:
         """
@@ -361,6 +371,7 @@ class CrossSpectralAccumulator:
                 pyy = zy[:, k].real ** 2 + zy[:, k].imag ** 2
                 self._add_one(pxz, pyy)
         self._n_segments += nseg
+        self._version += 1
 
     def _add_one(self, pxz: ComplexArray, pyy: FloatArray) -> None:
         cfg = self.config

@@ -82,7 +82,6 @@ from wbv_ros.nodes.runtime import (
     DIAGNOSTICS_TOPIC,
     ERROR,
     hardware_id,
-    imu_frame_id,
     imu_qos,
     InputGuard,
     node_kwargs,
@@ -93,8 +92,10 @@ from wbv_ros.nodes.runtime import (
     values,
     WARN,
 )
+from wbv_ros.offline.imucodec import ACC_AFTER_HEADER, decode_many, ImuBatch
 
-__all__ = ['ALARM_KEYS', 'ComfortNode', 'COUNTERS_WARN', 'main', 'PLATFORM']
+__all__ = ['ALARM_KEYS', 'ComfortNode', 'COUNTERS_WARN', 'decode_block', 'main',
+           'PIPELINE_MAX_WAIT_S', 'PLATFORM']
 
 PLATFORM = 'platform'
 COUNTERS_WARN = ('duplicates', 'out_of_order', 'non_finite', 'malformed', 'missing')
@@ -102,6 +103,45 @@ _REBUILD_FIELDS = ('meter', 'segments', 'predicted', 'transmissibility')
 ALARM_KEYS = ('label', 'vector_sum', 'a8', 'exposure_reference_s', 'time_to_eav_s',
               'time_to_elv_s', 'vdv_exposure', 'time_to_vdv_eav_s', 'time_to_vdv_elv_s',
               'eav_exceeded', 'elv_exceeded')
+
+
+PIPELINE_MAX_WAIT_S = 1.0
+"""Longest the spectral pipelines wait for samples when no Welch segment can be due [s]."""
+
+
+def decode_block(raws: list[bytes]) -> ImuBatch:
+    """
+    Stamps and accelerations of one stream's serialized ``sensor_msgs/Imu`` messages.
+
+    The usual block - every message of one length, encapsulation and ``frame_id`` (one sensor)
+    and the first a valid little-endian Imu - is read as one (n, length) byte array; any other
+    goes through :func:`~wbv_ros.offline.imucodec.decode_many`, which drops the malformed
+    messages and lists them in ``bad``. The values are those of
+    :func:`~wbv_ros.nodes.messages.imu_sample` per message (the same bytes, read as int32 /
+    uint32 / float64), without its per-message Python cost.
+    """
+    n = len(raws)
+    first = raws[0] if n else b''
+    size = len(first)
+    if n and size >= 16 and first[0] == 0 and first[1] == 1 \
+            and all(len(r) == size for r in raws):
+        try:
+            imu_sample(first)  # the layout check of the first message
+        except DataError:
+            pass
+        else:
+            slen = int.from_bytes(first[12:16], 'little')
+            rows = np.frombuffer(b''.join(raws), dtype=np.uint8).reshape(n, size)
+            # same length, encapsulation, frame_id length and text: the same valid layout
+            if (rows[:, 0:4] == rows[0, 0:4]).all() \
+                    and (rows[:, 12:16 + slen] == rows[0, 12:16 + slen]).all():
+                off = 4 + (12 + slen + 7) // 8 * 8 + ACC_AFTER_HEADER
+                sec = rows[:, 4:8].copy().view('<i4')[:, 0].astype(np.int64)
+                nsec = rows[:, 8:12].copy().view('<u4')[:, 0].astype(np.int64)
+                acc = rows[:, off:off + 24].copy().view('<f8').astype(np.float64)
+                frame = first[16:16 + slen - 1].decode('utf-8', 'replace') if slen else ''
+                return ImuBatch(sec * 1_000_000_000 + nsec, acc, frame)
+    return decode_many(raws, strict=False)
 
 
 class _Location:
@@ -113,10 +153,17 @@ class _Location:
         self.meter = LocationMeter(name, config.meter,
                                    absent_axes_allowed=name.startswith('predicted/'))
         self.previous: list[ComfortMetrics] = []  # partial exposures before this run
-        self.buf: list[tuple[int, float, float, float]] = []
+        self.buf: list[bytes] = []  # serialized Imu, decoded in blocks by drain
         self.body = body
         self.pipeline: TransmissibilityPipeline | None = None
         self.spectrum: InputSpectrum | None = None
+        # weighted transmissibility of the current estimate: recomputed only when a Welch
+        # segment has been averaged (every nperseg / 2 grid samples), not every publish
+        self.weighted: tuple[tuple[int, int, tuple[str, str, str]], dict[str, float]] | None \
+            = None
+        # (stream, stamps, acc) not yet pushed into the pipeline, and since when (monotonic)
+        self.pending: list[tuple[str, np.ndarray, np.ndarray]] = []
+        self.pending_since = 0.0
         if body and config.transmissibility is not None:
             self.pipeline = TransmissibilityPipeline(config.transmissibility)
             self.spectrum = InputSpectrum(self.pipeline)
@@ -130,9 +177,11 @@ class _Location:
         self.meter.reset()
         self.previous = []
         self.buf.clear()
+        self.pending.clear()
         if self.pipeline is not None and self.spectrum is not None:
             self.pipeline.reset()
             self.spectrum.reset()
+        self.weighted = None
         self.level, self.reasons, self.values = OK, [], None
 
 
@@ -147,6 +196,7 @@ class ComfortNode(Node):
         self.guard = InputGuard(self.get_logger())
         self._heard: dict[str, float] = {}  # location -> monotonic time of its last message
         self._loss: dict[str, LossCounter] = {}  # location -> samples missing in its stamps
+        self._newest: dict[str, int] = {}  # location -> newest stamp drained [ns]
         self._prefix = str(self._vals['output_prefix']).rstrip('/')
         qos = QoSProfile(depth=10)
         self._comfort_pub = self.create_publisher(DiagnosticArray, self._prefix, qos)
@@ -259,6 +309,7 @@ class ComfortNode(Node):
         """(Re)create every location and the subscriptions: a new measurement."""
         wanted = self._wanted()
         self.locations = {n: _Location(n, self.config, n != PLATFORM) for n in wanted}
+        self._newest.clear()
         for name in list(self._subs):
             if name not in wanted:
                 self.destroy_subscription(self._subs.pop(name))
@@ -295,6 +346,7 @@ class ComfortNode(Node):
         """Start a new exposure: clear every meter, SEAT, spectrum and the record."""
         for loc in self.locations.values():
             loc.reset()
+        self._newest.clear()
         self.resets += 1
         self._record_note = None
         self.save_record()
@@ -310,20 +362,31 @@ class ComfortNode(Node):
 
     # -- hot path ------------------------------------------------------------------------------
     def _callback(self, name: str) -> Callable[[bytes], None]:
-        # Raw subscription: stamp and acceleration straight from the CDR bytes (a malformed
-        # message raises here, and the guard drops and counts it).
+        # Raw subscription: the CDR bytes are kept and decoded a block at a time in drain (a
+        # malformed message is dropped and counted there).
         heard = self._heard
 
         def cb(raw: bytes) -> None:
-            sample = imu_sample(raw)
             loc = self.locations.get(name)
             if loc is None:
                 return  # a location just removed by a segments change: already queued
-            loc.buf.append(sample)
+            loc.buf.append(raw)
             heard[name] = time.monotonic()
-            if not loc.frame_id:
-                loc.frame_id = imu_frame_id(raw)
         return cb
+
+    def _decode(self, name: str, loc: _Location) -> ImuBatch:
+        buf = loc.buf
+        loc.buf = []
+        batch = decode_block(buf)
+        if batch.bad.size:  # as the guard would have per message: dropped and counted
+            guard = self.guard
+            guard.malformed[name] = guard.malformed.get(name, 0) + int(batch.bad.size)
+            guard.last_problem = (f'{name}: malformed message dropped ({batch.bad.size} of '
+                                  f'{len(buf)}: {batch.reason})')
+            self.get_logger().warning(guard.last_problem, throttle_duration_sec=5.0)
+        if not loc.frame_id and batch.frame_id:
+            loc.frame_id = batch.frame_id
+        return batch
 
     def drain(self) -> None:
         """Push the buffered samples through the meters and pipelines."""
@@ -331,10 +394,13 @@ class ComfortNode(Node):
         for name, loc in self.locations.items():
             if not loc.buf:
                 continue
-            buf = loc.buf
-            loc.buf = []
-            t = np.fromiter((s[0] for s in buf), dtype=np.int64, count=len(buf))
-            acc = np.array([s[1:] for s in buf], dtype=np.float64)
+            batch = self._decode(name, loc)
+            t, acc = batch.t_ns, batch.acc
+            if t.size == 0:
+                continue
+            newest = int(t.max())
+            if newest > self._newest.get(name, newest - 1):
+                self._newest[name] = newest
             if not name.startswith('predicted/'):  # predictions are in ISO axes already
                 acc = self.mounting.apply(name, t, acc)
             arrays[name] = (t, acc)
@@ -344,29 +410,66 @@ class ComfortNode(Node):
             except DataError as err:  # never raise out of a callback: report it
                 self._report(f'{name}: {err}')
         plat = arrays.get(PLATFORM)
+        now = time.monotonic()
         for name, loc in self.locations.items():
             if loc.pipeline is None or loc.spectrum is None:
                 continue
             if loc.meter.counters.received == 0:
                 continue  # a stream that never came (e.g. no prediction): do not buffer
-            try:
-                if plat is not None:
-                    loc.pipeline.push(PLATFORM, *plat)
-                if name in arrays:
-                    loc.pipeline.push('body', *arrays[name])
-                loc.spectrum.sync()
-            except DataError as err:
-                self._report(f'{name} transmissibility: {err}')
+            if not loc.pending:
+                loc.pending_since = now
+            if plat is not None:
+                loc.pending.append((PLATFORM, *plat))
+            if name in arrays:
+                loc.pending.append(('body', *arrays[name]))
+            if loc.pending and (self._segment_possible(name, loc.pipeline)
+                                or now - loc.pending_since >= PIPELINE_MAX_WAIT_S):
+                self._feed(name, loc)
+
+    def _segment_possible(self, name: str, pipeline: TransmissibilityPipeline) -> bool:
+        """
+        Whether the pending samples may complete a Welch segment (else they can wait).
+
+        The segment's last grid sample is emitted only once both streams have a stamp past
+        it, so while either stream's newest stamp is before it the estimate cannot change: the
+        aligner and the accumulator give the same result for any block split, and pushing
+        later only saves their per-push cost (about one push per segment instead of one per
+        publish period). Only a rate-change restart is seen up to PIPELINE_MAX_WAIT_S later.
+        """
+        due = pipeline.next_segment_due_ns()
+        if due is None:
+            return True
+        newest = min(self._newest.get(PLATFORM, 0), self._newest.get(name, 0))
+        return newest >= due - 1_000_000  # 1 ms: far beyond the rounding of the due stamp
+
+    def _feed(self, name: str, loc: _Location) -> None:
+        """Push a location's pending samples (one block per stream) into its pipeline."""
+        assert loc.pipeline is not None and loc.spectrum is not None
+        pending, loc.pending = loc.pending, []
+        try:
+            for stream in (PLATFORM, 'body'):
+                parts = [(t, a) for s, t, a in pending if s == stream]
+                if len(parts) == 1:
+                    loc.pipeline.push(stream, *parts[0])
+                elif parts:
+                    loc.pipeline.push(stream, np.concatenate([p[0] for p in parts]),
+                                      np.concatenate([p[1] for p in parts]))
+            loc.spectrum.sync()
+        except DataError as err:
+            self._report(f'{name} transmissibility: {err}')
 
     def _weighted(self, loc: _Location, weightings: tuple[str, str, str]
                   ) -> dict[str, float] | None:
         if loc.pipeline is None or loc.spectrum is None or not loc.pipeline.ready \
                 or not loc.spectrum.ready:
             return None
-        tr = loc.pipeline.estimate()
-        wt = weighted_transmissibilities(tr, loc.spectrum.gxx(),
-                                         dict(zip(('x', 'y', 'z'), weightings)))
-        return {k.split('.')[-1]: v for k, v in wt.items()}
+        key = (loc.pipeline.version, loc.spectrum.version, weightings)
+        if loc.weighted is None or loc.weighted[0] != key:
+            tr = loc.pipeline.estimate()
+            wt = weighted_transmissibilities(tr, loc.spectrum.gxx(),
+                                             dict(zip(('x', 'y', 'z'), weightings)))
+            loc.weighted = key, {k.split('.')[-1]: v for k, v in wt.items()}
+        return dict(loc.weighted[1])
 
     def update_metrics(self) -> None:
         """Drain, then recompute every location's values and alarm level."""
