@@ -98,8 +98,7 @@ def _raw(t_ns: int, acc: tuple[float, float, float], frame: str = 'imu',
 
 
 def test_block_decoder_equals_the_per_message_codec() -> None:
-    from wbv_ros.nodes.comfort import decode_block
-    from wbv_ros.nodes.messages import imu_sample
+    from wbv_ros.nodes.messages import imu_block as decode_block, imu_sample
     rng = np.random.default_rng(4)
     acc = [tuple(v) for v in rng.standard_normal((50, 3)).tolist()]
     t = [T0 + 1_000_000 * k + int(rng.integers(0, 999)) for k in range(50)]

@@ -74,7 +74,7 @@ from wbv_ros.core.errors import ConfigError, DataError
 from wbv_ros.core.exposure_record import read_record, record_doc, RecordError, write_record
 from wbv_ros.core.pipeline import TransmissibilityPipeline
 from wbv_ros.core.seat import InputSpectrum, seat_values, weighted_transmissibilities
-from wbv_ros.nodes.messages import imu_sample, status, time_msg
+from wbv_ros.nodes.messages import imu_block, status, time_msg
 from wbv_ros.nodes.mounting import NodeMounting
 from wbv_ros.nodes.runtime import (
     ALARMS_SUFFIX,
@@ -92,10 +92,10 @@ from wbv_ros.nodes.runtime import (
     values,
     WARN,
 )
-from wbv_ros.offline.imucodec import ACC_AFTER_HEADER, decode_many, ImuBatch
+from wbv_ros.offline.imucodec import ImuBatch
 
-__all__ = ['ALARM_KEYS', 'ComfortNode', 'COUNTERS_WARN', 'decode_block', 'main',
-           'PIPELINE_MAX_WAIT_S', 'PLATFORM']
+__all__ = ['ALARM_KEYS', 'ComfortNode', 'COUNTERS_WARN', 'main', 'PIPELINE_MAX_WAIT_S',
+           'PLATFORM']
 
 PLATFORM = 'platform'
 COUNTERS_WARN = ('duplicates', 'out_of_order', 'non_finite', 'malformed', 'missing')
@@ -107,41 +107,6 @@ ALARM_KEYS = ('label', 'vector_sum', 'a8', 'exposure_reference_s', 'time_to_eav_
 
 PIPELINE_MAX_WAIT_S = 1.0
 """Longest the spectral pipelines wait for samples when no Welch segment can be due [s]."""
-
-
-def decode_block(raws: list[bytes]) -> ImuBatch:
-    """
-    Stamps and accelerations of one stream's serialized ``sensor_msgs/Imu`` messages.
-
-    The usual block - every message of one length, encapsulation and ``frame_id`` (one sensor)
-    and the first a valid little-endian Imu - is read as one (n, length) byte array; any other
-    goes through :func:`~wbv_ros.offline.imucodec.decode_many`, which drops the malformed
-    messages and lists them in ``bad``. The values are those of
-    :func:`~wbv_ros.nodes.messages.imu_sample` per message (the same bytes, read as int32 /
-    uint32 / float64), without its per-message Python cost.
-    """
-    n = len(raws)
-    first = raws[0] if n else b''
-    size = len(first)
-    if n and size >= 16 and first[0] == 0 and first[1] == 1 \
-            and all(len(r) == size for r in raws):
-        try:
-            imu_sample(first)  # the layout check of the first message
-        except DataError:
-            pass
-        else:
-            slen = int.from_bytes(first[12:16], 'little')
-            rows = np.frombuffer(b''.join(raws), dtype=np.uint8).reshape(n, size)
-            # same length, encapsulation, frame_id length and text: the same valid layout
-            if (rows[:, 0:4] == rows[0, 0:4]).all() \
-                    and (rows[:, 12:16 + slen] == rows[0, 12:16 + slen]).all():
-                off = 4 + (12 + slen + 7) // 8 * 8 + ACC_AFTER_HEADER
-                sec = rows[:, 4:8].copy().view('<i4')[:, 0].astype(np.int64)
-                nsec = rows[:, 8:12].copy().view('<u4')[:, 0].astype(np.int64)
-                acc = rows[:, off:off + 24].copy().view('<f8').astype(np.float64)
-                frame = first[16:16 + slen - 1].decode('utf-8', 'replace') if slen else ''
-                return ImuBatch(sec * 1_000_000_000 + nsec, acc, frame)
-    return decode_many(raws, strict=False)
 
 
 class _Location:
@@ -377,13 +342,7 @@ class ComfortNode(Node):
     def _decode(self, name: str, loc: _Location) -> ImuBatch:
         buf = loc.buf
         loc.buf = []
-        batch = decode_block(buf)
-        if batch.bad.size:  # as the guard would have per message: dropped and counted
-            guard = self.guard
-            guard.malformed[name] = guard.malformed.get(name, 0) + int(batch.bad.size)
-            guard.last_problem = (f'{name}: malformed message dropped ({batch.bad.size} of '
-                                  f'{len(buf)}: {batch.reason})')
-            self.get_logger().warning(guard.last_problem, throttle_duration_sec=5.0)
+        batch = imu_block(buf, name, self.guard, self.get_logger())
         if not loc.frame_id and batch.frame_id:
             loc.frame_id = batch.frame_id
         return batch

@@ -3,8 +3,10 @@
 """
 Transmissibility node: platform + body IMUs in, H1 / H2 / coherence out.
 
-The subscription callbacks only append ``(stamp, x, y, z)`` to a list (Python message delivery
-is the cost, not the numerics). As soon as every stream has passed the stamp that completes
+The subscription callbacks only read the stamp and append the serialized message to a list
+(Python message delivery is the cost, not the numerics); the messages are decoded a block at a
+time when they are pushed (a malformed one is dropped and counted then). As soon as every
+stream has passed the stamp that completes
 the next Welch segment, the buffered samples go into the core pipeline and an update is
 published, so the latency from a sample's stamp to the update it completes is the processing
 time. A slow timer also drains the buffers so they stay small when no segment is due.
@@ -12,12 +14,12 @@ time. A slow timer also drains the buffers so they stay small when no segment is
 
 from __future__ import annotations
 
+import struct
 import sys
 import time
 from typing import Any, Callable
 
 from diagnostic_msgs.msg import DiagnosticArray
-import numpy as np
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from rclpy.qos_overriding_options import QoSOverridingOptions
@@ -27,7 +29,7 @@ from std_msgs.msg import Float64MultiArray
 from wbv_ros.core import params as P
 from wbv_ros.core.errors import DataError
 from wbv_ros.core.pipeline import PipelineConfig, TransmissibilityPipeline
-from wbv_ros.nodes.messages import imu_sample, status, summary_msg, transmissibility_msgs
+from wbv_ros.nodes.messages import imu_block, status, summary_msg, transmissibility_msgs
 from wbv_ros.nodes.mounting import NodeMounting
 from wbv_ros.nodes.plotting_msgs import PlotPublishers
 from wbv_ros.nodes.runtime import (
@@ -35,7 +37,6 @@ from wbv_ros.nodes.runtime import (
     DIAGNOSTICS_TOPIC,
     ERROR,
     hardware_id,
-    imu_frame_id,
     IMU_QOS,
     imu_qos,
     InputGuard,
@@ -52,6 +53,7 @@ from wbv_ros.nodes.runtime import (
 # IMU_QOS, make_executor and spin_node live in nodes/runtime.py (re-exported for old callers)
 __all__ = ['TransmissibilityNode', 'main', 'IMU_QOS', 'make_executor', 'spin_node']
 
+_STAMP = {1: struct.Struct('<iI'), 0: struct.Struct('>iI')}  # CDR byte order -> sec, nanosec
 COUNTERS_WARN = ('duplicates', 'out_of_order', 'non_finite', 'saturated', 'breaks',
                  'rate_changes', 'overflow', 'missing', 'jumps_back')
 
@@ -95,9 +97,9 @@ class TransmissibilityNode(Node):
     def _build(self, config: PipelineConfig) -> None:
         self.config = config
         self.pipeline = TransmissibilityPipeline(config)
-        self._buf: dict[str, list[tuple[int, float, float, float]]] = \
-            {s: [] for s in config.streams}
-        self._latest: dict[str, int] = {s: -1 for s in config.streams}
+        self._buf: dict[str, list[bytes]] = {s: [] for s in config.streams}
+        self._latest: dict[str, int] = {s: -1 for s in config.streams}  # of decoded samples
+        self._seen: dict[str, int] = {s: -1 for s in config.streams}  # stamps read on arrival
         self._due: int = 0  # unknown until the grid starts: check on every message
         self._published_segments = -1
         self._last_pub = -float('inf')
@@ -127,25 +129,23 @@ class TransmissibilityNode(Node):
 
     # -- hot path ------------------------------------------------------------------------------
     def _callback(self, name: str) -> Callable[[bytes], None]:
-        # Raw subscription: the stamp and acceleration are picked out of the CDR bytes,
-        # cheaper than rclpy building a whole Imu message per sample.
-        frames = self._frames
+        # Raw subscription: only the stamp is read here (it tells when a segment is due); the
+        # CDR bytes are decoded a block at a time in _drain, cheaper than per message.
         heard = self._heard
 
         def cb(raw: bytes) -> None:
-            sample = imu_sample(raw)  # a malformed message raises: the guard counts it
             buf = self._buf.get(name)
             if buf is None:
                 return  # a stream just removed by a segments change: already queued
-            if name not in frames:
-                frames[name] = imu_frame_id(raw)
-            buf.append(sample)
+            # a message too short for a stamp raises here: the guard counts it
+            sec, nsec = _STAMP[raw[1]].unpack_from(raw, 4)
+            buf.append(raw)
             heard[name] = time.monotonic()
-            t = sample[0]
-            latest = self._latest
-            if t > latest[name]:
-                latest[name] = t
-            if t >= self._due and min(latest.values()) >= self._due:
+            t = sec * 1_000_000_000 + nsec
+            seen = self._seen
+            if t > seen[name]:
+                seen[name] = t
+            if t >= self._due and min(seen.values()) >= self._due:
                 self._drain()
         return cb
 
@@ -155,11 +155,17 @@ class TransmissibilityNode(Node):
         for name, buf in self._buf.items():
             if not buf:
                 continue
-            # Stamps stay integers: float64 would lose the nanoseconds of an epoch stamp.
-            stamps, xs, ys, zs = zip(*buf)
+            raws = buf[:]
             buf.clear()
-            t = np.array(stamps, dtype=np.int64)
-            acc = self.mounting.apply(name, t, np.array((xs, ys, zs), dtype=np.float64).T)
+            # Stamps stay integers: float64 would lose the nanoseconds of an epoch stamp.
+            batch = imu_block(raws, name, self.guard, self.get_logger())
+            if name not in self._frames and batch.frame_id:
+                self._frames[name] = batch.frame_id
+            t = batch.t_ns
+            if t.size == 0:
+                continue
+            self._latest[name] = max(self._latest[name], int(t.max()))
+            acc = self.mounting.apply(name, t, batch.acc)
             try:
                 new += self.pipeline.push(name, t, acc)
             except DataError as err:  # never raise out of a callback: report it
