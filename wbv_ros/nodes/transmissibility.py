@@ -6,10 +6,10 @@ Transmissibility node: platform + body IMUs in, H1 / H2 / coherence out.
 The subscription callbacks only read the stamp and append the serialized message to a list
 (Python message delivery is the cost, not the numerics); the messages are decoded a block at a
 time when they are pushed (a malformed one is dropped and counted then). As soon as every
-stream has passed the stamp that completes
-the next Welch segment, the buffered samples go into the core pipeline and an update is
-published, so the latency from a sample's stamp to the update it completes is the processing
-time. A slow timer also drains the buffers so they stay small when no segment is due.
+stream has passed the stamp that completes the next Welch segment, the buffered samples go
+into the core pipeline and an update is published, so the latency from a sample's stamp to the
+update it completes is the processing time. A slow timer also drains the buffers so they stay
+small when no segment is due.
 """
 
 from __future__ import annotations
