@@ -5,7 +5,7 @@
 
 The bag is made by ``wbv-ros simulate --duration D`` (simulated rig: platform + head, sternum,
 pelvis IMUs) in sqlite3 and mcap, in a temporary directory deleted afterwards. Timed, each in
-this process with a warm page cache:
+this process after one untimed run (warm page cache, modules imported):
 
 * **analyze**: the ``wbv-ros analyze BAG --quiet`` command run in-process (argument parsing,
   topic discovery, ``--fs auto``, bag reading, alignment, Welch, transmissibility, summary);
@@ -114,7 +114,12 @@ def main(argv: list[str] | None = None) -> int:
                 bag = work / f'rig_{storage}'
                 make_bag(bag, duration, storage)
                 size = sum(f.stat().st_size for f in bag.rglob('*') if f.is_file())
-                n = iterate(bag)  # warm the page cache
+                # One untimed run of each first: the page cache, and the imports (rosbags for
+                # iterate; scipy.signal, the comfort and report modules for analyze: without
+                # this, the first storage's analyze carried ~0.3 s of imports the second's
+                # and iterate's timings did not).
+                n = iterate(bag)
+                assert analyze(bag, extra) == 0
                 t_it, _ = best_of(lambda: iterate(bag), repeats)
                 t_an, code = best_of(lambda: analyze(bag, extra), repeats)
                 assert code == 0

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+import shutil
 import subprocess
 import sys
 
@@ -13,6 +14,7 @@ import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import get_typestore, Stores
+import yaml
 
 from wbv_ros.core.errors import BagError, ConfigError
 from wbv_ros.core.imu import ImuSeries as CoreImuSeries
@@ -209,6 +211,7 @@ def _read_both(path: Path, monkeypatch: pytest.MonkeyPatch) -> tuple[dict, dict]
     fast = read_imu_streams(path, topics)
     with monkeypatch.context() as m:
         m.setattr(bagmod, '_read_storages', lambda reader, conns: None)
+        m.setattr(bagmod, '_open_sqlite3', lambda path: None)
         slow = read_imu_streams(path, topics)
     return fast, slow
 
@@ -299,3 +302,61 @@ def test_garbage_payload_bag_is_one_line_exit_2(tmp_path):
     r = _cli('analyze', str(bag), '--quiet')
     assert r.returncode == 2, r.stderr
     assert r.stderr.count('\n') == 1 and '/wbv/body/head/imu message 250' in r.stderr
+
+
+def test_plain_sqlite3_bags_are_read_without_rosbags_opening_them(tmp_path, monkeypatch):
+    """rosbags' opening counts every topic's messages (a scan of the table): not needed."""
+    sq = REPO / 'bags' / 'rig_trunk_sqlite3'
+    topics = {t: t for t, kind in bag_topics(sq).items() if kind == IMU_TYPE}
+    want = read_imu_streams(sq, topics)
+    with monkeypatch.context() as m:
+        def refuse(paths):
+            raise AssertionError('rosbags opened the bag')
+        m.setattr(bagmod, 'open_anyreader', refuse)
+        _assert_same(read_imu_streams(sq, topics), want)
+        with AnyReader([sq], default_typestore=STORE) as reader:
+            assert bag_topics(sq) == {c.topic: c.msgtype for c in reader.connections}
+    # What is not plainly such a bag is left to rosbags.
+    assert bagmod._open_sqlite3(REPO / 'bags' / 'rig_head_mcap') is None
+    zbag = _write_raw_bag(tmp_path / 'z', _mixed_messages(4), 'sqlite3', 'message')
+    assert bagmod._open_sqlite3(zbag) is None
+    odd = tmp_path / 'odd'
+    shutil.copytree(sq, odd)
+    meta = odd / 'metadata.yaml'
+    meta.write_text(meta.read_text().replace('/wbv/body/pelvis/imu', '/wbv/body/knee/imu'))
+    assert bagmod._open_sqlite3(odd) is None  # the topics tables disagree with the metadata
+
+
+def test_split_sqlite3_bag_reads_file_after_file_as_rosbags(tmp_path, monkeypatch):
+    msgs = _mixed_messages(40)
+    second = msgs[40:]
+    second[0], second[1] = second[1], second[0]  # the other topic first: other topic ids
+    parts = [_write_raw_bag(tmp_path / 'p0', msgs[:40]), _write_raw_bag(tmp_path / 'p1', second)]
+    split = tmp_path / 'split'
+    split.mkdir()
+    for i, part in enumerate(parts):
+        shutil.copy(next(part.glob('*.db3')), split / f'split_{i}.db3')
+    info = yaml.safe_load((parts[0] / 'metadata.yaml').read_text())
+    meta = info['rosbag2_bagfile_information']
+    meta['relative_file_paths'] = ['split_0.db3', 'split_1.db3']
+    meta['message_count'] = len(msgs)
+    for t in meta['topics_with_message_count']:
+        t['message_count'] = len(msgs) // 2
+    (split / 'metadata.yaml').write_text(yaml.safe_dump(info))
+    with bagmod._open_sqlite3(split) as opened:
+        ids = [{n: i for i, n, _ in rows} for _, rows in opened.files]
+    assert ids[0]['/a/imu'] != ids[1]['/a/imu']
+    fast, slow = _read_both(split, monkeypatch)
+    _assert_same(fast, slow)
+    assert fast['/b/imu'].acc[:, 0].tolist() == list(range(40))
+
+
+def test_sqlite3_read_failure_is_left_to_rosbags(monkeypatch):
+    sq = REPO / 'bags' / 'rig_trunk_sqlite3'
+    topics = {t: t for t, kind in bag_topics(sq).items() if kind == IMU_TYPE}
+    want = read_imu_streams(sq, topics)
+
+    def broken(self, conns):
+        raise RuntimeError('disk image is malformed')
+    monkeypatch.setattr(bagmod._Sqlite3Bag, 'read', broken)
+    _assert_same(read_imu_streams(sq, topics), want)

@@ -398,6 +398,16 @@ class StreamAligner:
         """Counters per stream."""
         return {n: s.counters for n, s in self._streams.items()}
 
+    def steady(self) -> bool:
+        """
+        Tell whether every stream's rate is settled and in force (not off it, no jump back).
+
+        Until a rate change is declared, the next samples are then judged with that nominal,
+        whatever the sizes of their pushes (``wbv-ros analyze`` pushes longer chunks then).
+        """
+        return all(s.nominal_dt is not None and s.rate.settled and s.rate.off_ns == 0
+                   and s.rejoin_after is None for s in self._streams.values())
+
     @property
     def next_k(self) -> int | None:
         """Grid index of the next sample to be emitted (None before the start)."""

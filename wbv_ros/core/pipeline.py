@@ -232,6 +232,10 @@ class TransmissibilityPipeline:
         need = self.config.nperseg - self._acc.pending
         return int(round((k + need - 1) * 1e9 / self.config.fs))
 
+    def steady(self) -> bool:
+        """Tell whether the aligner's rates are settled and in force (``StreamAligner.steady``)."""
+        return self._aligner.steady()
+
     def slowest_rate_hz(self) -> float:
         """Lowest measured stream rate [Hz] (the grid rate until rates are known)."""
         rates = [c.rate_hz for c in self._aligner.counters().values()]

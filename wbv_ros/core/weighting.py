@@ -634,6 +634,24 @@ def minimum_fs(name: str) -> float:
     return 2.0 * float(band_edges(n)[1])
 
 
+@functools.lru_cache(maxsize=64)
+def _filter_design(name: str, fs: float) -> tuple[FloatArray, Bandwidth, FloatArray | None]:
+    """
+    Design, bandwidth check and unit steady state of a :class:`WeightingFilter` (cached).
+
+    They depend on the weighting and the rate only, and cost ~5 ms (a fit and two dense
+    frequency responses): a comfort meter builds three filters, ``analyze`` one meter per
+    location. The arrays are read-only (shared); no steady state when the rate is refused.
+    """
+    sos = design_sos(name, fs)
+    bw = check_bandwidth(name, fs, sos)
+    zi = scipy.signal.sosfilt_zi(sos) if bw.usable else None
+    for a in (sos, zi):
+        if a is not None:
+            a.setflags(write=False)
+    return sos, bw, zi
+
+
 class WeightingFilter:
     """
     Streaming ISO 2631-1 weighting of one or more channels.
@@ -674,8 +692,8 @@ class WeightingFilter:
         if int(n_channels) != n_channels or n_channels < 1:
             raise ConfigError(f'n_channels must be a positive integer, got {n_channels=}')
         self.n_channels = int(n_channels)
-        self.sos = design_sos(name, self.fs)
-        self.bandwidth = check_bandwidth(name, self.fs, self.sos)
+        sos, self.bandwidth, zi_unit = _filter_design(name, self.fs)
+        self.sos = sos.copy()
         bw = self.bandwidth
         if not bw.usable:
             raise ConfigError(
@@ -686,7 +704,8 @@ class WeightingFilter:
         if require_full_range and bw.reduced:
             raise ConfigError(f'{bw.describe()}; full range needs fs > '
                               f'{2.0 * weighting_parameters(name).transitions_hz[3]:.3g} Hz')
-        self._zi_unit = scipy.signal.sosfilt_zi(self.sos)
+        assert zi_unit is not None
+        self._zi_unit = zi_unit
         self._initial: str | FloatArray
         if isinstance(initial, str):
             if initial not in ('first', 'zero'):

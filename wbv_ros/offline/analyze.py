@@ -15,6 +15,7 @@ delimiter comma, tab or blanks (detected), an optional header line, ``#`` commen
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 from dataclasses import dataclass, field
 import math
@@ -39,29 +40,41 @@ from wbv_ros.core.spectral import geometric_mean, Transmissibility
 from wbv_ros.offline.bag import bag_topics, default_topics, IMU_TYPE, ImuSeries, read_imu_streams
 
 __all__ = ['AccelFile', 'analysis_json', 'analyze_streams', 'auto_fs', 'combine',
-           'combine_comfort', 'discover_segments', 'feed', 'FEED_CHUNK_S', 'few_averages',
-           'is_plain_file', 'MAX_LINE_BYTES', 'MAX_STAMP_S', 'parse_columns', 'PLAIN_SUFFIXES_NOT',
-           'read_accel_file', 'read_bag', 'recording_comfort', 'recording_config',
-           'RecordingResult', 'SCHEMA', 'segments_from_topics']
+           'combine_comfort', 'discover_segments', 'feed', 'FEED_CHUNK_S', 'FEED_MERGE',
+           'few_averages', 'is_plain_file', 'MAX_LINE_BYTES', 'MAX_STAMP_S', 'parse_columns',
+           'PLAIN_SUFFIXES_NOT', 'read_accel_file', 'read_bag', 'recording_comfort',
+           'recording_config', 'RecordingResult', 'SCHEMA', 'segments_from_topics']
 
 SCHEMA = 'wbv_ros.analysis/1'
 
 
 FEED_CHUNK_S = 1.0
 """Stamp time pushed per stream and call by :func:`feed` [s]. The aligned samples do not
-depend on it, but the Welch accumulators sum the segments of one push together, so longer
-chunks (10 s: 10x fewer aligner calls) change the spectra in the last digits (~1e-15
-relative): kept at 1 s so that the JSON stays bit-identical."""
+depend on it, but the Welch accumulators sum the segments of one push together, and a few of
+the aligner's judgements depend on the pushes (the first push of a stream, the settling of
+its rate, a rate change, a buffer overflow): 1 s is the reference."""
+
+FEED_MERGE = 10
+"""Consecutive chunks :func:`feed` pushes at once where that gives the 1 s result (per-push
+costs dominate 1 s chunks: 10 s take a third of the time)."""
 
 
 def feed(pipeline: TransmissibilityPipeline, streams: Mapping[str, ImuSeries],
-         chunk_s: float = FEED_CHUNK_S) -> None:
+         chunk_s: float = FEED_CHUNK_S, merge: int = FEED_MERGE) -> None:
     """
     Push whole recordings into ``pipeline`` in stamp order, ``chunk_s`` at a time.
 
     Only the chunks that hold samples are visited: the work is bounded by the number of
     samples, not by the stamp range (a stamp at 0 or 1e8 s ahead among 2023 stamps would
     otherwise mean 1e9 empty chunks).
+
+    Up to ``merge`` consecutive chunks go into one push per stream where the aligner judges
+    them as it would chunk by chunk: every stream has samples in each of them, their stamps
+    only increase, and the aligner is :meth:`~TransmissibilityPipeline.steady` (rates settled
+    and in force). A merged push after which a stream's rate changed or its buffer
+    overflowed is undone and fed chunk by chunk. The spectra then differ from chunk-by-chunk
+    feeding in the last digits only (the Welch sums group the segments by push; ~1e-16
+    relative), every counter and every other output is the same.
     """
     starts = [int(s.t_ns.min()) for s in streams.values() if s.t_ns.size]
     if not starts:
@@ -76,12 +89,76 @@ def feed(pipeline: TransmissibilityPipeline, streams: Mapping[str, ImuSeries],
     occupied = np.unique(np.concatenate([np.unique(c) for c in chunk.values()]))
     cuts = {name: np.searchsorted(c, np.append(occupied, occupied[-1] + 1), side='left')
             for name, c in chunk.items()}
-    for k in range(occupied.size):
+
+    def push(k0: int, k1: int) -> None:  # chunks k0..k1-1, every stream in turn
         for name in chunk:
-            a, b = cuts[name][k], cuts[name][k + 1]
+            a, b = cuts[name][k0], cuts[name][k1]
             if b > a:
                 s = streams[name]
                 pipeline.push(name, s.t_ns[a:b], s.acc[a:b])
+
+    # A stream pushed a merged chunk ahead of the others must stay well within max_lag_s.
+    merge = max(1, min(int(merge), int(pipeline.config.max_lag_s / 3.0 / chunk_s)))
+    if merge > 1 and set(chunk) == set(pipeline.config.streams):
+        # Chunks every stream has samples in, one chunk after the previous one; samples
+        # whose stamp is not after every earlier stamp of their stream (prefix counts).
+        present = np.all([np.diff(c) > 0 for c in cuts.values()], axis=0)
+        follows = present.copy()
+        follows[1:] &= np.diff(occupied) == 1
+        disorder = {}
+        for name, s in streams.items():
+            late = np.zeros(s.t_ns.size + 1, np.int64)
+            late[2:] = np.cumsum(s.t_ns[1:] <= np.maximum.accumulate(s.t_ns)[:-1])
+            disorder[name] = late
+    else:
+        merge = 1
+    k = 0
+    while k < occupied.size:
+        m = 1
+        if merge > 1 and present[k]:
+            while m < merge and k + m < occupied.size and follows[k + m]:
+                m += 1
+            while m > 1 and any(disorder[n][cuts[n][k + m]] != disorder[n][cuts[n][k]]
+                                for n in chunk):
+                m -= 1
+        if m > 1 and pipeline.steady():
+            saved = _snapshot(pipeline)
+            if saved is not None:
+                before = _judged(pipeline)
+                push(k, k + m)
+                if _judged(pipeline) == before:
+                    k += m
+                    continue
+                _restore(saved)
+        push(k, k + 1)
+        k += 1
+
+
+def _judged(pipeline: TransmissibilityPipeline) -> list[tuple[int, int]]:
+    """List the counters a merged push must leave as they were: rate changes, overflow."""
+    return [(c['rate_changes'], c['overflow']) for c in pipeline.health()['streams'].values()]
+
+
+def _snapshot(pipeline: TransmissibilityPipeline) -> list[tuple[Any, dict[str, Any]]] | None:
+    """
+    Copy the state of ``pipeline`` and of its block listeners' objects (an InputSpectrum).
+
+    What :func:`_restore` puts back; None if one of them is not a plain object (then nothing
+    is merged).
+    """
+    owners = [pipeline, *(getattr(f, '__self__', None) for f in pipeline.block_listeners)]
+    if not all(o is not None and hasattr(o, '__dict__') for o in owners):
+        return None
+    memo: dict[int, Any] = {id(o): o for o in owners}  # references among them stay as they are
+    memo[id(pipeline.block_listeners)] = pipeline.block_listeners
+    states = copy.deepcopy([o.__dict__ for o in owners], memo)
+    return list(zip(owners, states))
+
+
+def _restore(saved: list[tuple[Any, dict[str, Any]]]) -> None:
+    for owner, state in saved:
+        owner.__dict__.clear()
+        owner.__dict__.update(state)
 
 
 def discover_segments(path: Path, overrides: Mapping[str, str], namespace: str = '/wbv'

@@ -8,18 +8,21 @@ stamp and the linear acceleration with the one Imu codec (:mod:`wbv_ros.offline.
 vectorized: no per-message Python objects), instead of deserializing whole messages. For
 the two rosbag2 storages the bytes come without rosbags' per-message generators: sqlite3 in
 one query (the one rosbags runs), mcap straight from the chunks through their message indexes.
-Anything else (ROS 1 bags, several bags, per-message compression, an mcap without indexes)
-goes through rosbags' message iterator; the result is the same, in the same order.
+A plain rosbag2 sqlite3 directory is also opened without rosbags (its metadata and the topics
+tables: rosbags' opening counts the messages of every topic, a scan of the whole table that
+costs about what reading it does). Anything else (ROS 1 bags, several bags, per-message
+compression, an mcap without indexes, anything odd) goes through rosbags; the result is the
+same, in the same order.
 """
 
 from __future__ import annotations
 
 import gc
 from operator import itemgetter
-from pathlib import Path
+from pathlib import Path, PurePath
 import shutil
 import tempfile
-from typing import Any, Callable, Iterable, Mapping, Sequence, TYPE_CHECKING
+from typing import Any, Callable, Iterable, Mapping, NamedTuple, Sequence, TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -100,9 +103,102 @@ def open_anyreader(paths: Sequence[Path]) -> AnyReader:
     return reader
 
 
+class _Topic(NamedTuple):
+    """A topic of a bag opened without rosbags (what the readers here use of a connection)."""
+
+    topic: str
+    msgtype: str
+
+
+class _Sqlite3Bag:
+    """
+    A rosbag2 sqlite3 directory opened without rosbags: metadata and the topics tables.
+
+    rosbags' sqlite3 reader counts every topic's messages and the whole table when it opens
+    a file (scans of the messages table that cost about what reading them does); the bulk
+    read needs neither. :func:`_open_sqlite3` opens only what it can vouch for; the messages
+    are read by :meth:`read` with the query of :func:`_read_sqlite3`.
+    """
+
+    is2 = True  # ROS 2 CDR
+
+    def __init__(self, files: Sequence[tuple[Any, list[tuple[int, str, str]]]],
+                 connections: Sequence[_Topic]) -> None:
+        self.files = list(files)  # (apsw connection, [(topic id, name, type)]) per file
+        self.connections = list(connections)
+
+    def read(self, conns: Sequence[_Topic]) -> dict[str, Packed]:
+        """Read the messages of ``conns``' topics, file after file (as rosbags does)."""
+        wanted = {c.topic for c in conns}
+        parts: dict[str, list[Packed]] = {t: [] for t in wanted}
+        for db, topics in self.files:
+            mine = {cid: name for cid, name, ty in topics if name in wanted and ty == IMU_TYPE}
+            if mine:
+                for topic, part in _read_sqlite3(db, mine).items():
+                    parts[topic].append(part)
+        return {t: _pack(p) for t, p in parts.items()}
+
+    def close(self) -> None:
+        """Close the database files."""
+        for db, _ in self.files:
+            db.close()
+        self.files = []
+
+    def __enter__(self) -> _Sqlite3Bag:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def _open_sqlite3(path: Path) -> _Sqlite3Bag | None:
+    """
+    Open a plain rosbag2 sqlite3 directory without rosbags; None if it is not plainly one.
+
+    Plainly one: a metadata.yaml of version <= 9 naming storage sqlite3, no compression,
+    CDR topics, and files whose topics tables hold exactly the topics of the metadata.
+    Anything else, or any error (a missing or corrupt file, unreadable metadata), is left
+    to rosbags, which reads it or says what is wrong.
+    """
+    meta = path / 'metadata.yaml'
+    if not meta.is_file():
+        return None
+    files: list[tuple[Any, list[tuple[int, str, str]]]] = []
+    try:
+        import apsw  # rosbags' own sqlite3 binding (faster rows than the stdlib's)
+        import yaml
+        loader = getattr(yaml, 'CSafeLoader', yaml.SafeLoader)
+        info = yaml.load(meta.read_text(), Loader=loader)['rosbag2_bagfile_information']
+        if info['storage_identifier'] != 'sqlite3' or int(info['version']) > 9 or \
+                str(info.get('compression_mode') or 'none').lower() != 'none':
+            return None
+        listed = [t['topic_metadata'] for t in info['topics_with_message_count']]
+        if any(t['serialization_format'] != 'cdr' for t in listed):
+            return None
+        for name in info['relative_file_paths']:
+            db = apsw.Connection(f'file:{path / PurePath(name).name}?immutable=1',
+                                 flags=apsw.SQLITE_OPEN_READONLY | apsw.SQLITE_OPEN_URI)
+            files.append((db, []))  # closed below if anything fails
+            rows: list[Any] = db.execute('SELECT id, name, type FROM topics').fetchall()
+            files[-1] = (db, [(int(i), str(n), str(t)) for i, n, t in rows])
+        connections = [_Topic(str(t['name']), str(t['type'])) for t in listed]
+        if not files or {(n, t) for _, tops in files for _, n, t in tops} != set(connections):
+            raise ValueError('topics of the files and the metadata differ')
+    except Exception:  # noqa: BLE001 - anything odd: rosbags decides
+        for db, _ in files:
+            db.close()
+        return None
+    return _Sqlite3Bag(files, connections)
+
+
+def _open(path: Path) -> Any:
+    """Open the bag ``path`` with :func:`_open_sqlite3` if it can, else with rosbags."""
+    return _open_sqlite3(path) or open_anyreader([path])
+
+
 def bag_topics(path: Path) -> dict[str, str]:
     """Topic → message type of a bag."""
-    reader = open_anyreader([path])
+    reader = _open(Path(path))
     try:
         return {c.topic: c.msgtype for c in reader.connections}
     finally:
@@ -143,7 +239,7 @@ def read_imu_streams(path: Path, topics: Mapping[str, str] | TopicChooser,
     if on_malformed not in ON_MALFORMED:
         raise ConfigError(f'on_malformed={on_malformed!r} must be one of {ON_MALFORMED}')
     path = Path(path)
-    reader = open_anyreader([path])
+    reader = _open(path)
     try:
         by_topic = {c.topic: c for c in reader.connections}
         if callable(topics):
@@ -198,11 +294,20 @@ def _read_packed(reader: Any, conns: Sequence[Any], path: Path) -> dict[str, Pac
     gc.disable()
     try:
         try:
-            fast = _read_storages(reader, conns)
+            fast = reader.read(conns) if isinstance(reader, _Sqlite3Bag) else \
+                _read_storages(reader, conns)
         except Exception:  # noqa: BLE001 - anything odd: rosbags' own iterator decides
             fast = None
         if fast is not None:
             return fast
+        if isinstance(reader, _Sqlite3Bag):  # rosbags reads it (or says what is wrong)
+            wanted = {c.topic for c in conns}
+            other = open_anyreader([path])
+            try:
+                return _read_packed(other, [c for c in other.connections if c.topic in wanted],
+                                    path)
+            finally:
+                other.close()
         return _read_iterated(reader, conns)
     except BagError:
         raise
@@ -294,7 +399,7 @@ def _read_storages(reader: Any, conns: Sequence[Any]) -> dict[str, Packed] | Non
         if not mine:
             continue
         if isinstance(storage, Sqlite3Reader):
-            got = _read_sqlite3(storage, mine)
+            got = _read_sqlite3(storage.dbconn, mine)
         elif isinstance(storage, McapReader) and storage.chunks:
             got = _read_mcap(storage, mine)
         else:
@@ -304,10 +409,10 @@ def _read_storages(reader: Any, conns: Sequence[Any]) -> dict[str, Packed] | Non
     return {t: _pack(p) for t, p in parts.items()}
 
 
-def _read_sqlite3(storage: Any, topics: Mapping[int, str]) -> dict[str, Packed]:
-    """One query for every wanted topic, in rosbags' order (by timestamp, index order)."""
+def _read_sqlite3(db: Any, topics: Mapping[int, str]) -> dict[str, Packed]:
+    """One query of the database ``db`` for every wanted topic id, in rosbags' order."""
     ids = list(topics)
-    rows = storage.dbconn.execute(
+    rows = db.execute(
         'SELECT topic_id, data FROM messages WHERE topic_id IN '
         f'({",".join("?" * len(ids))}) ORDER BY timestamp', ids).fetchall()
     datas = list(map(itemgetter(1), rows))
