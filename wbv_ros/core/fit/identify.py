@@ -257,7 +257,7 @@ class IdentificationResult:
                 if np.isfinite(rho) and abs(rho) > 0.9:
                     strong.append([self.free[i], self.free[j], _f(rho)])
         return {
-            'method': f'wbv_ros.core.identify ({self.objective} objective, {self.combine}; '
+            'method': f'wbv_ros.core.fit.identify ({self.objective} objective, {self.combine}; '
                       'scipy least_squares TRF)',
             'band_hz': [float(b) for b in self.band_hz],
             'free': list(self.free),
