@@ -454,11 +454,12 @@ def test_rig_killed_and_restarted_back_in_time_is_a_break_not_a_splice(ros):
 # -- loop replay --------------------------------------------------------------------------------
 @pytest.mark.slow
 def test_loop_replay_is_dropped_as_out_of_order_and_keeps_the_first_pass(ros):
+    # --keep-stamps replays like `ros2 bag play --loop`: the recorded stamps in every pass.
     g = Graph(ros, reliable=False)
     bag = REPO / 'bags' / 'rig_head_mcap'
     player = subprocess.Popen(
-        [sys.executable, '-m', 'wbv_ros.cli', 'play', str(bag), '--loop', '--rate', '4',
-         '--wait-subscribers', '20', '--clock-hz', '0'], env=dds_env(DOMAIN),
+        [sys.executable, '-m', 'wbv_ros.cli', 'play', str(bag), '--loop', '--keep-stamps',
+         '--rate', '4', '--wait-subscribers', '20', '--clock-hz', '0'], env=dds_env(DOMAIN),
         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, cwd=REPO)
     try:
         assert g.wait(lambda: g.tr.pipeline.health()['streams']['platform']['jumps_back'] >= 1,
@@ -471,6 +472,37 @@ def test_loop_replay_is_dropped_as_out_of_order_and_keeps_the_first_pass(ros):
         level, text, values = g.status('wbv_transmissibility: platform')
         assert int(values['out_of_order']) > 0 and values['jumps_back'] == '1'
         assert g.tr.pipeline.n_averages == first_pass  # kept, and nothing spliced onto it
+        assert player.poll() is None
+    finally:
+        player.terminate()
+        player.communicate(timeout=10)
+        g.close()
+
+
+@pytest.mark.slow
+def test_loop_replay_continues_the_time_axis_and_keeps_averaging(ros):
+    # wbv-ros play --loop shifts every pass by the bag span: one long recording, no jump back.
+    g = Graph(ros, reliable=False)
+    bag = REPO / 'bags' / 'rig_head_mcap'  # 10 s: a pass every 2.5 s at --rate 4
+    player = subprocess.Popen(
+        [sys.executable, '-m', 'wbv_ros.cli', 'play', str(bag), '--loop', '--rate', '4',
+         '--wait-subscribers', '20', '--clock-hz', '0'], env=dds_env(DOMAIN),
+        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, cwd=REPO)
+    try:
+        assert g.wait(lambda: g.tr.pipeline.health()['streams']['platform']['received']
+                      >= 2000, 60.0), (player.poll(), g.tr.pipeline.health()['streams'])
+        g.tr._drain()
+        first_pass = g.tr.pipeline.n_averages
+        # Two more passes (5 s at --rate 4), then the averages must have grown.
+        spin_until(g.ex, lambda: g.tr.pipeline.health()['streams']['platform']['received']
+                   >= 6000, 30.0)
+        g.tr._drain()
+        streams = g.tr.pipeline.health()['streams']
+        assert streams['platform']['received'] >= 6000, streams
+        assert g.tr.pipeline.n_averages > first_pass
+        for name in ('platform', 'head'):
+            assert streams[name]['jumps_back'] == 0 and streams[name]['out_of_order'] == 0, \
+                streams[name]
         assert player.poll() is None
     finally:
         player.terminate()

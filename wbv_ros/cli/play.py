@@ -23,7 +23,12 @@ def register(sub: Any) -> None:
     p = sub.add_parser('play', help='publish a bag into the live graph (with /clock)')
     p.add_argument('bag', metavar='BAG')
     p.add_argument('--rate', type=float, default=1.0, help='speed factor (default 1)')
-    p.add_argument('--loop', action='store_true', help='play again and again')
+    p.add_argument('--loop', action='store_true',
+                   help='play again and again on one continuing time axis (each pass shifted '
+                        'by the bag span in /clock and in header stamps)')
+    p.add_argument('--keep-stamps', action='store_true',
+                   help='with --loop: republish the recorded stamps in every pass, as '
+                        '"ros2 bag play --loop" does (the nodes drop the later passes)')
     p.add_argument('--remap', action='append', default=[], metavar='FROM=TO',
                    help='publish bag topic FROM on TO; repeatable')
     p.add_argument('--wait-subscribers', type=float, default=0.0, metavar='S',
