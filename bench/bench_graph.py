@@ -163,7 +163,7 @@ def child_bare(args: argparse.Namespace) -> int:
 
     from wbv_ros.core.predict import PREDICTION_PARAMS, predictor_from_params
     from wbv_ros.nodes.messages import imu_sample
-    from wbv_ros.nodes.runtime import IMU_QOS, make_executor
+    from wbv_ros.nodes.runtime import IMU_QOS, make_executor, spin_for
 
     vals = {p.name: p.default for p in PREDICTION_PARAMS}
     vals['model'] = args.model
@@ -256,7 +256,7 @@ def child_bare(args: argparse.Namespace) -> int:
     print(json.dumps({'ready': True}), flush=True)
     while not done.is_set():
         with lock:
-            ex.spin_once(timeout_sec=0.05)
+            spin_for(ex, 0.05)  # driven like the nodes (spin_node)
     print(json.dumps(snapshot()), flush=True)
     return 0
 

@@ -1,7 +1,16 @@
 # Copyright 2026 wbv_ros contributors
 # SPDX-License-Identifier: Apache-2.0
 """
-Live transmissibility node vs a bare rclpy subscriber, across processes (issue 2, benchmark 2).
+A live node vs a bare rclpy subscriber, across processes (issue 2, benchmark 2; issue 14).
+
+``--node transmissibility`` (default) runs the transmissibility node on 4 IMU topics;
+``--node prediction`` runs the prediction node (``--model``, default the 34-state
+``supine_3d_litter``, at its default ``latency_s``) on the platform IMU alone, or with
+``--trace`` on all 4 with a trace listener (what the dashboard makes it do: the body IMUs are
+subscribed while ``predicted/trace`` has a subscriber). For the prediction node the probe
+subscribes to every predicted topic (like the comfort node) and its latency is
+``predicted/<first segment>`` receive time - platform ``header.stamp``; "msg" in the µs/msg
+columns is an input IMU message; its target is ≤ 10 % of a core (issue 14).
 
 Four processes on one host (Fast DDS, ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``):
 
@@ -28,6 +37,7 @@ Targets: no loss; node ≤ 50 % of one core; node CPU per message ≤ 1.3 × bar
 ≤ 2 ms.
 
     python bench/bench_node.py [--quick] [--executor events,single] [--json OUT]
+    python bench/bench_node.py --node prediction [--trace] [--window 20] [--executor events]
 """
 
 from __future__ import annotations
@@ -53,6 +63,9 @@ STREAMS = ('platform', 'head', 'sternum', 'pelvis')
 TOPICS = {'platform': '/wbv/platform/imu', **{s: f'/wbv/body/{s}/imu' for s in STREAMS[1:]}}
 SUMMARY = '/wbv/transmissibility/summary'
 TARGETS = {'cpu_frac': 0.50, 'ratio': 1.3, 'latency_median_ms': 2.0}
+# The prediction node (issue 14): ≤ 10 % of a core; the latency bound is the graph's 5 ms.
+PREDICTION_TARGETS = {'cpu_frac': 0.10, 'ratio': math.inf, 'latency_median_ms': 5.0}
+TRACE = '/wbv/predicted/trace'
 
 
 def serve_snapshots(snapshot: Any) -> None:
@@ -83,12 +96,13 @@ def child_pub(args: argparse.Namespace) -> int:
     u, y = make_record(rate, min(args.duration, 120.0) + 1.0, seed=7)
     data = np.concatenate([u, y], axis=0)  # (12, m) platform, head, sternum, pelvis
     data[2::3] += 9.81
-    rows = [data[3 * i:3 * i + 3].T.tolist() for i in range(4)]
+    streams = args.streams.split(',')
+    rows = [data[3 * STREAMS.index(s):3 * STREAMS.index(s) + 3].T.tolist() for s in streams]
     m = data.shape[1]
     rclpy.init()
     node = rclpy.create_node('bench_imu_publisher')
     pubs, msgs = [], []
-    for s in STREAMS:
+    for s in streams:
         pubs.append(node.create_publisher(Imu, TOPICS[s], IMU_QOS))
         msg = Imu()
         msg.header.frame_id = f'{s}_imu'
@@ -105,7 +119,10 @@ def child_pub(args: argparse.Namespace) -> int:
     time.sleep(1.0)  # let the readers finish matching
     print('START', time.monotonic(), flush=True)
     period = 1.0 / rate
+    due = args.stamp == 'due'
+    period_ns = round(1e9 / rate)
     t_start = time.monotonic()
+    t_wall0 = time.time_ns()
     sent = 0
     late_max = 0.0
     time_ns = time.time_ns
@@ -121,9 +138,12 @@ def child_pub(args: argparse.Namespace) -> int:
         else:
             late_max = max(late_max, now - t_due)
         j = k % m
-        for i in range(4):
+        t_stamp = t_wall0 + k * period_ns
+        for i in range(len(streams)):
             msg = msgs[i]
-            t = time_ns()
+            # 'due': the sampling instant of a driver's clock (the prediction node sees a
+            # regular stream); 'publish': the time of publish (latency from the publish call).
+            t = t_stamp if due else time_ns()
             st = msg.header.stamp
             st.sec, st.nanosec = divmod(t, 1_000_000_000)
             a = msg.linear_acceleration
@@ -144,10 +164,11 @@ def child_bare(args: argparse.Namespace) -> int:
     from rclpy.executors import ExternalShutdownException
     from sensor_msgs.msg import Imu
 
-    from wbv_ros.nodes.runtime import IMU_QOS, make_executor
+    from wbv_ros.nodes.runtime import IMU_QOS, make_executor, spin_for
 
-    counts = [0, 0, 0, 0]
-    serve_snapshots(lambda: {'t': time.monotonic(), 'received': dict(zip(STREAMS, counts))})
+    streams = args.streams.split(',')
+    counts = [0] * len(streams)
+    serve_snapshots(lambda: {'t': time.monotonic(), 'received': dict(zip(streams, counts))})
     rclpy.init()
     node = rclpy.create_node('bench_bare_subscriber')
 
@@ -156,16 +177,16 @@ def child_bare(args: argparse.Namespace) -> int:
             counts[i] += 1
         return cb
 
-    subs = [node.create_subscription(Imu, TOPICS[s], make_cb(i), IMU_QOS)
-            for i, s in enumerate(STREAMS)]
+    # --raw: the serialized message (what the prediction node takes), else an Imu object.
+    subs = [node.create_subscription(Imu, TOPICS[s], make_cb(i), IMU_QOS, raw=args.raw)
+            for i, s in enumerate(streams)]
     executor = make_executor(args.executor)
     executor.add_node(node)
     print('READY', type(executor).__name__, flush=True)
     try:
-        # Driven like the node (spin_node): spin_once in a loop. EventsExecutor.spin() of
-        # rclpy 7.1.6 delivers nothing here (bench/README.md), spin_once does.
+        # Driven like the node (spin_node): spin_for in a loop.
         while rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
+            spin_for(executor, 0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
@@ -204,6 +225,36 @@ def child_node(argv: list[str]) -> int:
 
     serve_snapshots(snapshot)
     return T.spin_node(factory, ['transmissibility_node'] + argv, 'bench node')
+
+
+def child_prediction(argv: list[str]) -> int:
+    """
+    Run the real prediction node through ``spin_node`` plus a counter snapshot hook.
+
+    'received' per stream: the predictor's received count plus the platform samples still
+    buffered; with a trace, the body messages the trace buffered since its last period are
+    not counted (they are cleared every ``trace_period_s``), so only the platform count is
+    exact and the body counts come from the bare subscriber.
+    """
+    from wbv_ros.nodes import prediction as P
+
+    holder: list[Any] = []
+
+    def factory() -> Any:
+        holder.append(P.PredictionNode())
+        return holder[0]
+
+    def snapshot() -> dict[str, Any]:
+        if not holder:
+            return {}
+        n = holder[0]
+        c = n.predictor.counters
+        rec = {'platform': int(c.received) + len(n._buf)}
+        return {'t': time.monotonic(), 'received': rec, 'updates': n.published,
+                'counters': {'platform': c.as_dict()}, 'trace': n._trace is not None}
+
+    serve_snapshots(snapshot)
+    return P.spin_node(factory, ['prediction_node'] + argv, 'bench prediction node')
 
 
 # -- driver -------------------------------------------------------------------------------------
@@ -264,6 +315,20 @@ def run_once(args: argparse.Namespace, executor: str, log_dir: Path) -> dict[str
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import QoSProfile
+    from sensor_msgs.msg import Imu
+    from std_msgs.msg import Float64MultiArray
+
+    from wbv_ros.nodes.messages import imu_sample
+    from wbv_ros.nodes.runtime import IMU_QOS, make_executor, spin_for
+
+    predicting = args.node == 'prediction'
+    streams = list(STREAMS) if not predicting or args.trace else ['platform']
+    segments: tuple[str, ...] = ()
+    if predicting:
+        from wbv_ros.core.predict import PREDICTION_PARAMS, predictor_from_params
+        vals = {p.name: p.default for p in PREDICTION_PARAMS}
+        vals['model'] = args.model
+        segments = predictor_from_params(vals).segments
 
     env = dict(os.environ, ROS_DOMAIN_ID=str(args.domain_id),
                ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', ROS_LOG_DIR=str(log_dir),
@@ -293,6 +358,8 @@ def run_once(args: argparse.Namespace, executor: str, log_dir: Path) -> dict[str
     probe = rclpy.create_node('bench_probe')
     lat_ms: list[tuple[float, float]] = []
     diag: dict[str, list[tuple[float, int]]] = {s: [] for s in STREAMS}
+    predicted: dict[str, int] = {s: 0 for s in segments}
+    traces = [0]
     last_diag: dict[str, dict[str, str]] = {}
 
     def on_summary(msg: DiagnosticArray) -> None:
@@ -309,30 +376,54 @@ def run_once(args: argparse.Namespace, executor: str, log_dir: Path) -> dict[str
                 last_diag[name] = kv
                 diag[name].append((now, int(kv.get('received', '0'))))
 
+    def on_predicted(seg: str) -> Any:
+        first = seg == segments[0]
+
+        def cb(raw: bytes) -> None:
+            predicted[seg] += 1
+            if first:
+                t = time.time_ns()
+                lat_ms.append((time.monotonic(), (t - imu_sample(raw)[0]) / 1e6))
+        return cb
+
+    for seg in segments:  # every predicted topic, like the comfort node
+        probe.create_subscription(Imu, f'/wbv/predicted/{seg}/imu', on_predicted(seg),
+                                  IMU_QOS, raw=True)
+    if predicting and args.trace:  # a trace listener, like the dashboard
+        probe.create_subscription(Float64MultiArray, TRACE,
+                                  lambda m: traces.__setitem__(0, traces[0] + 1), 10)
     probe.create_subscription(DiagnosticArray, SUMMARY, on_summary, QoSProfile(depth=10))
     probe.create_subscription(DiagnosticArray, '/diagnostics', on_diag, QoSProfile(depth=10))
-    ex = SingleThreadedExecutor()
+    # The probe takes 3000 predicted msg/s in the prediction case: the cheaper executor.
+    ex = make_executor('events') if predicting else SingleThreadedExecutor()
     ex.add_node(probe)
 
     def spin_until(t_end: float) -> None:
         while time.monotonic() < t_end:
-            ex.spin_once(timeout_sec=min(0.05, max(0.0, t_end - time.monotonic())))
+            spin_for(ex, min(0.05, max(0.0, t_end - time.monotonic())))
 
     out: dict[str, Any] = {'executor': executor}
     try:
-        node_cmd = me + ['_node', '--executor', executor, '--ros-args',
-                         '-p', f'fs_hz:={args.rate:.1f}',
-                         '-p', f'publish_period_s:={args.publish_period}']
+        if predicting:
+            node_cmd = me + ['_prediction', '--executor', executor, '--ros-args',
+                             '-p', f'model:={args.model}']
+        else:
+            node_cmd = me + ['_node', '--executor', executor, '--ros-args',
+                             '-p', f'fs_hz:={args.rate:.1f}',
+                             '-p', f'publish_period_s:={args.publish_period}']
         spawn('node', node_cmd)
-        spawn('bare', me + ['_bare', '--executor', executor])
+        bare_cmd = me + ['_bare', '--executor', executor, '--streams', ','.join(streams)]
+        spawn('bare', bare_cmd + (['--raw'] if predicting else []))
         spawn('pub', me + ['_pub', '--rate', str(args.rate), '--duration', str(total),
-                           '--subscribers', '2', '--wait', '30'])
+                           '--subscribers', '2', '--wait', '30',
+                           '--streams', ','.join(streams),
+                           '--stamp', 'due' if predicting else 'publish'])
         deadline = time.monotonic() + 40
         while readers['pub'].find('START') is None:
             if procs['pub'].poll() is not None or time.monotonic() > deadline:
                 raise RuntimeError(f'publisher did not start: {readers["pub"].lines}; see '
                                    f'{log_dir}')
-            ex.spin_once(timeout_sec=0.05)
+            spin_for(ex, 0.05)
         t_start = float(readers['pub'].find('START').split()[1])  # type: ignore[union-attr]
         spin_until(t_start + args.warmup)
         pids = {k: procs[k].pid for k in ('node', 'bare', 'pub')}
@@ -347,7 +438,7 @@ def run_once(args: argparse.Namespace, executor: str, log_dir: Path) -> dict[str
         # Let the publisher finish, then collect the final counters (two diagnostics periods).
         try:
             while procs['pub'].poll() is None and time.monotonic() < t_start + total + 10:
-                ex.spin_once(timeout_sec=0.05)
+                spin_for(ex, 0.05)
         finally:
             stop(procs['pub'])
         spin_until(time.monotonic() + 2.5)
@@ -369,13 +460,20 @@ def run_once(args: argparse.Namespace, executor: str, log_dir: Path) -> dict[str
             a, b = snaps[name][0]['received'], snaps[name][1]['received']
             return sum(b.values()) - sum(a.values())
         node_win, bare_win = in_window('node'), in_window('bare')
-        node_recv = {s: int(node_snaps[-1]['received'].get(s, 0)) for s in STREAMS}
-        bare_recv = {s: int(snaps['bare'][-1]['received'].get(s, 0)) for s in STREAMS}
+        # The prediction node counts its platform stream only (the trace's body messages are
+        # consumed every trace period): loss per stream where the node counts it.
+        node_recv = {s: int(node_snaps[-1]['received'][s]) for s in streams
+                     if s in node_snaps[-1]['received']}
+        bare_recv = {s: int(snaps['bare'][-1]['received'].get(s, 0)) for s in streams}
+        if predicting:
+            # Node "messages in the window": every input message the bare one got there.
+            node_win = bare_win if args.trace else node_win
         lat = [v for t, v in lat_ms if t0 <= t <= t1]
         res = {
             'executor': executor, 'bare_executor': readers['bare'].find('READY'),
             'window_s': wall, 'published_per_topic': published,
-            'offered_msgs_per_s': 4 * args.rate, 'pub_late_max_s': pub.get('late_max_s'),
+            'offered_msgs_per_s': len(streams) * args.rate,
+            'pub_late_max_s': pub.get('late_max_s'),
             'node_cpu_frac': (c1['node'] - c0['node']) / wall,
             'bare_cpu_frac': (c1['bare'] - c0['bare']) / wall,
             'pub_cpu_frac': (c1['pub'] - c0['pub']) / wall,
@@ -386,6 +484,8 @@ def run_once(args: argparse.Namespace, executor: str, log_dir: Path) -> dict[str
             'latency_ms': lat, 'latency_all_ms': [v for _, v in lat_ms],
             'node_counters': node_snaps[-1]['counters'], 'node_updates':
                 node_snaps[-1]['updates'], 'diagnostics_msgs_seen': len(diag['platform']),
+            'predicted_received': dict(predicted), 'trace_msgs': traces[0],
+            'node_trace_active': node_snaps[-1].get('trace'),
         }
         res['node_us_per_msg'] = (c1['node'] - c0['node']) / node_win * 1e6 if node_win else \
             math.nan
@@ -409,6 +509,8 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if argv and argv[0] == '_node':
         return child_node(argv[1:])
+    if argv and argv[0] == '_prediction':
+        return child_prediction(argv[1:])
     if argv and argv[0] in ('_pub', '_bare'):
         ap = argparse.ArgumentParser()
         ap.add_argument('--rate', type=float, default=1000.0)
@@ -416,6 +518,9 @@ def main(argv: list[str] | None = None) -> int:
         ap.add_argument('--subscribers', type=int, default=2)
         ap.add_argument('--wait', type=float, default=30.0)
         ap.add_argument('--executor', default='events')
+        ap.add_argument('--streams', default=','.join(STREAMS))
+        ap.add_argument('--raw', action='store_true')
+        ap.add_argument('--stamp', choices=('publish', 'due'), default='publish')
         a = ap.parse_args(argv[1:])
         return child_pub(a) if argv[0] == '_pub' else child_bare(a)
 
@@ -429,6 +534,11 @@ def main(argv: list[str] | None = None) -> int:
                     help="comma list of 'events' and/or 'single' (node and bare alike)")
     ap.add_argument('--publish-period', type=float, default=0.5,
                     help="node's publish_period_s (its default 0.5)")
+    ap.add_argument('--node', choices=('transmissibility', 'prediction'),
+                    default='transmissibility', help='the node measured')
+    ap.add_argument('--model', default='supine_3d_litter', help='prediction model')
+    ap.add_argument('--trace', action='store_true',
+                    help='prediction: also the 3 body IMUs and a trace listener (the dashboard)')
     ap.add_argument('--domain-id', type=int, default=int(os.environ.get('BENCH_DOMAIN_ID', 71)))
     ap.add_argument('--keep-logs', action='store_true')
     ap.add_argument('--json', type=Path, help='write the raw results here')
@@ -437,6 +547,7 @@ def main(argv: list[str] | None = None) -> int:
         args.window = 10.0 if args.quick else 60.0
     log_dir = Path(tempfile.mkdtemp(prefix='wbv-bench-node-'))
     rows, results = [], []
+    targets = PREDICTION_TARGETS if args.node == 'prediction' else TARGETS
     try:
         with Run('bench_node', args) as run:
             for executor in args.executor.split(','):
@@ -456,10 +567,11 @@ def main(argv: list[str] | None = None) -> int:
                     f"{100 * r['pub_cpu_frac']:.0f}",
                     ', '.join([
                         f"loss {verdict(ok_loss)}",
-                        f"cpu {verdict(r['node_cpu_frac'] <= TARGETS['cpu_frac'])}",
-                        f"ratio {verdict(r['ratio'] <= TARGETS['ratio'])}",
+                        f"cpu {verdict(r['node_cpu_frac'] <= targets['cpu_frac'])}",
+                        *([] if math.isinf(targets['ratio']) else
+                          [f"ratio {verdict(r['ratio'] <= targets['ratio'])}"]),
                         'latency ' + verdict(r['latency_median_ms']
-                                             <= TARGETS['latency_median_ms'])])])
+                                             <= targets['latency_median_ms'])])])
                 print(f"  {executor}: node {100 * r['node_cpu_frac']:.1f} % "
                       f"({r['node_us_per_msg']:.1f} µs/msg), bare "
                       f"{100 * r['bare_cpu_frac']:.1f} % ({r['bare_us_per_msg']:.1f} µs/msg), "
@@ -469,22 +581,37 @@ def main(argv: list[str] | None = None) -> int:
                     f'{k}={v}' for k, v in c.items() if k != 'rate_hz')
                     + f"; updates {r['node_updates']}; /diagnostics messages seen "
                     f"{r['diagnostics_msgs_seen']}", flush=True)
+                if args.node == 'prediction':
+                    print(f"  predicted received by the probe: {r['predicted_received']}; "
+                          f"trace messages {r['trace_msgs']} (trace active in the node: "
+                          f"{r['node_trace_active']})", flush=True)
     finally:
         if args.keep_logs:
             print(f'# logs in {log_dir}')
         else:
             shutil.rmtree(log_dir, ignore_errors=True)
     print()
-    print(f'4 Imu topics x {args.rate:g} Hz across processes, window {args.window:g} s after '
-          f'{args.warmup:g} s warm-up; "a / b" = node / bare subscriber (same executor, same '
-          'QoS, same messages, same time); CPU = utime+stime of the process (all threads) / '
-          'wall; ratio = node µs/msg / bare µs/msg (target <= 1.3); latency = summary receive '
-          'time - header.stamp (target median <= 2 ms); node target <= 50 % of a core, no loss')
+    if args.node == 'prediction':
+        print(f'prediction node ({args.model}, default latency_s) on '
+              f'{"4 Imu topics + a trace listener" if args.trace else "the platform Imu"} x '
+              f'{args.rate:g} Hz across processes, window {args.window:g} s after '
+              f'{args.warmup:g} s warm-up; "a / b" = node / bare raw subscriber on the same '
+              'topics (same executor, QoS, messages, time); CPU = utime+stime of the process '
+              '(all threads) / wall; ratio = node µs/msg / bare µs/msg (per input message); '
+              'latency = predicted/<first segment> receive time - platform header.stamp '
+              '(target median <= 5 ms); node target <= 10 % of a core, no loss')
+    else:
+        print(f'4 Imu topics x {args.rate:g} Hz across processes, window {args.window:g} s '
+              f'after {args.warmup:g} s warm-up; "a / b" = node / bare subscriber (same '
+              'executor, same QoS, same messages, same time); CPU = utime+stime of the process '
+              '(all threads) / wall; ratio = node µs/msg / bare µs/msg (target <= 1.3); '
+              'latency = summary receive time - header.stamp (target median <= 2 ms); node '
+              'target <= 50 % of a core, no loss')
     print(table(['executor', 'offered msg/s', 'window s', 'recv msg/s', 'lost (whole run)',
                  'CPU %', 'CPU µs/msg', 'ratio', 'latency median / p99 ms', 'pub CPU %',
                  'targets'], rows))
     run.doc['results'] = results
-    run.doc['targets'] = TARGETS
+    run.doc['targets'] = targets
     run.write(args.json)
     return 0
 

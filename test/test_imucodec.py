@@ -4,6 +4,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import re
 import struct
 
@@ -22,6 +23,7 @@ from wbv_ros.offline.imucodec import (
     IMU_TYPE,
     ImuCodecError,
     ImuMessage,
+    ImuTemplate,
 )
 
 STORE = get_typestore(Stores.ROS2_JAZZY)
@@ -180,3 +182,29 @@ def test_vectorized_and_scalar_decoders_agree_on_any_bytes(data):
     assert batch.t_ns.tolist() == [e[0] for e in good]
     np.testing.assert_array_equal(batch.acc.reshape(-1, 3), np.array([e[1:] for e in good],
                                                                      float).reshape(-1, 3))
+
+
+@pytest.mark.parametrize('little', [True, False])
+@pytest.mark.parametrize('frame', ['', 'head_imu', 'a' * 13, 'tête_ß'])
+def test_template_pack_equals_encode_and_rosbags(frame, little):
+    rng = np.random.default_rng(len(frame) + 10 * little)
+    base = _random_msg(rng, frame)
+    tpl = ImuTemplate(base, little_endian=little)
+    stamps = [0, -1, 10 ** 9 - 1, -2 ** 31 * 10 ** 9, (2 ** 31 - 1) * 10 ** 9 + 999_999_999,
+              int(rng.integers(0, 2 ** 60))]
+    accs = [tuple(rng.standard_normal(3) * 10) for _ in stamps]
+    got = tpl.pack_many(stamps, accs)
+    for t, a, raw in zip(stamps, accs, got):
+        m = dataclasses.replace(base, t_ns=t, linear_acceleration=a)
+        assert raw == encode(m, little_endian=little)
+        assert raw == bytes(STORE.serialize_cdr(_rosbags(m), IMU_TYPE, little_endian=little))
+        assert decode(raw) == m
+    # The template is not changed by packing: the base comes out again.
+    assert tpl.pack(base.t_ns, *base.linear_acceleration) == encode(base, little_endian=little)
+
+
+def test_template_refuses_a_stamp_outside_int32_seconds():
+    tpl = ImuTemplate(ImuMessage(0, 'imu'))
+    for t in (2 ** 31 * 10 ** 9, -2 ** 31 * 10 ** 9 - 1):
+        with pytest.raises(ImuCodecError, match='int32'):
+            tpl.pack(t, 0.0, 0.0, 0.0)

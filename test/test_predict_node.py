@@ -9,10 +9,15 @@ bounded in time.
 
 from __future__ import annotations
 
+import signal
+import subprocess
+import sys
+import time
+
 import numpy as np
 import pytest
 
-from conftest import claim_domains, spin_until
+from conftest import claim_domains, dds_env, spin_until
 
 rclpy = pytest.importorskip('rclpy')
 
@@ -98,8 +103,16 @@ def test_predicted_samples_over_dds_match_the_core_predictor(ros, batching):
             # batches vs one call: the lifted recursion sums in another order
             np.testing.assert_allclose(arr[:, 2], ref[seg].acc[:, 2], rtol=1e-10, atol=1e-10)
             assert np.all(np.isnan(arr[:, :2]))  # x, y: not predicted by this model
-        m = msgs[0]
-        assert m.orientation_covariance[0] == -1.0 and m.header.frame_id.endswith('_imu')
+        # Every message as the node built it before it published bytes (a template): frame
+        # <segment>_imu, no orientation or rate estimate (REP-145), zero covariances.
+        frames = {m.header.frame_id for m in msgs}
+        assert frames == {f'{seg}_imu' for seg in got}
+        for m in msgs[::97]:
+            assert m.orientation_covariance[0] == -1.0 and m.angular_velocity_covariance[0] == -1.0
+            assert list(m.orientation_covariance[1:]) == [0.0] * 8
+            assert (m.orientation.x, m.orientation.y, m.orientation.z, m.orientation.w) == \
+                (0.0, 0.0, 0.0, 1.0)
+            assert list(m.linear_acceleration_covariance) == [0.0] * 9
 
         def status():
             for d in reversed(diags):
@@ -203,3 +216,112 @@ def test_raw_decode_matches_the_message():
         m = imu_msg(T0 + 123, (1.5, -2.25, 9.80665), frame)
         assert imu_sample(rclpy.serialization.serialize_message(m)) == \
             (T0 + 123, 1.5, -2.25, 9.80665)
+
+
+def test_predicted_bytes_decode_to_the_message_the_node_used_to_build():
+    """The template's bytes vs ``serialize_message`` of the Imu the node built per sample."""
+    import math
+
+    import rclpy.serialization
+
+    from wbv_ros.nodes.prediction import predicted_template
+    for seg in ('head', 'sternum', 'pelvis', 'upper_torso'):
+        tpl = predicted_template(seg)
+        for t, acc in ((T0 + 123_456_789, (1.5, -2.25, 9.80665)),
+                       (0, (float('nan'), float('nan'), -0.5)), (-1, (0.0, 0.0, 0.0))):
+            ref = Imu()
+            ref.header.frame_id = f'{seg}_imu'
+            ref.orientation_covariance[0] = -1.0
+            ref.angular_velocity_covariance[0] = -1.0
+            ref.header.stamp.sec, ref.header.stamp.nanosec = divmod(t, 10 ** 9)
+            la = ref.linear_acceleration
+            la.x, la.y, la.z = acc
+            raw = tpl.pack(t, *acc)
+            want = rclpy.serialization.serialize_message(ref)
+            assert len(raw) == len(want)
+            # rclpy leaves the alignment bytes after frame_id unset: compare all others.
+            pad = range(16 + len(seg) + 5, 4 + (12 + len(seg) + 5 + 7) // 8 * 8)
+            assert [b for i, b in enumerate(raw) if i not in pad] == \
+                [b for i, b in enumerate(want) if i not in pad]
+            back = rclpy.serialization.deserialize_message(raw, Imu)
+            assert back.header == ref.header and back.orientation == ref.orientation
+            assert list(back.orientation_covariance) == list(ref.orientation_covariance)
+            assert list(back.angular_velocity_covariance) == \
+                list(ref.angular_velocity_covariance)
+            got = (back.linear_acceleration.x, back.linear_acceleration.y,
+                   back.linear_acceleration.z)
+            assert all(g == a or (math.isnan(g) and math.isnan(a)) for g, a in zip(got, acc))
+
+
+def test_spin_for_events_executor_delivers_a_burst_once_and_runs_timers(ros):
+    """spin_for (EventsExecutor: all callbacks of the period in one call): none lost or twice."""
+    experimental = pytest.importorskip('rclpy.experimental')
+    from wbv_ros.nodes.runtime import IMU_QOS, spin_for
+    io = rclpy.create_node('test_spin_for', context=ros)
+    ex = experimental.EventsExecutor(context=ros)
+    got: list[int] = []
+    ticks = [0]
+    io.create_subscription(Imu, '/wbv/test/spin_for', lambda raw: got.append(imu_sample(raw)[0]),
+                           IMU_QOS, raw=True)
+    io.create_timer(0.01, lambda: ticks.__setitem__(0, ticks[0] + 1))
+    pub = io.create_publisher(Imu, '/wbv/test/spin_for', QoSProfile(depth=3000))
+    ex.add_node(io)
+    try:
+        deadline = time.monotonic() + 10
+        while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+            spin_for(ex, 0.05)
+        for i in range(2000):  # a burst, then nothing: the queue (5000) holds it all
+            pub.publish(imu_msg(T0 + i, (0.0, 0.0, 9.8), 'platform_imu'))
+        deadline = time.monotonic() + 15
+        while len(got) < 2000 and time.monotonic() < deadline:
+            spin_for(ex, 0.1)
+        spin_for(ex, 0.3)  # anything more would be a duplicate
+        assert got == [T0 + i for i in range(2000)]
+        assert ticks[0] > 0
+    finally:
+        ex.shutdown()
+        io.destroy_node()
+
+
+def test_sigint_while_predicting_ends_the_node_quietly(ros):
+    """Ctrl-C with samples flowing: exit code 0, nothing on stderr but the start-up line."""
+    proc = subprocess.Popen(
+        [sys.executable, '-m', 'wbv_ros.nodes.prediction', '--ros-args', '-p',
+         # The 34-state model sample by sample: the node is inside a callback most of the
+         # time, where Python's default SIGINT handler would raise KeyboardInterrupt.
+         'model:=supine_3d_litter', '-p', 'latency_s:=0.0', '-p', 'diagnostics_period_s:=0.05'],
+        env=dds_env(DOMAIN), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    io = rclpy.create_node('test_prediction_sigint', context=ros)
+    ex = SingleThreadedExecutor(context=ros)
+    ex.add_node(io)
+    got: list[int] = []
+    io.create_subscription(Imu, '/wbv/predicted/head/imu', lambda m: got.append(1),
+                           QoSProfile(depth=1000))
+    pub = io.create_publisher(Imu, '/wbv/platform/imu', QoSProfile(depth=1000))
+    t, acc = _platform(4000)
+    try:
+        i = 0
+        deadline = time.monotonic() + 60
+        # Timers, subscription and publishers all busy when the signal comes.
+        while len(got) < 100 and time.monotonic() < deadline:
+            pub.publish(imu_msg(int(t[i % t.size]) + i // t.size, acc[i % t.size], 'p'))
+            i += 1
+            spin_until(ex, lambda: False, 0.002)
+            assert proc.poll() is None, proc.communicate()
+        assert len(got) >= 100
+        proc.send_signal(signal.SIGINT)
+        deadline = time.monotonic() + 10
+        while proc.poll() is None and time.monotonic() < deadline:
+            pub.publish(imu_msg(int(t[i % t.size]), acc[i % t.size], 'p'))
+            i += 1
+            spin_until(ex, lambda: False, 0.002)
+        out, err = proc.communicate(timeout=10)
+        assert proc.returncode == 0, err
+        lines = [x for x in err.splitlines() if x.strip()]
+        assert len(lines) == 1 and 'predicting head' in lines[0], err
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+        ex.shutdown()
+        io.destroy_node()

@@ -59,14 +59,14 @@ from wbv_ros.nodes.runtime import (
     values,
     WARN,
 )
+from wbv_ros.offline.imucodec import ImuMessage, ImuTemplate
 
-__all__ = ['COUNTERS_WARN', 'main', 'MODEL_KEYS', 'PredictionNode']
+__all__ = ['COUNTERS_WARN', 'main', 'MODEL_KEYS', 'predicted_template', 'PredictionNode']
 
 MODEL_KEYS = ('model', 'mass_kg', 'height_m', 'posture', 'set', 'method', 'rate_window',
               'rate_tolerance', 'gap_factor')
 COUNTERS_WARN = ('duplicates', 'out_of_order', 'non_finite', 'saturated', 'gaps',
                  'rate_changes')
-# Bytes of an Imu between the (aligned) end of the header and linear_acceleration.
 
 
 class PredictionNode(Node):
@@ -122,7 +122,7 @@ class PredictionNode(Node):
             if seg not in self._pubs:
                 self._pubs[seg] = self.create_publisher(
                     Imu, pattern.replace('{segment}', seg), self._pub_qos)
-        self._msgs = {seg: _predicted_msg(seg) for seg in self._pubs}
+        self._templates = {seg: predicted_template(seg) for seg in self._pubs}
 
     def _on_set(self, changes: list[Any]) -> SetParametersResult:
         pending = {p.name: p.value for p in changes}
@@ -193,13 +193,11 @@ class PredictionNode(Node):
                 continue
             if self._trace is not None and seg in self._trace.pred:
                 self._trace.pred[seg].append((blk.t_ns, blk.acc))
-            pub, m = self._pubs[seg], self._msgs[seg]
-            st, la = m.header.stamp, m.linear_acceleration
-            # One message per segment, refilled: publish() serializes it at once.
+            # Serialized bytes from the segment's template (publish() of bytes sends them as
+            # they are): no Imu object is built or converted per sample.
+            publish, pack = self._pubs[seg].publish, self._templates[seg].pack
             for t, (x, y, z) in zip(blk.t_ns.tolist(), blk.acc.tolist()):
-                st.sec, st.nanosec = t // 1_000_000_000, t % 1_000_000_000
-                la.x, la.y, la.z = x, y, z
-                pub.publish(m)
+                publish(pack(t, x, y, z))
             self.published += blk.t_ns.size
 
     # -- trace (dashboard) ----------------------------------------------------------------------
@@ -314,13 +312,17 @@ def _sample_or_none(raw: bytes) -> tuple[int, float, float, float] | None:
         return None
 
 
-def _predicted_msg(segment: str) -> Imu:
-    """Build an Imu for one segment's predictions: frame ``<segment>_imu``, no orientation/rate."""
-    m = Imu()
-    m.header.frame_id = f'{segment}_imu'
-    m.orientation_covariance[0] = -1.0
-    m.angular_velocity_covariance[0] = -1.0
-    return m
+def predicted_template(segment: str) -> ImuTemplate:
+    """
+    Serialize the Imu of one segment's predictions once, to re-stamp per sample.
+
+    Frame ``<segment>_imu``; no orientation or angular velocity estimate (REP-145:
+    ``orientation_covariance[0]`` = ``angular_velocity_covariance[0]`` = -1); zero
+    linear-acceleration covariance (unknown).
+    """
+    unknown = (-1.0,) + (0.0,) * 8
+    return ImuTemplate(ImuMessage(0, f'{segment}_imu', orientation_covariance=unknown,
+                                  angular_velocity_covariance=unknown))
 
 
 def main(args: list[str] | None = None) -> None:

@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import argparse
 import copy
+import signal
 import struct
 import sys
 import threading
@@ -45,10 +46,11 @@ from rcl_interfaces.msg import (
 )
 import rclpy
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data, QoSProfile
 from rclpy.serialization import deserialize_message
+from rclpy.task import Future
 
 from wbv_ros.core.errors import ConfigError, WbvError
 from wbv_ros.core.params import Param
@@ -56,7 +58,8 @@ from wbv_ros.core.params import Param
 __all__ = ['ALARMS_SUFFIX', 'declare', 'DEFAULT_NAMESPACE', 'descriptor', 'deserializing',
            'DIAGNOSTICS_TOPIC', 'ERROR', 'guarded_subscription', 'hardware_id', 'imu_frame_id',
            'IMU_QOS', 'imu_qos', 'IMU_QUEUE_DEPTH', 'InputGuard', 'make_executor', 'node_kwargs',
-           'OK', 'spin_node', 'STALE_S', 'status_name', 'validating_callback', 'values', 'WARN']
+           'OK', 'spin_for', 'spin_node', 'STALE_S', 'status_name', 'validating_callback',
+           'values', 'WARN']
 
 # ``diagnostic_msgs/DiagnosticStatus`` levels as integers (every node's statuses); one name
 # a line so that test_tooling's __all__ check sees them bound.
@@ -297,8 +300,8 @@ def make_executor(kind: str) -> Any:
     """
     Make an executor: 'events' (``rclpy.experimental.EventsExecutor``) or 'single'.
 
-    'events' costs ≈2–3× less per message (bench/README.md). Drive either with ``spin_once``
-    in a loop: ``EventsExecutor.spin()`` of rclpy 7.1.6 dispatches nothing.
+    'events' costs ≈2–3× less per message (bench/README.md). Drive either with
+    :func:`spin_for` in a loop.
     """
     if kind == 'events':
         try:
@@ -307,6 +310,24 @@ def make_executor(kind: str) -> Any:
         except ImportError:
             pass
     return SingleThreadedExecutor()
+
+
+def spin_for(ex: Any, timeout_sec: float) -> None:
+    """
+    Run the callbacks that become ready within ``timeout_sec`` [s], then return.
+
+    A ``SingleThreadedExecutor`` runs one callback (``spin_once``). The ``EventsExecutor``
+    runs every callback of the period in its C++ loop: ``spin_until_future_complete`` of a
+    future that never completes is its only entry to ``spin`` with a timeout in rclpy 7.1
+    (``spin()`` takes none and returns only at shutdown), and saves ``spin_once``'s
+    return to Python and re-entry per message (≈ 25 % of a bare 1 kHz subscriber's CPU,
+    bench/README.md). SIGINT and shutdown stop either at once.
+    """
+    if isinstance(ex, Executor):
+        ex.spin_once(timeout_sec=timeout_sec)
+    else:
+        # A fresh future each time: the executor adds a done-callback to it per call.
+        ex.spin_until_future_complete(Future(), timeout_sec=timeout_sec)
 
 
 def _one_line(err: BaseException) -> str:
@@ -340,8 +361,8 @@ def spin_node(factory: Callable[[], NodeT], args: list[str] | None = None,
     argv = sys.argv if args is None else args
     parser = argparse.ArgumentParser(description=description)
     if executor is None:
-        # EventsExecutor is ≈2–3× cheaper per message; its spin() delivers nothing in rclpy
-        # 7.1.6, so every executor is driven by spin_once in a loop (services, timers work).
+        # EventsExecutor is ≈2–3× cheaper per message; either is driven by spin_for in a loop
+        # (rclpy.ok() checked between periods).
         parser.add_argument('--executor', choices=('events', 'single'), default='events',
                             help="'events' (rclpy.experimental.EventsExecutor, default) or "
                                  "'single' (SingleThreadedExecutor)")
@@ -357,15 +378,24 @@ def spin_node(factory: Callable[[], NodeT], args: list[str] | None = None,
         ex = make_executor(kind)
         ex.add_node(node)
         if serve is None:
-            while rclpy.ok():
-                ex.spin_once(timeout_sec=0.1)
+            # SIGINT (Ctrl-C, ros2 launch) ends the loop at the next period: Python's default
+            # handler would raise KeyboardInterrupt inside whatever callback runs, which the
+            # executor logs as a FATAL exception with a traceback before it propagates.
+            main = threading.current_thread() is threading.main_thread()
+            previous = signal.signal(signal.SIGINT, lambda *_: stop.set()) if main else None
+            try:
+                while rclpy.ok() and not stop.is_set():
+                    spin_for(ex, 0.1)
+            finally:
+                if main:
+                    signal.signal(signal.SIGINT, previous)
         else:
             context = node.context
 
             def spin() -> None:
                 while not stop.is_set() and rclpy.ok(context=context):
                     try:
-                        ex.spin_once(timeout_sec=0.1)
+                        spin_for(ex, 0.1)
                     except (ExternalShutdownException, KeyboardInterrupt):
                         break
             thread = threading.Thread(target=spin, name='rclpy-spin', daemon=True)

@@ -35,7 +35,7 @@ from numpy.typing import NDArray
 from wbv_ros.core.errors import DataError
 
 __all__ = ['decode', 'decode_many', 'decode_packed', 'encode', 'encode_many', 'IMU_TYPE',
-           'ImuBatch', 'ImuCodecError', 'ImuMessage', 'imu_sample']
+           'ImuBatch', 'ImuCodecError', 'ImuMessage', 'imu_sample', 'ImuTemplate']
 
 IMU_TYPE = 'sensor_msgs/msg/Imu'
 N_DOUBLES = 4 + 9 + 3 + 9 + 3 + 9
@@ -214,6 +214,55 @@ def encode_many(t_ns: NDArray[np.int64], acc: NDArray[np.float64], frame_id: str
     doubles[:, ACC_DOUBLE + 3:ACC_DOUBLE + 12:4] = acc_covariance
     buf[:, off:] = doubles.astype('<f8').view(np.uint8).reshape(n, -1)
     return [row.tobytes() for row in buf]
+
+
+class ImuTemplate:
+    """
+    One Imu serialized once, re-stamped and given a new linear acceleration per sample.
+
+    What a publisher of many messages that differ only in stamp and acceleration (the
+    prediction node) needs: :func:`encode` of ``base`` once, then per sample two
+    ``struct.pack_into`` on a copy of those bytes; each result equals :func:`encode` of
+    ``base`` with that stamp and acceleration, byte for byte.
+
+    Parameters
+    ----------
+    base : ImuMessage
+        Everything but the stamp and linear acceleration (frame_id, orientation, covariances).
+    little_endian : bool
+        ``CDR_LE`` (default) or ``CDR_BE``.
+    """
+
+    __slots__ = ('_buf', '_head', '_acc', '_acc_at')
+
+    def __init__(self, base: ImuMessage, little_endian: bool = True) -> None:
+        self._buf = bytearray(encode(base, little_endian))
+        e = '<' if little_endian else '>'
+        self._head = struct.Struct(f'{e}iI')
+        self._acc = struct.Struct(f'{e}3d')
+        self._acc_at = len(self._buf) - BODY_BYTES + ACC_AFTER_HEADER
+
+    def pack(self, t_ns: int, x: float, y: float, z: float) -> bytes:
+        """
+        Serialize the base message with stamp ``t_ns`` [ns] and acceleration x, y, z [m/s²].
+
+        Raises
+        ------
+        ImuCodecError
+            A stamp outside int32 seconds.
+        """
+        sec, nsec = divmod(t_ns, _NS)
+        if not _INT32[0] <= sec <= _INT32[1]:
+            raise ImuCodecError(f'stamp {t_ns} ns is outside the int32 seconds of a ROS 2 Time')
+        buf = self._buf
+        self._head.pack_into(buf, 4, sec, nsec)
+        self._acc.pack_into(buf, self._acc_at, x, y, z)
+        return bytes(buf)
+
+    def pack_many(self, t_ns: Sequence[int], acc: Sequence[Sequence[float]]) -> list[bytes]:
+        """:meth:`pack` of every stamp [ns] and (x, y, z) row [m/s²] (plain Python numbers)."""
+        pack = self.pack
+        return [pack(t, x, y, z) for t, (x, y, z) in zip(t_ns, acc)]
 
 
 def _layout(raw: bytes | memoryview, ros1: bool = False) -> tuple[str, int, int]:
