@@ -82,6 +82,15 @@ def serve_snapshots(snapshot: Any) -> None:
     threading.Thread(target=loop, daemon=True).start()
 
 
+def _spin_for() -> Any:
+    """``runtime.spin_for``; ``spin_once`` with a tree from before it (a before/after run)."""
+    try:
+        from wbv_ros.nodes.runtime import spin_for
+        return spin_for
+    except ImportError:
+        return lambda ex, timeout: ex.spin_once(timeout_sec=timeout)
+
+
 # -- child: publisher ---------------------------------------------------------------------------
 def child_pub(args: argparse.Namespace) -> int:
     import numpy as np
@@ -164,7 +173,8 @@ def child_bare(args: argparse.Namespace) -> int:
     from rclpy.executors import ExternalShutdownException
     from sensor_msgs.msg import Imu
 
-    from wbv_ros.nodes.runtime import IMU_QOS, make_executor, spin_for
+    from wbv_ros.nodes.runtime import IMU_QOS, make_executor
+    spin_for = _spin_for()
 
     streams = args.streams.split(',')
     counts = [0] * len(streams)
@@ -319,7 +329,8 @@ def run_once(args: argparse.Namespace, executor: str, log_dir: Path) -> dict[str
     from std_msgs.msg import Float64MultiArray
 
     from wbv_ros.nodes.messages import imu_sample
-    from wbv_ros.nodes.runtime import IMU_QOS, make_executor, spin_for
+    from wbv_ros.nodes.runtime import IMU_QOS, make_executor
+    spin_for = _spin_for()
 
     predicting = args.node == 'prediction'
     streams = list(STREAMS) if not predicting or args.trace else ['platform']
@@ -539,12 +550,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--model', default='supine_3d_litter', help='prediction model')
     ap.add_argument('--trace', action='store_true',
                     help='prediction: also the 3 body IMUs and a trace listener (the dashboard)')
-    ap.add_argument('--domain-id', type=int, default=int(os.environ.get('BENCH_DOMAIN_ID', 71)))
+    ap.add_argument('--domain-id', type=int, default=os.environ.get('BENCH_DOMAIN_ID'),
+                    help="ROS_DOMAIN_ID (default: claimed from the tests' allocator)")
     ap.add_argument('--keep-logs', action='store_true')
     ap.add_argument('--json', type=Path, help='write the raw results here')
     args = ap.parse_args(argv)
     if args.window is None:
         args.window = 10.0 if args.quick else 60.0
+    if args.domain_id is None:  # a free domain, held by this process for the run
+        sys.path.insert(0, str(Path(__file__).resolve().parent.parent / 'test'))
+        from conftest import claim_domains
+        args.domain_id = claim_domains(1)
+    args.domain_id = int(args.domain_id)
     log_dir = Path(tempfile.mkdtemp(prefix='wbv-bench-node-'))
     rows, results = [], []
     targets = PREDICTION_TARGETS if args.node == 'prediction' else TARGETS

@@ -221,9 +221,11 @@ class PredictionNode(Node):
         if self._trace is None:
             self._trace = _Trace(segs, measured, float(self._vals['trace_rate_hz']))
             for seg in measured:
+                # The callback is the list's append itself (no Python frame per 1 kHz message);
+                # the bytes are decoded at the trace period, a malformed one dropped there.
                 self._trace.subs.append(self.create_subscription(
                     Imu, self._vals['body_topic'].replace('{segment}', seg),
-                    self.guard.wrap(seg, self._trace.buf[seg].append), imu_qos(), raw=True,
+                    self._trace.buf[seg].append, imu_qos(), raw=True,
                     qos_overriding_options=QoSOverridingOptions.with_default_policies()))
             return
         rows = self._trace.rows()

@@ -381,7 +381,9 @@ def spin_node(factory: Callable[[], NodeT], args: list[str] | None = None,
             # SIGINT (Ctrl-C, ros2 launch) ends the loop at the next period: Python's default
             # handler would raise KeyboardInterrupt inside whatever callback runs, which the
             # executor logs as a FATAL exception with a traceback before it propagates.
-            main = threading.current_thread() is threading.main_thread()
+            # (Not when SIGINT is ignored, as in a background job of a non-interactive shell.)
+            main = threading.current_thread() is threading.main_thread() and \
+                signal.getsignal(signal.SIGINT) is not signal.SIG_IGN
             previous = signal.signal(signal.SIGINT, lambda *_: stop.set()) if main else None
             try:
                 while rclpy.ok() and not stop.is_set():
