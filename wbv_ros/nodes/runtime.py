@@ -342,7 +342,9 @@ def spin_node(factory: Callable[[], NodeT], args: list[str] | None = None,
 
     An invalid parameter at start-up - refused by the project's validator (ConfigError) or
     by rclpy's descriptor check (a float given to an integer parameter, a value out of its
-    range) - ends the node with a one-line reason and exit code 2.
+    range) - ends the node with a one-line reason and exit code 2. The executor runs in
+    :func:`spin_for` periods of 0.1 s; SIGINT ends the loop after the current one, exit code
+    0 and nothing logged.
 
     Parameters
     ----------

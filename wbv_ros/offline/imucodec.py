@@ -18,6 +18,9 @@ place for every frame_id that fits that length: a group of equal-length messages
 with one numpy view. ROS 1 (``rosbag`` v2.0) is the same without the encapsulation header,
 padding and NUL, with a ``seq`` before the stamp and unsigned seconds.
 
+:class:`ImuTemplate` serializes one message once and re-stamps it per sample (a publisher's
+hot path); every result equals :func:`encode`.
+
 Every reader here checks the layout and raises :class:`ImuCodecError` (a
 :class:`~wbv_ros.core.errors.DataError`) that says what is wrong, never ``struct.error`` or
 ``IndexError``: the nodes drop and count such a message, the bag reader names it.
