@@ -29,7 +29,7 @@ from wbv_ros.core.errors import ConfigError  # noqa: E402
 from wbv_ros.core.predict import PREDICTION_PARAMS, predictor_from_params  # noqa: E402
 from wbv_ros.core.rig import GRAVITY  # noqa: E402
 from wbv_ros.nodes.comfort import ComfortNode  # noqa: E402
-from wbv_ros.nodes.messages import imu_msg  # noqa: E402
+from wbv_ros.nodes.messages import imu_msg, imu_sample  # noqa: E402
 from wbv_ros.nodes.prediction import PredictionNode  # noqa: E402
 from wbv_ros.nodes.transmissibility import TransmissibilityNode  # noqa: E402
 
@@ -86,9 +86,9 @@ def test_prediction_output_matches_core_on_aligned_input(ros):
     try:
         t, acc = _platform(200)
         orig = node._pubs['head'].publish
-        node._pubs['head'].publish = lambda m: (got.append(np.array(
-            [m.linear_acceleration.x, m.linear_acceleration.y, m.linear_acceleration.z])),
-            orig(m))
+        # The node publishes serialized Imu bytes: decoded by the one codec.
+        node._pubs['head'].publish = lambda m: (got.append(np.array(imu_sample(m)[1:])),
+                                                orig(m))
         for i, a in enumerate(_tilted(acc)):
             node._on_raw(serialize_message(
                 imu_msg(int(t[i]), a, 'platform_imu')))
