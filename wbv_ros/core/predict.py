@@ -306,8 +306,28 @@ class PredictedBlock(NamedTuple):
     acc: FloatArray
 
 
-LIFT = 32
-"""Samples per lifted step of the recursion."""
+LIFT = 10
+"""Longest lifted step of the recursion [samples] (the chain of :meth:`_Disc.plan`)."""
+
+_CHUNK = 1000
+"""Samples per chain plan: longer blocks go in pieces of this length (bounded buffers)."""
+
+
+class _Plan(NamedTuple):
+    """
+    The chain of lifted steps over ``k`` samples, in one flat buffer (``_Disc.plan``).
+
+    Layout ``[x0 | U0 | Y0 | x1 | U1 | Y1 | ... | x_S]``: step i reads ``[x_i, U_i]`` and
+    writes ``[Y_i, x_{i+1}]`` right after it, which is the start of step i+1's operand -- no
+    copy between steps, one ``np.dot(..., out=)`` each. The inputs go in with one ``put``,
+    the outputs come out with one ``take``.
+    """
+
+    buf: FloatArray
+    uidx: NDArray[np.intp]
+    yidx: NDArray[np.intp]
+    steps: tuple[tuple[FloatArray, FloatArray, FloatArray], ...]
+    xend: slice
 
 
 @dataclass(frozen=True)
@@ -337,13 +357,13 @@ class _Disc:
     phi: FloatArray
     powers: tuple[FloatArray, ...]
     steps: dict[int, FloatArray] = field(default_factory=dict)
+    plans: dict[int, _Plan] = field(default_factory=dict)
 
     def step(self, r: int) -> FloatArray:
         """
         Return the matrix of ``r`` <= ``LIFT`` samples: ``[x, u_1..u_r] @ W = [y_1..y_r, x']``.
 
-        One small product per short block (a live message or a few) instead of four products
-        of sliced, strided matrices; built on first use (a live stream uses a few sizes).
+        Built on first use (a stream uses a few sizes).
         """
         w = self.steps.get(r)
         if w is None:
@@ -365,6 +385,61 @@ class _Disc:
             w = np.ascontiguousarray(np.concatenate([w1[:, q:], w1[:, :q]], axis=1))
             self.steps[0] = w
         return w
+
+    def plan(self, k: int) -> _Plan:
+        """
+        Return the chain of lifted steps over ``k`` <= ``_CHUNK`` samples (cached per length).
+
+        ``k // LIFT`` steps of ``LIFT`` samples, then one of the remainder: a step of ``s``
+        samples is one product of (n + s·m) × (s·q + n), so long steps pay less per-call
+        overhead, and steps of at most ``LIFT`` keep the matrices in cache and the lifted
+        Toeplitz part (s² m q) small (bench/bench_predict.py chose ``LIFT``).
+        """
+        plan = self.plans.get(k)
+        if plan is not None:
+            return plan
+        n, m, q = self.at.shape[0], self.bt.shape[0], self.obs.shape[1] // LIFT
+        nfull, r = divmod(k, LIFT)
+        sizes = [LIFT] * nfull + ([r] if r else [])
+        # Offsets of the steps' operands; LIFT-sample steps are evenly spaced.
+        starts = np.arange(len(sizes)) * (n + LIFT * (m + q))
+        buf = np.zeros(int(starts[-1]) + n + sizes[-1] * (m + q) + n)
+        uidx = ((starts + n)[:, None] + np.arange(LIFT * m)).ravel()[:k * m]
+        yidx = ((starts + n + np.array(sizes) * m)[:, None] + np.arange(LIFT * q))
+        yidx = np.concatenate([yidx[:nfull].ravel(), yidx[nfull:, :r * q].ravel()])
+        full, last = self.step(LIFT), self.step(sizes[-1])
+        steps = []
+        for i, a in enumerate(starts.tolist()):
+            s, w = (LIFT, full) if i < nfull else (r, last)
+            y0 = a + n + s * m
+            steps.append((buf[a:y0], w, buf[y0:y0 + s * q + n]))
+        end = int(starts[-1]) + n + sizes[-1] * (m + q)
+        plan = _Plan(buf, uidx, yidx.reshape(k, q), tuple(steps), slice(end, end + n))
+        if len(self.plans) >= 64:  # an irregular replay: many lengths, rebuilt cheaply
+            self.plans.clear()
+        self.plans[k] = plan
+        return plan
+
+    def run(self, x: FloatArray, uu: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """
+        Run ``uu`` (k, m) from state ``x``: the outputs (k, q) and the end state.
+
+        Blocks longer than ``_CHUNK`` go chunk by chunk (the same plan each time).
+        """
+        k = uu.shape[0]
+        if k > _CHUNK:
+            y = np.empty((k, self.obs.shape[1] // LIFT))
+            for i in range(0, k, _CHUNK):
+                y[i:i + _CHUNK], x = self.run(x, uu[i:i + _CHUNK])
+            return y, x
+        if k == 0:
+            return np.empty((0, self.obs.shape[1] // LIFT)), x
+        buf, uidx, yidx, steps, xend = self.plan(k)
+        buf[:x.size] = x
+        buf.put(uidx, uu)
+        for a, w, o in steps:
+            np.dot(a, w, out=o)
+        return buf.take(yidx), buf[xend].copy()
 
 
 def _lift(at: FloatArray, bt: FloatArray, ct: FloatArray, ddt: FloatArray, lift: int
@@ -464,13 +539,17 @@ class Predictor:
         self._cols_identity = self.input_columns == [0, 1, 2]
         sat = self.config.saturation_mps2
         self._limit = sat if sat > 0 else math.inf  # abs(v) < inf also screens NaN and inf
-        # [state, inputs of up to LIFT samples]: the operand of the combined step products.
-        self._z = np.empty(n + LIFT * system.ninputs)
         # Two buffers [x, u | y] the single-sample path alternates between: the state stays
-        # where the last product wrote it (no copy), the next input goes after it.
-        width = n + max(self._q, system.ninputs)
-        self._ping = (np.empty(width), np.empty(width))
-        self._ping_x: FloatArray | None = None  # the state view of the last single step
+        # where the last product wrote it (no copy), the next input goes after it. Views
+        # per buffer: (operand [x, u], product [x', y], x, y as one row).
+        m, q = system.ninputs, self._q
+        bufs = (np.zeros(n + max(q, m)), np.zeros(n + max(q, m)))
+        self._pp = tuple((z[:n + m], z[:n + q], z[:n], z[n:n + q].reshape(1, q)) for z in bufs)
+        self._n = n
+        self._rtol = float(self.config.rate_tolerance)
+        self._rate_window = self.config.rate_window
+        # Fast paths take intervals within [0.5, 1.5) periods: one step, never a gap.
+        self._fast = self.config.gap_factor > 1.5
         self._cache: dict[float, _Disc] = {}
         self.reset()
 
@@ -538,6 +617,10 @@ class Predictor:
                            for x in (ad, bd, cd, dd))
         disc = _Disc(key, at, bt, ct, ddt, g,
                      *_lift(at, bt, self._seg_layout(ct), self._seg_layout(ddt), LIFT))
+        # The matrices every stream uses, built with the discretisation (not on the first
+        # samples): the full lifted step and the single-sample path's steps[0].
+        disc.step(LIFT)
+        disc.step_state_first()
         if len(self._cache) > 16:
             self._cache.clear()
         self._cache[key] = disc
@@ -565,24 +648,74 @@ class Predictor:
         dict
             Segment → :class:`PredictedBlock` (empty blocks while the rate is being measured).
         """
-        t = np.asarray(t_ns, dtype=np.int64).reshape(-1)
-        v = np.asarray(acc, dtype=np.float64).reshape(-1, 3)
+        t = np.asarray(t_ns, dtype=np.int64)
+        if t.ndim != 1:
+            t = t.reshape(-1)
+        v = np.asarray(acc, dtype=np.float64)
+        if v.ndim != 2 or v.shape[1] != 3:
+            v = v.reshape(-1, 3)
         if t.shape[0] != v.shape[0]:
             raise DataError(f'platform: {t.shape[0]} stamps but {v.shape[0]} samples')
-        if self._dyn_t is not None and self._last_t == self._dyn_t and t.shape[0] \
-                and self._disc is not None and not self._held_t and self.config.gap_factor > 1.5:
-            if t.shape[0] == 1:
-                fast = self._push_one(int(t[0]), v[0], t) if self._shift is None else None
-            else:
-                fast = self._push_block(t, v)
+        if t.shape[0] == 1 and self._shift is None and self._dyn_t is not None \
+                and self._last_t == self._dyn_t and self._fast and self._disc is not None \
+                and not self._held_t:
+            a, b, c = v[0].tolist()
+            y = self._sample(int(t[0]), a, b, c)
+            if y is not None:
+                tt = t.copy()
+                return {seg: PredictedBlock(tt, y[:, sl]) for seg, sl in self._seg_slices}
+        return self._blocks(*self._push_rows(t, v))
+
+    def push_sample(self, t_ns: int, x: float, y: float, z: float
+                    ) -> tuple[list[int], FloatArray]:
+        """
+        Add one platform sample given as plain numbers: the lean live entry point.
+
+        The same predictions and counters as ``push([t_ns], [[x, y, z]])``: a regular sample
+        (rate known, one nominal period after the last one, finite and unclipped, no rate
+        group that changes the rate) takes one product with Python-scalar checks; anything
+        else goes through the general path of :meth:`push`.
+
+        Parameters
+        ----------
+        t_ns : int
+            ``header.stamp`` of the platform sample [ns].
+        x, y, z : float
+            Platform specific force [m/s^2] (gravity included).
+
+        Returns
+        -------
+        t_ns : list of int
+            Stamps of the predicted samples (``[t_ns]`` for a regular sample; none while the
+            rate is measured or for a dropped sample; the held ones when the rate is known).
+        acc : ndarray, shape (len(t_ns), 3 * len(segments))
+            Predicted specific force [m/s^2], segment-major: segment ``i`` of
+            :attr:`segments` in columns ``3i, 3i+1, 3i+2`` (x, y, z; NaN on axes the model
+            does not predict). A new array each call.
+        """
+        if self._shift is None and self._dyn_t is not None and self._last_t == self._dyn_t \
+                and self._fast and self._disc is not None and not self._held_t:
+            out = self._sample(t_ns, x, y, z)
+            if out is not None:
+                return [t_ns], out
+        t, rows = self._push_rows(np.array([t_ns], dtype=np.int64),
+                                  np.array([[x, y, z]], dtype=np.float64))
+        return t.tolist(), rows
+
+    def _push_rows(self, t: NDArray[np.int64], v: FloatArray
+                   ) -> tuple[NDArray[np.int64], FloatArray]:
+        """:meth:`push` on checked arrays: stamps and segment-major rows (``_rows``)."""
+        if self._dyn_t is not None and self._last_t == self._dyn_t and t.shape[0] > 1 \
+                and self._disc is not None and not self._held_t and self._fast:
+            fast = self._push_block(t, v)
             if fast is not None:
                 return fast
-        if self._dyn_t is None and self._disc is not None and t.size > 64:
+        if self._dyn_t is None and self._disc is not None and t.size > 1:
             # The start (state at steady state) goes sample by sample; the rest of a long
             # block may then take the regular path.
-            a, b = self.push(t[:1], v[:1]), self.push(t[1:], v[1:])
-            return {s: PredictedBlock(np.concatenate([a[s].t_ns, b[s].t_ns]),
-                                      np.concatenate([a[s].acc, b[s].acc])) for s in a}
+            ta, ya = self._push_rows(t[:1], v[:1])
+            tb, yb = self._push_rows(t[1:], v[1:])
+            return np.concatenate([ta, tb]), np.concatenate([ya, yb])
         c = self.counters
         c.received += t.size
         ok = np.all(np.isfinite(v), axis=1)
@@ -597,7 +730,7 @@ class Predictor:
         out_t: list[int] = []
         out_y: list[FloatArray] = []
         if self._regular_block(t, u_all, ok, out_t, out_y):
-            return self._assemble(out_t, out_y)
+            return self._rows(out_t, out_y)
         run: _Run | None = None
         last_t = self._last_t
         for i in np.flatnonzero(ok).tolist():
@@ -626,31 +759,31 @@ class Predictor:
         if run is not None:
             self._finish(run, out_t, out_y)
         c.held = len(self._held_t)
-        return self._assemble(out_t, out_y)
+        return self._rows(out_t, out_y)
 
-    def _push_one(self, ti: int, row: FloatArray, t: NDArray[np.int64]
-                  ) -> dict[str, PredictedBlock] | None:
+    def _sample(self, ti: int, a: float, b: float, c: float) -> FloatArray | None:
         """
-        One regular live sample: the cheap path of :meth:`push` (None: take the general one).
+        One regular live sample: the cheap path (None: take the general one, nothing changed).
 
-        The same decisions as :meth:`_regular_block` with Python scalars (a numpy call costs
-        microseconds, as much as the whole recursion step of a small model), then one product
-        ``[x, u] @ step(1)``.
+        The caller checked: rate known, nothing held, no pending state shift, the last
+        accepted sample was run through the model. The decisions of :meth:`_regular_block`
+        with Python scalars (a numpy call costs about a microsecond, a fifth of the budget),
+        then one product ``[x, u] @ step_state_first()`` between two ping-pong buffers: the
+        state stays where the product wrote it.
         """
-        vals = row.tolist()
-        lim = self._limit
-        if not (abs(vals[0]) < lim and abs(vals[1]) < lim and abs(vals[2]) < lim):
+        lim = self._limit  # NaN fails every comparison: non-finite samples fall through
+        if not (-lim < a < lim and -lim < b < lim and -lim < c < lim):
             return None
         nom = self._nominal
         assert nom is not None and self._last_t is not None
         d = ti - self._last_t
         if not 0.5 * nom <= d < 1.5 * nom:
             return None
-        tol = self.config.rate_tolerance
+        tol = self._rtol
         steady = self._group_steady and abs(d - nom) <= tol * nom
         group = self._group
         group.append(d)
-        if len(group) >= self.config.rate_window:
+        if len(group) >= self._rate_window:
             if not steady:
                 srt = sorted(group)
                 w = len(srt)
@@ -662,43 +795,46 @@ class Predictor:
             self._group_steady = True
         else:
             self._group_steady = steady
-        disc = self._disc
-        assert disc is not None
-        z, out = self._ping
-        n = self._x.size
-        m = len(self.input_columns)
-        if self._x is not self._ping_x:
-            z[:n] = self._x
-        z[n:n + m] = row if self._cols_identity else [vals[i] for i in self.input_columns]
-        q = self._q
-        np.dot(z[:n + m], disc.step_state_first(), out=out[:n + q])
-        y = out[n:n + q].reshape(1, q).copy()
-        self._x = self._ping_x = out[:n]
-        self._ping = (out, z)
+        (zin, _, zx, _), (_, out, ox, oy) = bi, bo = self._pp
+        if self._x is not zx:
+            zx[:] = self._x
+        n = self._n
+        if self._cols_identity:
+            zin[n] = a
+            zin[n + 1] = b
+            zin[n + 2] = c
+        else:
+            abc = (a, b, c)
+            for j, col in enumerate(self.input_columns):
+                zin[n + j] = abc[col]
+        assert self._disc is not None
+        np.dot(zin, self._disc.steps[0], out=out)
+        y = oy.copy()
+        self._x = ox
+        self._pp = (bo, bi)
         if self._dc_fix is not None:
             y += self._ref @ self._dc_fix
         if self._nan_cols is not None:
             y[:, self._nan_cols] = np.nan
         self._dyn_u = None  # built from _dyn_vals when a hole needs it
-        self._dyn_vals = vals
+        self._dyn_vals = (a, b, c)
         self._last_t = self._dyn_t = ti
-        c = self.counters
-        c.received += 1
-        c.predicted += 1
-        c.held = 0
-        tt = t.copy()
-        return {seg: PredictedBlock(tt, y[:, sl]) for seg, sl in self._seg_slices}
+        cnt = self.counters
+        cnt.received += 1
+        cnt.predicted += 1
+        return y
 
     def _push_block(self, t: NDArray[np.int64], v: FloatArray
-                    ) -> dict[str, PredictedBlock] | None:
+                    ) -> tuple[NDArray[np.int64], FloatArray] | None:
         """
         Predict a block with steady intervals: the cheap path of :meth:`push` (None: general).
 
-        Every sample finite and unclipped (one reduction: NaN fails the comparison too), every
-        interval within the rate tolerance of the nominal one (so no group median can change
-        the rate and only the group remainder is carried), then :meth:`_lifted`.
+        Every sample finite and unclipped (two reductions: NaN fails the comparison too),
+        every interval within the rate tolerance of the nominal one (so no group median can
+        change the rate and only the group remainder is carried), then :meth:`_lifted`.
         """
-        if not np.abs(v).max() < self._limit:
+        lim = self._limit
+        if not (v.max() < lim and v.min() > -lim):
             return None
         nom = self._nominal
         assert nom is not None and self._dyn_t is not None and self._disc is not None
@@ -706,12 +842,12 @@ class Predictor:
         d0 = int(t[0]) - self._dyn_t
         dd = t[1:] - t[:-1]
         dmin, dmax = min(d0, int(dd.min())), max(d0, int(dd.max()))
-        tol = self.config.rate_tolerance * nom
+        tol = self._rtol * nom
         if not (self._group_steady and nom - tol <= dmin and dmax <= nom + tol
                 and 0.5 * nom <= dmin and dmax < 1.5 * nom):
             return None
         group = self._group
-        keep = (len(group) + k) % self.config.rate_window
+        keep = (len(group) + k) % self._rate_window
         if keep == 0:
             tail: list[int] = []
         elif keep < k:
@@ -732,8 +868,7 @@ class Predictor:
         c.held = 0
         self._last_t = self._dyn_t = int(t[-1])
         self._dyn_u = u[-1].copy()
-        tt = t.copy()
-        return {seg: PredictedBlock(tt, y[:, sl]) for seg, sl in self._seg_slices}
+        return t.copy(), y
 
     def _regular_block(self, t: NDArray[np.int64], u_all: FloatArray, ok: NDArray[np.bool_],
                        out_t: list[int], out_y: list[FloatArray]) -> bool:
@@ -931,55 +1066,21 @@ class Predictor:
         """
         Run the model over inputs ``uu`` (k, m) from the carried state; append the outputs.
 
-        Short blocks (up to two lifted steps: live messages, a few ms of them) go one combined
-        product ``[x, u] @ step(r)`` per ``LIFT`` samples. Long ones: the block-start states
-        follow one by one (``x <- x phi + u reach``), then every output of every block in one
-        product; the last partial block through ``step(r)``.
+        One chain of lifted steps (:meth:`_Disc.run`): a product per ``LIFT`` samples, the
+        state handed from step to step inside one buffer.
         """
         x = self._x
         if self._shift is not None:
             x = x + self._shift @ uu[0]
             self._shift = None
-        k, m = uu.shape
-        q = self._q
-        n = x.size
-        nb, r = divmod(k, LIFT)
-        z = self._z
-        if nb <= 2:
-            y = np.empty((k, q)) if k > LIFT else None
-            for i in range(0, k, LIFT):
-                c = min(LIFT, k - i)
-                z[:n] = x
-                z[n:n + c * m] = uu[i:i + c].reshape(-1)
-                res = z[:n + c * m] @ disc.step(c)
-                x = res[c * q:]
-                if y is None:
-                    y = res[:c * q].reshape(c, q)
-                else:
-                    y[i:i + c] = res[:c * q].reshape(c, q)
-            if y is None:
-                y = np.empty((0, q))
-        else:
-            y = np.empty((k, q))
-            ub = uu[:nb * LIFT].reshape(nb, LIFT * m)
-            drive = ub @ disc.reach
-            xs = np.empty((nb, n))
-            for b in range(nb):
-                xs[b] = x
-                x = x @ disc.phi + drive[b]
-            y[:nb * LIFT] = (xs @ disc.obs + ub @ disc.toe).reshape(nb * LIFT, q)
-            if r:
-                z[:n] = x
-                z[n:n + r * m] = uu[nb * LIFT:].reshape(-1)
-                res = z[:n + r * m] @ disc.step(r)
-                y[nb * LIFT:] = res[:r * q].reshape(r, q)
-                x = res[r * q:]
-        self._x = x
+        y, self._x = disc.run(x, uu)
         if self._dc_fix is not None:
             y += self._ref @ self._dc_fix
         out_y.append(y)
 
-    def _assemble(self, out_t: list[int], out_y: list[FloatArray]) -> dict[str, PredictedBlock]:
+    def _rows(self, out_t: list[int], out_y: list[FloatArray]
+              ) -> tuple[NDArray[np.int64], FloatArray]:
+        """Stamps and segment-major rows of the collected outputs (NaN on missing axes)."""
         t = np.array(out_t, dtype=np.int64)
         if len(out_y) == 1:
             y = out_y[0]
@@ -989,7 +1090,13 @@ class Predictor:
             y = np.empty((t.size, self._q))
         if self._nan_cols is not None and y.size:
             y[:, self._nan_cols] = np.nan  # the axes the model does not predict
+        return t, y
+
+    def _blocks(self, t: NDArray[np.int64], y: FloatArray) -> dict[str, PredictedBlock]:
         return {seg: PredictedBlock(t, y[:, sl]) for seg, sl in self._seg_slices}
+
+    def _assemble(self, out_t: list[int], out_y: list[FloatArray]) -> dict[str, PredictedBlock]:
+        return self._blocks(*self._rows(out_t, out_y))
 
     def predict(self, t_ns: ArrayLike, acc: ArrayLike) -> dict[str, PredictedBlock]:
         """
