@@ -51,6 +51,16 @@ def _stack(out: dict, labels: tuple[str, ...]) -> np.ndarray:
     return np.stack(cols, axis=1)
 
 
+def _rows_in_system_order(p: Predictor, rows: np.ndarray, labels: tuple[str, ...]
+                          ) -> np.ndarray:
+    """``push_sample``'s segment-major rows in the system's output order."""
+    cols = []
+    for lab in labels:
+        seg, _, ax = lab.partition('.')
+        cols.append(rows[:, 3 * p.segments.index(seg) + 'xyz'.index(ax)])
+    return np.stack(cols, axis=1)
+
+
 @pytest.fixture(scope='module')
 def supine():
     return build_model('supine_planar_rigid').state_space()
@@ -269,15 +279,23 @@ def test_shipped_parameter_file_is_valid():
     assert predictor_from_params(vals).model_name == 'supine_planar_rigid'
 
 
-@pytest.mark.parametrize('block', [1, 10, 50, 1000])
+@pytest.mark.parametrize('block', [0, 1, 10, 19, 20, 21, 50, 1000, 2500])
 def test_lifted_blocks_equal_dlsim_on_the_34_state_model(block):
-    """Every block size, fast path and lifted recursion included, against scipy's dlsim."""
+    """
+    Every block size, fast path and lifted chain included (0: ``push_sample``; 19-21
+    around ``LIFT``; 2500: two chunk plans), against scipy's dlsim.
+    """
     ss = build_model('supine_3d_litter').state_space()
     fs = 1000.0
     t, acc = _platform(3000, seed=7, fs=fs)
     p = Predictor(ss, PredictorConfig(rate_hz=fs))
-    parts = [p.push(t[i:i + block], acc[i:i + block]) for i in range(0, t.size, block)]
-    y = np.concatenate([_stack(q, ss.output_labels) for q in parts])
+    if block == 0:
+        rows = [p.push_sample(ti, *ai) for ti, ai in zip(t.tolist(), acc.tolist())]
+        assert all(ts == [ti] for (ts, _), ti in zip(rows, t.tolist()))
+        y = _rows_in_system_order(p, np.concatenate([r for _, r in rows]), ss.output_labels)
+    else:
+        parts = [p.push(t[i:i + block], acc[i:i + block]) for i in range(0, t.size, block)]
+        y = np.concatenate([_stack(q, ss.output_labels) for q in parts])
     sd = p.discrete
     u = acc[:, p.input_columns]
     x0 = np.linalg.solve(ss.a, -ss.b @ u[0]) - p._disc.g @ u[0]  # noqa: SLF001
@@ -345,3 +363,108 @@ def test_fast_paths_equal_the_general_path_through_an_irregular_stream(supine):
     assert c == r
     assert c['rate_changes'] >= 1 and c['gaps'] == 1 and c['bridged'] >= 3
     assert c['non_finite'] == 1 and c['saturated'] == 1
+
+
+def _hostile(n: int = 2600, fs: float = 1000.0) -> tuple[np.ndarray, np.ndarray]:
+    """
+    A jittered stream with every screen's case: a bridged hole, a NaN, a duplicate and an
+    older stamp, a clipped sample, a 10 % rate change and a 40 ms gap (state reset).
+    """
+    t, acc = _platform(n, seed=11, fs=fs, jitter_ns=20_000)
+    t[1500:] += np.arange(t.size - 1500) * 100_000   # 10 % slower from sample 1500 on
+    t[2200:] += 40_000_000                           # a 40 ms gap
+    t = np.delete(t, 700)                             # a bridged hole
+    acc = np.delete(acc, 700, axis=0)
+    acc[900, 1] = np.nan
+    acc[1200, 2] = 1e4                                # clipped
+    t = np.insert(t, 1000, t[999])                    # a duplicate stamp
+    acc = np.insert(acc, 1000, acc[999] + 0.5, axis=0)
+    t = np.insert(t, 1101, t[1098])                   # an older stamp
+    acc = np.insert(acc, 1101, acc[1098], axis=0)
+    return t, acc
+
+
+def _dc_shifted(ss):
+    """The system with its outputs scaled by 1.1: a static gain != 1 (the DC fix path)."""
+    from wbv_ros.core.models import StateSpace
+    return StateSpace(ss.a, ss.b, 1.1 * ss.c, 1.1 * ss.d, 0.0, ss.input_labels,
+                      ss.output_labels, 'dc_shifted')
+
+
+@pytest.mark.parametrize('model,rate_hz', [
+    ('supine_planar_rigid', 1000.0),   # one input (z), NaN columns
+    ('supine_planar_rigid', 0.0),      # rate measured: held samples, then released
+    ('supine_3d_litter', 1000.0),      # 34 states, three inputs in order
+    ('dc_shifted', 1000.0),            # static gain fixed on every path
+])
+@pytest.mark.parametrize('mixed', [True, False])
+def test_push_sample_and_blocks_equal_one_call_through_a_hostile_stream(model, rate_hz, mixed):
+    """
+    ``push_sample`` (the lean live path) alone, or interleaved with blocks of every kind,
+    through a stream with every screen's case: the stamps, outputs (1e-10 of their range)
+    and counters of one ``predict`` call on the whole record (the general per-sample path).
+    """
+    if model == 'dc_shifted':
+        ss = _dc_shifted(build_model('supine_planar_rigid').state_space())
+    else:
+        ss = build_model(model).state_space()
+    cfg = PredictorConfig(rate_hz=rate_hz)
+    t, acc = _hostile()
+    one = Predictor(ss, cfg)
+    ref = one.predict(t, acc)
+    if model == 'dc_shifted':
+        assert one.status()['static_gain_fixed']
+    p = Predictor(ss, cfg)
+    rng = np.random.default_rng(3)
+    stamps, rows, i = [], [], 0
+    while i < t.size:
+        k = int(rng.choice([0, 0, 0, 0, 1, 2, 5, 20, 50, 64, 130])) if mixed else 0
+        if k == 0:  # a run of samples through push_sample, as plain Python numbers
+            for _ in range(int(rng.integers(1, 80))):
+                if i == t.size:
+                    break
+                ts, r = p.push_sample(int(t[i]), *acc[i].tolist())
+                assert r.shape == (len(ts), 3 * len(p.segments))
+                stamps.extend(ts)
+                rows.append(r)
+                i += 1
+            continue
+        out = p.push(t[i:i + k], acc[i:i + k])
+        stamps.extend(out[p.segments[0]].t_ns.tolist())
+        rows.append(np.concatenate([out[seg].acc for seg in p.segments], axis=1))
+        i += k
+    out = p.flush()
+    stamps.extend(out[p.segments[0]].t_ns.tolist())
+    rows.append(np.concatenate([out[seg].acc for seg in p.segments], axis=1))
+    y = np.concatenate(rows)
+    np.testing.assert_array_equal(stamps, ref[p.segments[0]].t_ns)
+    want = np.concatenate([ref[seg].acc for seg in p.segments], axis=1)
+    np.testing.assert_array_equal(np.isnan(y), np.isnan(want))
+    assert_allclose(y, want, rtol=0, atol=1e-10 * np.nanmax(np.abs(want)))
+    c, r = p.counters.as_dict(), one.counters.as_dict()
+    assert c == r
+    assert c['duplicates'] == 1 and c['out_of_order'] == 1 and c['non_finite'] == 1
+    assert c['saturated'] == 1 and c['gaps'] == 1 and c['resets'] == 2
+    assert c['rate_changes'] >= 1 and c['bridged'] >= 2
+
+
+def test_push_sample_returns_what_push_returns():
+    """The row layout, a dropped sample (no row), the held samples released at once."""
+    ss = build_model('supine_planar_rigid').state_space()
+    t, acc = _platform(80, seed=4, fs=1000.0)
+    p, q = Predictor(ss, PredictorConfig(rate_window=8)), Predictor(ss, PredictorConfig(
+        rate_window=8))
+    for i in range(8):  # the rate is measured over 8 intervals: 8 samples held
+        ts, r = p.push_sample(int(t[i]), *acc[i].tolist())
+        assert ts == [] and r.shape == (0, 9)
+        q.push(t[i:i + 1], acc[i:i + 1])
+    ts, r = p.push_sample(int(t[8]), *acc[8].tolist())
+    ref = q.push(t[8:9], acc[8:9])
+    assert ts == t[:9].tolist() and p.counters.held == 0
+    for j, seg in enumerate(p.segments):  # segment-major columns, NaN where q has NaN
+        np.testing.assert_array_equal(r[:, 3 * j:3 * j + 3], ref[seg].acc)
+    ts, r = p.push_sample(int(t[9]), float('nan'), 0.0, 9.81)
+    assert ts == [] and r.shape == (0, 9) and p.counters.non_finite == 1
+    ts, r = p.push_sample(int(t[10]), *acc[10].tolist())
+    assert ts == [int(t[10])] and r.shape == (1, 9)
+    assert p.counters.bridged == 1  # the NaN left a hole, bridged on the stamps

@@ -306,7 +306,7 @@ class PredictedBlock(NamedTuple):
     acc: FloatArray
 
 
-LIFT = 10
+LIFT = 20
 """Longest lifted step of the recursion [samples] (the chain of :meth:`_Disc.plan`)."""
 
 _CHUNK = 1000
@@ -437,9 +437,11 @@ class _Disc:
         buf, uidx, yidx, steps, xend = self.plan(k)
         buf[:x.size] = x
         buf.put(uidx, uu)
+        dot = np.dot
         for a, w, o in steps:
-            np.dot(a, w, out=o)
-        return buf.take(yidx), buf[xend].copy()
+            dot(a, w, o)
+        # The end state stays a view into the buffer: the next run copies it in first.
+        return buf.take(yidx), buf[xend]
 
 
 def _lift(at: FloatArray, bt: FloatArray, ct: FloatArray, ddt: FloatArray, lift: int
@@ -574,7 +576,7 @@ class Predictor:
         self._shift: FloatArray | None = None
         self._dyn_t: int | None = None  # last sample run through the model
         self._dyn_u: FloatArray | None = np.zeros(self.system.ninputs)
-        self._dyn_vals: list[float] = []
+        self._dyn_vals: tuple[float, ...] = ()
 
     @property
     def rate_hz(self) -> float:
@@ -656,14 +658,11 @@ class Predictor:
             v = v.reshape(-1, 3)
         if t.shape[0] != v.shape[0]:
             raise DataError(f'platform: {t.shape[0]} stamps but {v.shape[0]} samples')
-        if t.shape[0] == 1 and self._shift is None and self._dyn_t is not None \
-                and self._last_t == self._dyn_t and self._fast and self._disc is not None \
-                and not self._held_t:
+        if t.shape[0] == 1:
             a, b, c = v[0].tolist()
-            y = self._sample(int(t[0]), a, b, c)
-            if y is not None:
-                tt = t.copy()
-                return {seg: PredictedBlock(tt, y[:, sl]) for seg, sl in self._seg_slices}
+            ts, y = self.push_sample(int(t[0]), a, b, c)
+            tt = t.copy() if len(ts) == 1 else np.array(ts, dtype=np.int64)
+            return self._blocks(tt, y)
         return self._blocks(*self._push_rows(t, v))
 
     def push_sample(self, t_ns: int, x: float, y: float, z: float
@@ -693,11 +692,40 @@ class Predictor:
             :attr:`segments` in columns ``3i, 3i+1, 3i+2`` (x, y, z; NaN on axes the model
             does not predict). A new array each call.
         """
-        if self._shift is None and self._dyn_t is not None and self._last_t == self._dyn_t \
-                and self._fast and self._disc is not None and not self._held_t:
-            out = self._sample(t_ns, x, y, z)
-            if out is not None:
-                return [t_ns], out
+        # The cheap path (the rules of _regular_block with Python scalars; a numpy call
+        # costs about a microsecond, a fifth of the budget): rate known, nothing held, no
+        # pending state shift, the last accepted sample run through the model, the sample
+        # finite (NaN fails every comparison) and unclipped, one nominal period after the
+        # last, no completed rate group that changes the rate. Then one product between two
+        # ping-pong buffers: the state stays where the product wrote it.
+        lim = self._limit
+        last = self._last_t
+        nom = self._nominal
+        if last is not None and last == self._dyn_t and nom is not None and self._fast \
+                and self._shift is None and not self._held_t \
+                and -lim < x < lim and -lim < y < lim and -lim < z < lim \
+                and 0.5 * nom <= t_ns - last < 1.5 * nom:
+            d = t_ns - last
+            tol = self._rtol
+            steady = self._group_steady and abs(d - nom) <= tol * nom
+            group = self._group
+            group.append(d)
+            ok = True
+            if len(group) >= self._rate_window:
+                if not steady:
+                    srt = sorted(group)
+                    w = len(srt)
+                    med = (srt[(w - 1) // 2] + srt[w // 2]) / 2  # as np.median
+                    ok = abs(med / nom - 1.0) <= tol
+                if ok:
+                    group.clear()
+                    self._group_steady = True
+                else:
+                    group.pop()  # a rate change: the general path decides
+            else:
+                self._group_steady = steady
+            if ok:
+                return [t_ns], self._step(t_ns, x, y, z)
         t, rows = self._push_rows(np.array([t_ns], dtype=np.int64),
                                   np.array([[x, y, z]], dtype=np.float64))
         return t.tolist(), rows
@@ -705,8 +733,8 @@ class Predictor:
     def _push_rows(self, t: NDArray[np.int64], v: FloatArray
                    ) -> tuple[NDArray[np.int64], FloatArray]:
         """:meth:`push` on checked arrays: stamps and segment-major rows (``_rows``)."""
-        if self._dyn_t is not None and self._last_t == self._dyn_t and t.shape[0] > 1 \
-                and self._disc is not None and not self._held_t and self._fast:
+        if self._last_t == self._dyn_t and t.shape[0] > 1 and self._disc is not None \
+                and not self._held_t and self._fast:
             fast = self._push_block(t, v)
             if fast is not None:
                 return fast
@@ -761,40 +789,8 @@ class Predictor:
         c.held = len(self._held_t)
         return self._rows(out_t, out_y)
 
-    def _sample(self, ti: int, a: float, b: float, c: float) -> FloatArray | None:
-        """
-        One regular live sample: the cheap path (None: take the general one, nothing changed).
-
-        The caller checked: rate known, nothing held, no pending state shift, the last
-        accepted sample was run through the model. The decisions of :meth:`_regular_block`
-        with Python scalars (a numpy call costs about a microsecond, a fifth of the budget),
-        then one product ``[x, u] @ step_state_first()`` between two ping-pong buffers: the
-        state stays where the product wrote it.
-        """
-        lim = self._limit  # NaN fails every comparison: non-finite samples fall through
-        if not (-lim < a < lim and -lim < b < lim and -lim < c < lim):
-            return None
-        nom = self._nominal
-        assert nom is not None and self._last_t is not None
-        d = ti - self._last_t
-        if not 0.5 * nom <= d < 1.5 * nom:
-            return None
-        tol = self._rtol
-        steady = self._group_steady and abs(d - nom) <= tol * nom
-        group = self._group
-        group.append(d)
-        if len(group) >= self._rate_window:
-            if not steady:
-                srt = sorted(group)
-                w = len(srt)
-                med = (srt[(w - 1) // 2] + srt[w // 2]) / 2  # as np.median
-                if abs(med / nom - 1.0) > tol:
-                    group.pop()
-                    return None
-            group.clear()
-            self._group_steady = True
-        else:
-            self._group_steady = steady
+    def _step(self, ti: int, a: float, b: float, c: float) -> FloatArray:
+        """One model step of a regular sample (checked by :meth:`push_sample`): its row."""
         (zin, _, zx, _), (_, out, ox, oy) = bi, bo = self._pp
         if self._x is not zx:
             zx[:] = self._x
@@ -808,7 +804,7 @@ class Predictor:
             for j, col in enumerate(self.input_columns):
                 zin[n + j] = abc[col]
         assert self._disc is not None
-        np.dot(zin, self._disc.steps[0], out=out)
+        np.dot(zin, self._disc.steps[0], out)
         y = oy.copy()
         self._x = ox
         self._pp = (bo, bi)
@@ -829,40 +825,58 @@ class Predictor:
         """
         Predict a block with steady intervals: the cheap path of :meth:`push` (None: general).
 
-        Every sample finite and unclipped (two reductions: NaN fails the comparison too),
-        every interval within the rate tolerance of the nominal one (so no group median can
-        change the rate and only the group remainder is carried), then :meth:`_lifted`.
+        Every sample finite and unclipped, every interval within the rate tolerance of the
+        nominal one (so no group median can change the rate and only the group remainder is
+        carried), then :meth:`_lifted`.
         """
+        # Cheap sufficient checks first (one product each, a numpy reduction costs more),
+        # the exact ones only when they fail: sum(v²) < lim² bounds every |v| (and fails on
+        # NaN/inf); sum((d - nom)²) <= (tol·nom)² bounds every interval.
         lim = self._limit
-        if not (v.max() < lim and v.min() > -lim):
+        if not np.vdot(v, v) < lim * lim and not np.abs(v).max() < lim:
             return None
         nom = self._nominal
-        assert nom is not None and self._dyn_t is not None and self._disc is not None
-        k = t.shape[0]
-        d0 = int(t[0]) - self._dyn_t
-        dd = t[1:] - t[:-1]
-        dmin, dmax = min(d0, int(dd.min())), max(d0, int(dd.max()))
-        tol = self._rtol * nom
-        if not (self._group_steady and nom - tol <= dmin and dmax <= nom + tol
-                and 0.5 * nom <= dmin and dmax < 1.5 * nom):
+        disc = self._disc
+        assert nom is not None and disc is not None
+        last = self._dyn_t
+        start = last is None  # the stream's first samples (or the first after reset)
+        tol = min(self._rtol, 0.49) * nom  # within 0.5 periods: one step, never a hole
+        if not self._group_steady:
             return None
+        d0 = 0
+        if last is not None:
+            d0 = int(t[0]) - last
+            if not abs(d0 - nom) <= tol:
+                return None
+        dd = t[1:] - t[:-1]
+        e = dd - nom
+        if not np.vdot(e, e) <= tol * tol and not np.abs(e).max() <= tol:
+            return None
+        k = t.shape[0]
+        nd = k - 1
         group = self._group
-        keep = (len(group) + k) % self._rate_window
+        keep = (len(group) + nd + (not start)) % self._rate_window
         if keep == 0:
             tail: list[int] = []
-        elif keep < k:
-            tail = dd[k - 1 - keep:].tolist()
+        elif keep <= nd:
+            tail = dd[nd - keep:].tolist()
         else:
             tail = group[len(group) - (keep - k):] + [d0] + dd.tolist()
         self._group = tail
         self._group_steady = True
         u = v if self._cols_identity else v[:, self.input_columns]
+        c = self.counters
+        if start:  # the state at the steady state of the first sample, as in _advance
+            u0 = u[0]
+            self._ref = u0.copy()
+            self._x = self._xss @ u0 - disc.g @ u0
+            self._shift = None
+            c.resets += 1
         out_y: list[FloatArray] = []
-        self._lifted(self._disc, u, out_y)
+        self._lifted(disc, u, out_y)
         y = out_y[0]
         if self._nan_cols is not None:
             y[:, self._nan_cols] = np.nan
-        c = self.counters
         c.received += k
         c.predicted += k
         c.held = 0
@@ -1093,7 +1107,8 @@ class Predictor:
         return t, y
 
     def _blocks(self, t: NDArray[np.int64], y: FloatArray) -> dict[str, PredictedBlock]:
-        return {seg: PredictedBlock(t, y[:, sl]) for seg, sl in self._seg_slices}
+        new = tuple.__new__  # PredictedBlock(...) without its Python-level __new__
+        return {seg: new(PredictedBlock, (t, y[:, sl])) for seg, sl in self._seg_slices}
 
     def _assemble(self, out_t: list[int], out_y: list[FloatArray]) -> dict[str, PredictedBlock]:
         return self._blocks(*self._rows(out_t, out_y))
