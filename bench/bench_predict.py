@@ -4,14 +4,18 @@
 Benchmark of the streaming predictor against scipy's dlsim and lsim (not a test).
 
 Workload: band-limited platform specific force (3 axes, gravity on z) at 1 kHz, fed to
-:class:`wbv_ros.core.predict.Predictor` in blocks of 1, 10, 50 and 1000 samples, for catalog
-models of 6 to 36 states. Peers, measured in the same run on the same discrete system and
+:class:`wbv_ros.core.predict.Predictor` in blocks of 1, 10, 50 and 1000 samples through
+``push``, and sample by sample through ``push_sample`` (block ``1s``: the lean live entry
+point, plain Python numbers in; the conversion of the record to Python lists and the
+collection of every returned row are inside the timed loop), for catalog models of 4 to 34
+states. Peers, measured in the same run on the same discrete system and
 input: ``scipy.signal.dlsim`` (the discrete recursion, whole record in one call) and
 ``scipy.signal.lsim`` (the continuous model, foh, whole record), interleaved with the
 predictor runs in every repeat (best of each). Every predictor run is checked against dlsim
 (max error relative to the output range).
 
-Targets (issue 14): >= 20x dlsim at blocks >= 50, >= 2x dlsim sample by sample.
+Targets (issue 14): >= 20x dlsim at blocks >= 50, >= 2x dlsim sample by sample (the
+``push_sample`` row; the one-sample ``push`` row is shown against the same target).
 
 Usage: ``python bench/bench_predict.py [--seconds 20] [--models a,b] [--json out.json]``.
 """
@@ -35,7 +39,7 @@ from wbv_ros.core.predict import Predictor, PredictorConfig  # noqa: E402
 FS = 1000.0
 MODELS = ('seated_headneck_2dof_passive', 'supine_planar_rigid', 'supine_planar_litter',
           'seated_headneck_3d_muscle', 'supine_3d_litter')
-BLOCKS = (1, 10, 50, 1000)
+BLOCKS = ('1s', 1, 10, 50, 1000)
 
 
 def platform(n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
@@ -48,9 +52,24 @@ def platform(n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
     return t, acc
 
 
-def run_predictor(ss, t, acc, block: int) -> tuple[float, np.ndarray]:
-    """Wall time [s] of pushing the record in ``block``-sample pieces; outputs (n, p)."""
+def run_predictor(ss, t, acc, block: int | str) -> tuple[float, np.ndarray]:
+    """
+    Wall time [s] of pushing the record in ``block``-sample pieces; outputs (n, p).
+
+    ``block='1s'``: every sample through ``push_sample``.
+    """
     p = Predictor(ss, PredictorConfig(rate_hz=FS))
+    if block == '1s':
+        t0 = time.perf_counter()
+        rows = []
+        for ti, (x, y, z) in zip(t.tolist(), acc.tolist()):
+            rows.append(p.push_sample(ti, x, y, z)[1])
+        wall = time.perf_counter() - t0
+        y = np.concatenate(rows)
+        cols = [3 * p.segments.index(lab.partition('.')[0]) + 'xyz'.index(lab[-1])
+                for lab in ss.output_labels]
+        return wall, y[:, cols]
+    assert isinstance(block, int)
     outs = []
     t0 = time.perf_counter()
     for i in range(0, t.size, block):
@@ -84,7 +103,7 @@ def main() -> int:
             # Peers and predictor interleaved in every repeat, best of each: a load that
             # changes during the run hits them alike (the ratios are what is reported).
             dl, ls = [], []
-            walls: dict[int, list[float]] = {b: [] for b in BLOCKS}
+            walls: dict[int | str, list[float]] = {b: [] for b in BLOCKS}
             err = {b: 0.0 for b in BLOCKS}
             tt = (t - t[0]) * 1e-9
             ref = None
@@ -105,7 +124,7 @@ def main() -> int:
             rate_dl, rate_ls = n / min(dl), n / min(ls)
             for block in BLOCKS:
                 rate = n / min(walls[block])
-                target = 20.0 if block >= 50 else (2.0 if block == 1 else None)
+                target = 2.0 if block in (1, '1s') else (20.0 if block >= 50 else None)
                 ok = '' if target is None else verdict(rate / rate_dl >= target)
                 rows.append([name, ss.nstates, block, f'{rate / 1e3:.0f}k',
                              f'{rate / rate_dl:.2f}', f'{rate / rate_ls:.2f}',

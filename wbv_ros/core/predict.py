@@ -539,6 +539,14 @@ class Predictor:
                                  for i, seg in enumerate(self.segments))
         self._dc_fix = None if np.max(np.abs(fix)) < 1e-9 else self._seg_layout(fix.T)
         self._cols_identity = self.input_columns == [0, 1, 2]
+        # The single-sample path: operand positions of the inputs, and the row added to the
+        # product's output (NaN on the missing axes, +0.0 elsewhere: exact) -- one ufunc call
+        # that also makes the returned copy.
+        self._in_pos = tuple((n + j, col) for j, col in enumerate(self.input_columns))
+        self._nan_row: FloatArray | None = None
+        if self._nan_cols is not None:
+            self._nan_row = np.zeros((1, self._q))
+            self._nan_row[0, self._nan_cols] = np.nan
         sat = self.config.saturation_mps2
         self._limit = sat if sat > 0 else math.inf  # abs(v) < inf also screens NaN and inf
         # Two buffers [x, u | y] the single-sample path alternates between: the state stays
@@ -658,12 +666,18 @@ class Predictor:
             v = v.reshape(-1, 3)
         if t.shape[0] != v.shape[0]:
             raise DataError(f'platform: {t.shape[0]} stamps but {v.shape[0]} samples')
-        if t.shape[0] == 1:
-            a, b, c = v[0].tolist()
-            ts, y = self.push_sample(int(t[0]), a, b, c)
-            tt = t.copy() if len(ts) == 1 else np.array(ts, dtype=np.int64)
-            return self._blocks(tt, y)
-        return self._blocks(*self._push_rows(t, v))
+        k = t.shape[0]
+        if k == 1:
+            t0 = int(t[0])
+            ts, y = self.push_sample(t0, *v[0].tolist())
+            tt = t.copy() if ts == [t0] else np.array(ts, dtype=np.int64)
+        elif k and self._last_t == self._dyn_t and self._disc is not None \
+                and not self._held_t and self._fast:
+            tt, y = self._push_block(t, v) or self._push_rows(t, v, False)
+        else:
+            tt, y = self._push_rows(t, v)
+        new = tuple.__new__  # PredictedBlock(...) without its Python-level __new__
+        return {seg: new(PredictedBlock, (tt, y[:, sl])) for seg, sl in self._seg_slices}
 
     def push_sample(self, t_ns: int, x: float, y: float, z: float
                     ) -> tuple[list[int], FloatArray]:
@@ -730,14 +744,18 @@ class Predictor:
                                   np.array([[x, y, z]], dtype=np.float64))
         return t.tolist(), rows
 
-    def _push_rows(self, t: NDArray[np.int64], v: FloatArray
+    def _push_rows(self, t: NDArray[np.int64], v: FloatArray, fast: bool = True
                    ) -> tuple[NDArray[np.int64], FloatArray]:
-        """:meth:`push` on checked arrays: stamps and segment-major rows (``_rows``)."""
-        if self._last_t == self._dyn_t and t.shape[0] > 1 and self._disc is not None \
+        """
+        :meth:`push` on checked arrays: stamps and segment-major rows (``_rows``).
+
+        ``fast=False``: the caller tried :meth:`_push_block` already.
+        """
+        if fast and self._last_t == self._dyn_t and t.shape[0] > 1 and self._disc is not None \
                 and not self._held_t and self._fast:
-            fast = self._push_block(t, v)
-            if fast is not None:
-                return fast
+            done = self._push_block(t, v)
+            if done is not None:
+                return done
         if self._dyn_t is None and self._disc is not None and t.size > 1:
             # The start (state at steady state) goes sample by sample; the rest of a long
             # block may then take the regular path.
@@ -794,24 +812,23 @@ class Predictor:
         (zin, _, zx, _), (_, out, ox, oy) = bi, bo = self._pp
         if self._x is not zx:
             zx[:] = self._x
-        n = self._n
         if self._cols_identity:
+            n = self._n
             zin[n] = a
             zin[n + 1] = b
             zin[n + 2] = c
         else:
             abc = (a, b, c)
-            for j, col in enumerate(self.input_columns):
-                zin[n + j] = abc[col]
+            for pos, col in self._in_pos:
+                zin[pos] = abc[col]
         assert self._disc is not None
         np.dot(zin, self._disc.steps[0], out)
-        y = oy.copy()
+        nan_row = self._nan_row
+        y = oy.copy() if nan_row is None else oy + nan_row
         self._x = ox
         self._pp = (bo, bi)
         if self._dc_fix is not None:
             y += self._ref @ self._dc_fix
-        if self._nan_cols is not None:
-            y[:, self._nan_cols] = np.nan
         self._dyn_u = None  # built from _dyn_vals when a hole needs it
         self._dyn_vals = (a, b, c)
         self._last_t = self._dyn_t = ti
@@ -872,9 +889,7 @@ class Predictor:
             self._x = self._xss @ u0 - disc.g @ u0
             self._shift = None
             c.resets += 1
-        out_y: list[FloatArray] = []
-        self._lifted(disc, u, out_y)
-        y = out_y[0]
+        y = self._lifted(disc, u)
         if self._nan_cols is not None:
             y[:, self._nan_cols] = np.nan
         c.received += k
@@ -941,7 +956,7 @@ class Predictor:
                 return False
         self._group = group[full:]
         self._group_steady = steady or not self._group
-        self._lifted(self._disc, u_all, out_y)
+        out_y.append(self._lifted(self._disc, u_all))
         out_t.extend(t.tolist() if ts is None else ts)
         self.counters.predicted += t.size
         ti = out_t[-1]
@@ -1066,19 +1081,17 @@ class Predictor:
         if not run.u:
             return
         uu = np.asarray(run.u, dtype=np.float64)
-        y: list[FloatArray] = []
-        self._lifted(run.disc, uu, y)
-        out_y.append(y[0] if len(run.t) == len(run.real)
-                     else y[0][np.asarray(run.real, dtype=bool)])
+        y = self._lifted(run.disc, uu)
+        out_y.append(y if len(run.t) == len(run.real) else y[np.asarray(run.real, dtype=bool)])
         out_t.extend(run.t)
         self.counters.predicted += len(run.t)
         run.u.clear()
         run.real.clear()
         run.t.clear()
 
-    def _lifted(self, disc: _Disc, uu: FloatArray, out_y: list[FloatArray]) -> None:
+    def _lifted(self, disc: _Disc, uu: FloatArray) -> FloatArray:
         """
-        Run the model over inputs ``uu`` (k, m) from the carried state; append the outputs.
+        Run the model over inputs ``uu`` (k, m) from the carried state; return the outputs.
 
         One chain of lifted steps (:meth:`_Disc.run`): a product per ``LIFT`` samples, the
         state handed from step to step inside one buffer.
@@ -1090,7 +1103,7 @@ class Predictor:
         y, self._x = disc.run(x, uu)
         if self._dc_fix is not None:
             y += self._ref @ self._dc_fix
-        out_y.append(y)
+        return y
 
     def _rows(self, out_t: list[int], out_y: list[FloatArray]
               ) -> tuple[NDArray[np.int64], FloatArray]:
