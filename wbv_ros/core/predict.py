@@ -556,6 +556,7 @@ class Predictor:
         bufs = (np.zeros(n + max(q, m)), np.zeros(n + max(q, m)))
         self._pp = tuple((z[:n + m], z[:n + q], z[:n], z[n:n + q].reshape(1, q)) for z in bufs)
         self._n = n
+        self._dbuf = np.empty(64)  # the intervals of a block [ns] (float: exact below 2^53)
         self._rtol = float(self.config.rate_tolerance)
         self._rate_window = self.config.rate_window
         # Fast paths take intervals within [0.5, 1.5) periods: one step, never a gap.
@@ -848,37 +849,43 @@ class Predictor:
         """
         # Cheap sufficient checks first (one product each, a numpy reduction costs more),
         # the exact ones only when they fail: sum(v²) < lim² bounds every |v| (and fails on
-        # NaN/inf); sum((d - nom)²) <= (tol·nom)² bounds every interval.
+        # NaN/inf); sum((d - nom)²) <= (tol·nom)² bounds every interval d.
         lim = self._limit
         if not np.vdot(v, v) < lim * lim and not np.abs(v).max() < lim:
             return None
         nom = self._nominal
         disc = self._disc
         assert nom is not None and disc is not None
-        last = self._dyn_t
-        start = last is None  # the stream's first samples (or the first after reset)
-        tol = min(self._rtol, 0.49) * nom  # within 0.5 periods: one step, never a hole
         if not self._group_steady:
             return None
+        tol = min(self._rtol, 0.49) * nom  # within 0.5 periods: one step, never a hole
+        last = self._dyn_t
+        start = last is None  # the stream's first samples (or the first after reset)
+        t0, tn = t[::t.shape[0] - 1].tolist()
         d0 = 0
         if last is not None:
-            d0 = int(t[0]) - last
+            d0 = t0 - last
             if not abs(d0 - nom) <= tol:
                 return None
-        dd = t[1:] - t[:-1]
-        e = dd - nom
-        if not np.vdot(e, e) <= tol * tol and not np.abs(e).max() <= tol:
-            return None
         k = t.shape[0]
         nd = k - 1
+        if self._dbuf.shape[0] < nd:
+            self._dbuf = np.empty(max(nd, 2 * self._dbuf.shape[0]))
+        dd = self._dbuf[:nd]
+        np.subtract(t[1:], t[:-1], out=dd)  # the exact integer intervals, cast to float
+        # sum((d - nom)²) from sum(d²) and sum(d) = tn - t0: rounding is ~1e-16 of nd·nom²,
+        # far inside the 2 % margin (the terms cancel only when every d is near nom).
+        dev = float(np.vdot(dd, dd)) - nom * (2.0 * (tn - t0) - nd * nom)
+        if not dev <= 0.98 * tol * tol and not np.abs(dd - nom).max() <= tol:
+            return None
         group = self._group
         keep = (len(group) + nd + (not start)) % self._rate_window
         if keep == 0:
             tail: list[int] = []
         elif keep <= nd:
-            tail = dd[nd - keep:].tolist()
+            tail = dd[nd - keep:].astype(np.int64).tolist()
         else:
-            tail = group[len(group) - (keep - k):] + [d0] + dd.tolist()
+            tail = group[len(group) - (keep - k):] + [d0] + dd.astype(np.int64).tolist()
         self._group = tail
         self._group_steady = True
         u = v if self._cols_identity else v[:, self.input_columns]
@@ -895,7 +902,7 @@ class Predictor:
         c.received += k
         c.predicted += k
         c.held = 0
-        self._last_t = self._dyn_t = int(t[-1])
+        self._last_t = self._dyn_t = tn
         self._dyn_u = u[-1].copy()
         return t.copy(), y
 
