@@ -18,11 +18,15 @@ behaves, and free of the half-sample delay of zero-order hold ('zoh', also avail
 keep the continuous state up to a known input feed-through (``x = xi + G u``, G = 0 for zoh),
 so the state survives a change of sample time.
 
-The recursion runs lifted: over a block of ``LIFT`` samples the outputs are one matrix
-product of the block's start state and inputs with precomputed observability and Markov
-(Toeplitz) matrices, and the state jumps to the block's end by ``A^LIFT`` -- BLAS instead
-of one small product per sample (bench/bench_predict.py). Regular blocks (no holes, no rate
-decision) skip the per-sample bookkeeping too.
+The recursion runs lifted: a block is a chain of steps of up to ``LIFT`` samples, each one
+product ``[x, u_1..u_s] @ W_s = [y_1..y_s, x']`` of the start state and the step's inputs with
+a precomputed matrix (observability, Markov/Toeplitz, reach and ``A^s`` blocks), laid out in one
+buffer so that each product writes the next one's state in place (``_Disc.plan``, cached per
+block length) -- BLAS instead of one small product per sample (bench/bench_predict.py). Regular
+blocks (no holes, no rate decision) skip the per-sample bookkeeping too, and
+:meth:`Predictor.push_sample` takes a live sample as plain numbers: Python-scalar screens and
+one product when the sample is regular, the general path otherwise. Every path gives dlsim's
+outputs to rounding (1e-10 of the output range, tests) for any split of the stream.
 
 Gravity and start-up
 --------------------
@@ -415,7 +419,7 @@ class _Disc:
             steps.append((buf[a:y0], w, buf[y0:y0 + s * q + n]))
         end = int(starts[-1]) + n + sizes[-1] * (m + q)
         plan = _Plan(buf, uidx, yidx.reshape(k, q), tuple(steps), slice(end, end + n))
-        if len(self.plans) >= 64:  # an irregular replay: many lengths, rebuilt cheaply
+        if len(self.plans) >= 16:  # an irregular replay: many lengths, rebuilt cheaply
             self.plans.clear()
         self.plans[k] = plan
         return plan
