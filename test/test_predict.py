@@ -468,3 +468,27 @@ def test_push_sample_returns_what_push_returns():
     ts, r = p.push_sample(int(t[10]), *acc[10].tolist())
     assert ts == [int(t[10])] and r.shape == (1, 9)
     assert p.counters.bridged == 1  # the NaN left a hole, bridged on the stamps
+
+
+def test_the_predictor_keeps_no_view_of_the_callers_arrays():
+    """Held samples, the last input of a bridged hole, the stamps: all survive reuse of the
+    caller's buffers (a node fills one array per batch)."""
+    ss = build_model('seated_headneck_2dof_passive').state_space()  # x, z inputs: a strided
+    t, acc = _hostile()
+    ref = Predictor(ss).predict(t, acc)  # rate measured: held samples first
+    p = Predictor(ss)
+    tb, vb = np.empty(7, dtype=np.int64), np.empty((7, 3))
+    stamps, rows = [], []
+    for i in range(0, t.size, 7):
+        k = min(7, t.size - i)
+        tb[:k], vb[:k] = t[i:i + k], acc[i:i + k]
+        out = p.push(tb[:k], vb[:k])
+        tb[:], vb[:] = -1, 1e3  # the caller reuses its buffers
+        stamps.append(out['head'].t_ns.copy())
+        rows.append(out['head'].acc.copy())
+    out = p.flush()
+    stamps.append(out['head'].t_ns)
+    rows.append(out['head'].acc)
+    np.testing.assert_array_equal(np.concatenate(stamps), ref['head'].t_ns)
+    assert_allclose(np.concatenate(rows), ref['head'].acc, rtol=0,
+                    atol=1e-10 * np.nanmax(np.abs(ref['head'].acc)))

@@ -543,6 +543,13 @@ class Predictor:
                                  for i, seg in enumerate(self.segments))
         self._dc_fix = None if np.max(np.abs(fix)) < 1e-9 else self._seg_layout(fix.T)
         self._cols_identity = self.input_columns == [0, 1, 2]
+        # The input columns as a slice where they are evenly spaced (every catalog model: a
+        # strided view instead of a fancy-indexed copy), else the index list.
+        ic = self.input_columns
+        step = ic[1] - ic[0] if len(ic) > 1 else 1
+        self._in_cols: slice | list[int] = (
+            slice(ic[0], ic[-1] + 1, step)
+            if step > 0 and ic == list(range(ic[0], ic[-1] + 1, step)) else list(ic))
         # The single-sample path: operand positions of the inputs, and the row added to the
         # product's output (NaN on the missing axes, +0.0 elsewhere: exact) -- one ufunc call
         # that also makes the returned copy.
@@ -560,7 +567,8 @@ class Predictor:
         bufs = (np.zeros(n + max(q, m)), np.zeros(n + max(q, m)))
         self._pp = tuple((z[:n + m], z[:n + q], z[:n], z[n:n + q].reshape(1, q)) for z in bufs)
         self._n = n
-        self._dbuf = np.empty(64)  # the intervals of a block [ns] (float: exact below 2^53)
+        # The intervals of a block [ns], integer and as float (exact below 2^53 ns).
+        self._dbuf, self._ibuf = np.empty(64), np.empty(64, dtype=np.int64)
         self._rtol = float(self.config.rate_tolerance)
         self._rate_window = self.config.rate_window
         # Fast paths take intervals within [0.5, 1.5) periods: one step, never a gap.
@@ -777,7 +785,7 @@ class Predictor:
             if clipped.any():
                 c.saturated += int(np.count_nonzero(clipped))
                 ok &= ~clipped
-        u_all = v[:, self.input_columns]
+        u_all = v[:, self.input_columns]  # a copy: held and bridged rows outlive the call
         out_t: list[int] = []
         out_y: list[FloatArray] = []
         if self._regular_block(t, u_all, ok, out_t, out_y):
@@ -875,8 +883,11 @@ class Predictor:
         nd = k - 1
         if self._dbuf.shape[0] < nd:
             self._dbuf = np.empty(max(nd, 2 * self._dbuf.shape[0]))
+            self._ibuf = np.empty(self._dbuf.shape[0], dtype=np.int64)
         dd = self._dbuf[:nd]
-        np.subtract(t[1:], t[:-1], out=dd)  # the exact integer intervals, cast to float
+        di = self._ibuf[:nd]
+        np.subtract(t[1:], t[:-1], out=di)  # the exact integer intervals,
+        dd[:] = di                          # then as float (faster than a casting subtract)
         # sum((d - nom)²) from sum(d²) and sum(d) = tn - t0: rounding is ~1e-16 of nd·nom²,
         # far inside the 2 % margin (the terms cancel only when every d is near nom).
         dev = float(np.vdot(dd, dd)) - nom * (2.0 * (tn - t0) - nd * nom)
@@ -887,12 +898,12 @@ class Predictor:
         if keep == 0:
             tail: list[int] = []
         elif keep <= nd:
-            tail = dd[nd - keep:].astype(np.int64).tolist()
+            tail = di[nd - keep:].tolist()
         else:
-            tail = group[len(group) - (keep - k):] + [d0] + dd.astype(np.int64).tolist()
+            tail = group[len(group) - (keep - k):] + [d0] + di.tolist()
         self._group = tail
         self._group_steady = True
-        u = v if self._cols_identity else v[:, self.input_columns]
+        u = v if self._cols_identity else v[:, self._in_cols]
         c = self.counters
         if start:  # the state at the steady state of the first sample, as in _advance
             u0 = u[0]
@@ -901,8 +912,8 @@ class Predictor:
             self._shift = None
             c.resets += 1
         y = self._lifted(disc, u)
-        if self._nan_cols is not None:
-            y[:, self._nan_cols] = np.nan
+        if self._nan_row is not None:
+            np.add(y, self._nan_row, out=y)  # NaN on the missing axes (+0.0 elsewhere: exact)
         c.received += k
         c.predicted += k
         c.held = 0
