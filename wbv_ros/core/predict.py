@@ -438,7 +438,7 @@ class _Disc:
             return y, x
         if k == 0:
             return np.empty((0, self.obs.shape[1] // LIFT)), x
-        buf, uidx, yidx, steps, xend = self.plan(k)
+        buf, uidx, yidx, steps, xend = self.plans.get(k) or self.plan(k)
         buf[:x.size] = x
         buf.put(uidx, uu)
         dot = np.dot
