@@ -17,7 +17,8 @@ predictor runs in every repeat (best of each). Every predictor run is checked ag
 Targets (issue 14): >= 20x dlsim at blocks >= 50, >= 2x dlsim sample by sample (the
 ``push_sample`` row; the one-sample ``push`` row is shown against the same target).
 
-Usage: ``python bench/bench_predict.py [--seconds 20] [--models a,b] [--json out.json]``.
+Usage: ``python bench/bench_predict.py [--seconds 20] [--models a,b] [--clock wall|cpu]
+[--json out.json]``.
 """
 
 from __future__ import annotations
@@ -40,6 +41,7 @@ FS = 1000.0
 MODELS = ('seated_headneck_2dof_passive', 'supine_planar_rigid', 'supine_planar_litter',
           'seated_headneck_3d_muscle', 'supine_3d_litter')
 BLOCKS = ('1s', 1, 10, 50, 1000)
+CLOCK = [time.perf_counter]  # --clock cpu: time.process_time (peers and predictor alike)
 
 
 def platform(n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
@@ -60,21 +62,21 @@ def run_predictor(ss, t, acc, block: int | str) -> tuple[float, np.ndarray]:
     """
     p = Predictor(ss, PredictorConfig(rate_hz=FS))
     if block == '1s':
-        t0 = time.perf_counter()
+        t0 = CLOCK[0]()
         rows = []
         for ti, (x, y, z) in zip(t.tolist(), acc.tolist()):
             rows.append(p.push_sample(ti, x, y, z)[1])
-        wall = time.perf_counter() - t0
+        wall = CLOCK[0]() - t0
         y = np.concatenate(rows)
         cols = [3 * p.segments.index(lab.partition('.')[0]) + 'xyz'.index(lab[-1])
                 for lab in ss.output_labels]
         return wall, y[:, cols]
     assert isinstance(block, int)
     outs = []
-    t0 = time.perf_counter()
+    t0 = CLOCK[0]()
     for i in range(0, t.size, block):
         outs.append(p.push(t[i:i + block], acc[i:i + block]))
-    wall = time.perf_counter() - t0
+    wall = CLOCK[0]() - t0
     cols = []
     for lab in ss.output_labels:
         seg, _, ax = lab.partition('.')
@@ -88,7 +90,11 @@ def main() -> int:
     ap.add_argument('--models', default=','.join(MODELS))
     ap.add_argument('--repeat', type=int, default=3)
     ap.add_argument('--json', type=Path)
+    ap.add_argument('--clock', choices=('wall', 'cpu'), default='wall',
+                    help='wall: perf_counter; cpu: process_time of this (single-threaded) '
+                    'process, which a busy box disturbs less (every run on the same clock)')
     args = ap.parse_args()
+    CLOCK[0] = time.process_time if args.clock == 'cpu' else time.perf_counter
     os.environ.setdefault('OPENBLAS_NUM_THREADS', '1')
     n = int(args.seconds * FS)
     t, acc = platform(n)
@@ -108,14 +114,14 @@ def main() -> int:
             tt = (t - t[0]) * 1e-9
             ref = None
             for rep in range(args.repeat):
-                t0 = time.perf_counter()
+                t0 = CLOCK[0]()
                 _, ref, _ = scipy.signal.dlsim((d.a, d.b, d.c, d.d, d.dt), u, x0=x0)
-                dl.append(time.perf_counter() - t0)
+                dl.append(CLOCK[0]() - t0)
                 if rep < max(1, args.repeat - 1):
-                    t0 = time.perf_counter()
+                    t0 = CLOCK[0]()
                     scipy.signal.lsim((ss.a, ss.b, ss.c, ss.d), u, tt,
                                       X0=x0 + p._disc.g @ u[0], interp=True)  # noqa: SLF001
-                    ls.append(time.perf_counter() - t0)
+                    ls.append(CLOCK[0]() - t0)
                 scale = float(np.ptp(ref)) or 1.0
                 for block in BLOCKS:
                     wall, y = run_predictor(ss, t, acc, block)

@@ -751,8 +751,33 @@ class Predictor:
                     group.pop()  # a rate change: the general path decides
             else:
                 self._group_steady = steady
-            if ok:
-                return [t_ns], self._step(t_ns, x, y, z)
+            if ok:  # one model step (inline: a call costs a few % of the budget)
+                (zin, _, zx, _), (_, out, ox, oy) = bi, bo = self._pp
+                if self._x is not zx:
+                    zx[:] = self._x
+                if self._cols_identity:
+                    n = self._n
+                    zin[n] = x
+                    zin[n + 1] = y
+                    zin[n + 2] = z
+                else:
+                    xyz = (x, y, z)
+                    for pos, col in self._in_pos:
+                        zin[pos] = xyz[col]
+                np.dot(zin, self._disc.steps[0], out)  # type: ignore[union-attr]
+                nan_row = self._nan_row
+                row = oy.copy() if nan_row is None else oy + nan_row
+                self._x = ox
+                self._pp = (bo, bi)
+                if self._dc_fix is not None:
+                    row += self._ref @ self._dc_fix
+                self._dyn_u = None  # built from _dyn_vals when a hole needs it
+                self._dyn_vals = (x, y, z)
+                self._last_t = self._dyn_t = t_ns
+                cnt = self.counters
+                cnt.received += 1
+                cnt.predicted += 1
+                return [t_ns], row
         t, rows = self._push_rows(np.array([t_ns], dtype=np.int64),
                                   np.array([[x, y, z]], dtype=np.float64))
         return t.tolist(), rows
@@ -819,36 +844,6 @@ class Predictor:
             self._finish(run, out_t, out_y)
         c.held = len(self._held_t)
         return self._rows(out_t, out_y)
-
-    def _step(self, ti: int, a: float, b: float, c: float) -> FloatArray:
-        """One model step of a regular sample (checked by :meth:`push_sample`): its row."""
-        (zin, _, zx, _), (_, out, ox, oy) = bi, bo = self._pp
-        if self._x is not zx:
-            zx[:] = self._x
-        if self._cols_identity:
-            n = self._n
-            zin[n] = a
-            zin[n + 1] = b
-            zin[n + 2] = c
-        else:
-            abc = (a, b, c)
-            for pos, col in self._in_pos:
-                zin[pos] = abc[col]
-        assert self._disc is not None
-        np.dot(zin, self._disc.steps[0], out)
-        nan_row = self._nan_row
-        y = oy.copy() if nan_row is None else oy + nan_row
-        self._x = ox
-        self._pp = (bo, bi)
-        if self._dc_fix is not None:
-            y += self._ref @ self._dc_fix
-        self._dyn_u = None  # built from _dyn_vals when a hole needs it
-        self._dyn_vals = (a, b, c)
-        self._last_t = self._dyn_t = ti
-        cnt = self.counters
-        cnt.received += 1
-        cnt.predicted += 1
-        return y
 
     def _push_block(self, t: NDArray[np.int64], v: FloatArray
                     ) -> tuple[NDArray[np.int64], FloatArray] | None:
