@@ -66,7 +66,7 @@ from dataclasses import dataclass, field
 import math
 import os
 from pathlib import Path
-from typing import Any, Iterable, Mapping, NamedTuple
+from typing import Any, Callable, Iterable, Mapping, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -330,7 +330,7 @@ class _Plan(NamedTuple):
     buf: FloatArray
     uidx: NDArray[np.intp]
     yidx: NDArray[np.intp]
-    steps: tuple[tuple[FloatArray, FloatArray, FloatArray], ...]
+    steps: tuple[tuple[Callable[..., FloatArray], FloatArray, FloatArray], ...]
     xend: slice
 
 
@@ -416,7 +416,8 @@ class _Disc:
         for i, a in enumerate(starts.tolist()):
             s, w = (LIFT, full) if i < nfull else (r, last)
             y0 = a + n + s * m
-            steps.append((buf[a:y0], w, buf[y0:y0 + s * q + n]))
+            # The operand's bound ``dot`` (a third cheaper per call than np.dot(a, w, out)).
+            steps.append((buf[a:y0].dot, w, buf[y0:y0 + s * q + n]))
         end = int(starts[-1]) + n + sizes[-1] * (m + q)
         plan = _Plan(buf, uidx, yidx.reshape(k, q), tuple(steps), slice(end, end + n))
         if len(self.plans) >= 16:  # an irregular replay: many lengths, rebuilt cheaply
@@ -441,9 +442,8 @@ class _Disc:
         buf, uidx, yidx, steps, xend = self.plans.get(k) or self.plan(k)
         buf[:x.size] = x
         buf.put(uidx, uu)
-        dot = np.dot
-        for a, w, o in steps:
-            dot(a, w, o)
+        for dot, w, o in steps:
+            dot(w, o)
         # The end state stays a view into the buffer: the next run copies it in first.
         return buf.take(yidx), buf[xend]
 
@@ -562,10 +562,11 @@ class Predictor:
         self._limit = sat if sat > 0 else math.inf  # abs(v) < inf also screens NaN and inf
         # Two buffers [x, u | y] the single-sample path alternates between: the state stays
         # where the last product wrote it (no copy), the next input goes after it. Views
-        # per buffer: (operand [x, u], product [x', y], x, y as one row).
+        # per buffer: (operand [x, u], product [x', y], x, y as one row, the operand's dot).
         m, q = system.ninputs, self._q
         bufs = (np.zeros(n + max(q, m)), np.zeros(n + max(q, m)))
-        self._pp = tuple((z[:n + m], z[:n + q], z[:n], z[n:n + q].reshape(1, q)) for z in bufs)
+        self._pp = tuple((z[:n + m], z[:n + q], z[:n], z[n:n + q].reshape(1, q), z[:n + m].dot)
+                         for z in bufs)
         self._n = n
         # The intervals of a block [ns], integer and as float (exact below 2^53 ns).
         self._dbuf, self._ibuf = np.empty(64), np.empty(64, dtype=np.int64)
@@ -752,7 +753,7 @@ class Predictor:
             else:
                 self._group_steady = steady
             if ok:  # one model step (inline: a call costs a few % of the budget)
-                (zin, _, zx, _), (_, out, ox, oy) = bi, bo = self._pp
+                (zin, _, zx, _, zdot), (_, out, ox, oy, _) = bi, bo = self._pp
                 if self._x is not zx:
                     zx[:] = self._x
                 if self._cols_identity:
@@ -764,7 +765,7 @@ class Predictor:
                     xyz = (x, y, z)
                     for pos, col in self._in_pos:
                         zin[pos] = xyz[col]
-                np.dot(zin, self._disc.steps[0], out)  # type: ignore[union-attr]
+                zdot(self._disc.steps[0], out)  # type: ignore[union-attr]
                 nan_row = self._nan_row
                 row = oy.copy() if nan_row is None else oy + nan_row
                 self._x = ox
@@ -858,7 +859,8 @@ class Predictor:
         # the exact ones only when they fail: sum(v²) < lim² bounds every |v| (and fails on
         # NaN/inf); sum((d - nom)²) <= (tol·nom)² bounds every interval d.
         lim = self._limit
-        if not np.vdot(v, v) < lim * lim and not np.abs(v).max() < lim:
+        vr = v.ravel()
+        if not vr.dot(vr) < lim * lim and not np.abs(v).max() < lim:
             return None
         nom = self._nominal
         disc = self._disc
@@ -885,7 +887,7 @@ class Predictor:
         dd[:] = di                          # then as float (faster than a casting subtract)
         # sum((d - nom)²) from sum(d²) and sum(d) = tn - t0: rounding is ~1e-16 of nd·nom²,
         # far inside the 2 % margin (the terms cancel only when every d is near nom).
-        dev = float(np.vdot(dd, dd)) - nom * (2.0 * (tn - t0) - nd * nom)
+        dev = float(dd.dot(dd)) - nom * (2.0 * (tn - t0) - nd * nom)
         if not dev <= 0.98 * tol * tol and not np.abs(dd - nom).max() <= tol:
             return None
         group = self._group
