@@ -599,6 +599,7 @@ class Predictor:
         self._dyn_t: int | None = None  # last sample run through the model
         self._dyn_u: FloatArray | None = np.zeros(self.system.ninputs)
         self._dyn_vals: tuple[float, ...] = ()
+        self._update_lean()
 
     @property
     def rate_hz(self) -> float:
@@ -722,15 +723,15 @@ class Predictor:
         """
         # The cheap path (the rules of _regular_block with Python scalars; a numpy call
         # costs about a microsecond, a fifth of the budget): rate known, nothing held, no
-        # pending state shift, the last accepted sample run through the model, the sample
+        # pending state shift, the last accepted sample run through the model (these four
+        # in one flag, _lean, kept by every path that changes them), the sample
         # finite (NaN fails every comparison) and unclipped, one nominal period after the
         # last, no completed rate group that changes the rate. Then one product between two
         # ping-pong buffers: the state stays where the product wrote it.
         lim = self._limit
         last = self._last_t
         nom = self._nominal
-        if last is not None and last == self._dyn_t and nom is not None and self._fast \
-                and self._shift is None and not self._held_t \
+        if self._lean and last is not None and nom is not None \
                 and -lim < x < lim and -lim < y < lim and -lim < z < lim \
                 and 0.5 * nom <= t_ns - last < 1.5 * nom:
             d = t_ns - last
@@ -790,6 +791,19 @@ class Predictor:
 
         ``fast=False``: the caller tried :meth:`_push_block` already.
         """
+        out = self._general(t, v, fast)
+        self._update_lean()
+        return out
+
+    def _update_lean(self) -> None:
+        """Tell whether the next regular sample may take ``push_sample``'s cheap path."""
+        last = self._last_t
+        self._lean = last is not None and last == self._dyn_t and self._disc is not None \
+            and self._fast and self._shift is None and not self._held_t
+
+    def _general(self, t: NDArray[np.int64], v: FloatArray, fast: bool
+                 ) -> tuple[NDArray[np.int64], FloatArray]:
+        """Run the body of :meth:`_push_rows` (every path that changes the stream state)."""
         if fast and self._last_t == self._dyn_t and t.shape[0] > 1 and self._disc is not None \
                 and not self._held_t and self._fast:
             done = self._push_block(t, v)
@@ -916,6 +930,7 @@ class Predictor:
         c.held = 0
         self._last_t = self._dyn_t = tn
         self._dyn_u = u[-1].copy()
+        self._lean = True  # rate known, nothing held, no pending shift, all run
         return t.copy(), y
 
     def _regular_block(self, t: NDArray[np.int64], u_all: FloatArray, ok: NDArray[np.bool_],
@@ -1000,6 +1015,7 @@ class Predictor:
         if run is not None:
             self._finish(run, out_t, out_y)
         self.counters.held = 0
+        self._update_lean()
         return self._assemble(out_t, out_y)
 
     def _rate_step(self, d: int) -> bool:
