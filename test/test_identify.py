@@ -130,8 +130,10 @@ def test_refuses_narrow_band() -> None:
 def test_refuses_when_nothing_is_determined() -> None:
     # the relative pelvis rotation elements only: invisible in the planar z/z channels
     data = _data('supine_planar_rigid')
-    with pytest.raises(FitError, match='do not determine'):
+    with pytest.raises(FitError, match='do not determine') as err:
         identify('supine_planar_rigid', data, IdentifyOptions(free=['cr1']))
+    # the diagnosis quotes this text in its notes: plain numbers, not numpy reprs
+    assert 'np.' not in str(err.value) and 'relative standard errors [' in str(err.value)
 
 
 def test_held_out_recording_is_predicted() -> None:

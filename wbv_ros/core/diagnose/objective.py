@@ -36,6 +36,8 @@ __all__ = ['ALPHA', 'coupled_pairs', 'Fit', 'fit_structure', 'interpolation_marg
 
 #: Family-wise error rate of the band scan and of the candidate tests.
 ALPHA = 0.01
+#: Weight of the interpolation margin's uniform-bias variance ``margin^2 / 3`` in the noise.
+MARGIN_VARIANCE = 1.0
 
 
 @dataclass
@@ -93,7 +95,7 @@ def prepare(data: FrfData, level: float | None, pairs: Sequence[tuple[str, str]]
                              (f.size, len(pairs), 2)).copy() if resampled else \
         np.zeros((f.size, len(pairs), 2))
     sigma = np.sqrt(np.where(mask, var, 1.0) / 2.0 * nu / (nu - 2.0)
-                    + (margin ** 2).max(axis=-1) / 3.0)
+                    + MARGIN_VARIANCE * (margin ** 2).max(axis=-1) / 3.0)
     kern = data.welch_kernel() if f.size > 1 else None
     if kern is not None:
         f_eval, smooth = kernel_grid(f, kern[0] * float(data.f[1] - data.f[0]), kern[1])

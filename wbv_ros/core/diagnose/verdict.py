@@ -119,6 +119,8 @@ _SEPARATE = {
         'not',
 }
 _DEFAULT_SEPARATE = 'a repeat with a second sensor on the affected segment'
+#: Parameter names of the base structure's nuisances (clock sync, resampling margin).
+_NUISANCE_PREFIXES = ('sync_', 'resample_')
 
 
 # ---------------------------------------------------------------------------------- result
@@ -424,11 +426,12 @@ def _try_candidates(ctx: _Context, effects: Sequence[str] | None,
                                             ctx.resampled)
     if effects is not None:
         structs = [s for s in structs if s.effect in effects]
+    structs = [_nested(s, ctx) for s in structs]
     # the same candidates on the nominal values of the parameters the re-fit does not free:
     # a poor base fit has pushed them to absorb part of the effect
     nominal_structs: dict[str, Structure] = {}
     if ctx.refit and ctx.base.chi2_red > 2.0 and ctx.nominal_start:
-        nominal_structs = {s.label: s for s in candidate_structures(
+        nominal_structs = {s.label: _nested(s, ctx) for s in candidate_structures(
             Family(ctx.nominal), ctx.passive, ctx.pairs, ctx.levels, ctx.resampled)[0]}
     cands: list[Candidate] = []
     fits: dict[str, Fit] = {}
@@ -450,6 +453,33 @@ def _try_candidates(ctx: _Context, effects: Sequence[str] | None,
     return [*cands, *skipped], fits
 
 
+def _nested(st: Structure, ctx: _Context) -> Structure:
+    """
+    Give a candidate the base structure's nuisance parameters (clock sync, resampling).
+
+    The likelihood-ratio test needs the candidate to nest the base: without the base's
+    nuisances the candidate can fit worse than the base although its element explains a real
+    deviation (the statistic clipped at 0). A stream latency of its own replaces the base's
+    sync offset of that stream. Starts from the base's nuisance values.
+    """
+    nb = ctx.base_struct
+    if not nb.latency and not nb.shape:
+        return st
+    own_lat = set(st.latency.values())
+    lat = {k: g for k, g in nb.latency.items() if g not in own_lat}
+    shp = {k: g for k, g in nb.shape.items() if k not in st.shape}
+    names = set(lat) | set(shp)
+    extras = st.extras + tuple(e for e in nb.extras if e.name in names)
+    nuis = {k: ctx.base.values.get(k, 0.0) for k in names}
+    # an own stream latency starts at the base's sync offset of that stream (nested start)
+    sync = {k: ctx.base.values.get(n, 0.0) for k, g in st.latency.items()
+            for n, h in nb.latency.items() if h == g}
+    starts = [{**nuis, **x, **{k: v for k, v in sync.items() if x.get(k, 0.0) == 0.0}}
+              for x in st.starts]
+    return dataclasses.replace(st, extras=extras, starts=starts,
+                               latency={**st.latency, **lat}, shape={**st.shape, **shp})
+
+
 def _fit_candidate(ctx: _Context, st: Structure, on_nominal: Structure | None) -> Fit:
     """Fit a candidate from the base values (and from the nominal ones after a poor base)."""
     fc = fit_structure(st, ctx.recs, ctx.passive, ctx.start, ctx.template)
@@ -469,12 +499,17 @@ def _fit_candidate(ctx: _Context, st: Structure, on_nominal: Structure | None) -
 def _estimates(fc: Fit, st: Structure) -> dict[str, dict[str, Any]]:
     """Return the added parameters of a fitted candidate as the document writes them."""
     return {e.name: {'value': fc.values[e.name], 'se': fc.se[e.name], 'unit': e.unit,
-                     'description': e.description} for e in st.extras}
+                     'description': e.description} for e in _own_extras(st)}
+
+
+def _own_extras(st: Structure) -> list[Extra]:
+    """Return the parameters a candidate's element adds (without the base's nuisances)."""
+    return [e for e in st.extras if not e.name.startswith(_NUISANCE_PREFIXES)]
 
 
 def _test_candidate(ctx: _Context, st: Structure, fc: Fit) -> Candidate:
     """Likelihood-ratio test and information criteria of a candidate against the base."""
-    q = len(st.extras)
+    q = len(_own_extras(st))
     scale = max(1.0, fc.chi2_red)
     lr = max(ctx.base.chi2 - fc.chi2, 0.0) / (ctx.kappa * scale)
     n_eff = ctx.base.n / ctx.kappa
@@ -628,7 +663,7 @@ def _remaining(ctx: _Context, best: Candidate, best_fit: Fit, fits: dict[str, Fi
         # the base re-fit was distorted by the effect itself (few parameters came out
         # determined): the named element with every passive parameter free again
         wide = _wide_refit(best_fit.structure.label, ctx.nominal, ctx.pairs, ctx.levels,
-                           ctx.recs, {**best_fit.values}, ctx.passive)
+                           ctx.recs, {**best_fit.values}, ctx.passive, ctx)
         if wide is not None and wide.chi2 < best_fit.chi2:
             post_wide = scan(wide, ctx.recs, ctx.alpha)
             if len(post_wide) < len(post_mm):
@@ -714,7 +749,7 @@ def _fit_summary(ctx: _Context, located: _Located, verdict: _Verdict,
 
 def _wide_refit(label: str, nominal: BiodynamicModel, pairs: Sequence[tuple[str, str]],
                 lv: Sequence[float | None], recs: Sequence[Record], start: Mapping[str, float],
-                passive: Sequence[str]) -> Fit | None:
+                passive: Sequence[str], ctx: _Context | None = None) -> Fit | None:
     """
     Fit a candidate (by label) on the nominal structure, every default free passive re-fitted.
 
@@ -727,6 +762,8 @@ def _wide_refit(label: str, nominal: BiodynamicModel, pairs: Sequence[tuple[str,
     st = structs.get(label)
     if st is None:
         return None
+    if ctx is not None:
+        st = _nested(st, ctx)
     vals = {k: nominal.params[k].value for k in wide}
     vals.update({e.name: start[e.name] for e in st.extras if e.name in start})
     try:

@@ -505,7 +505,8 @@ def identify(model: str | BiodynamicModel, data: FrfData | Sequence[FrfData],
     if opt.refit_undetermined and 0 < len(undetermined) < len(free_t):
         return _refit_determined(prob, result, data, t0)
     if len(undetermined) == len(free_t):
-        rel = np.array([result.relative_se[n] for n in free_t])   # np.float64 in the text
+        # plain floats in the text (a numpy scalar's repr would read np.float64(...))
+        rel = [float(result.relative_se[n]) for n in free_t]
         raise FitError(f'the data do not determine any of {list(free_t)} (relative standard '
                        f'errors {[round(x, 2) if math.isfinite(x) else None for x in rel]}); '
                        'widen the band or record longer', result)
