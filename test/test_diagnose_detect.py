@@ -13,10 +13,11 @@ independent suite read 0 before).
 from __future__ import annotations
 
 from functools import lru_cache
+import json
 
 import pytest
 
-from wbv_ros.core.diagnose import verdict as V
+from wbv_ros.core.diagnose import diagnose, verdict as V
 from wbv_ros.core.diagnose.candidates import candidate_structures
 from wbv_ros.core.diagnose.objective import fit_structure
 from wbv_ros.core.fit.synthetic import synthetic_recording
@@ -66,3 +67,20 @@ def test_nested_candidate_never_fits_worse_than_the_base(label: str) -> None:
     cand = V._test_candidate(ctx, V._nested(st, ctx), fc)
     assert cand.evidence.n_params == len(V._own_extras(st))
     assert cand.evidence.lrt_statistic is not None and cand.evidence.lrt_statistic >= 0.0
+
+
+def test_document_states_the_detection_margins() -> None:
+    # a clean recording: the scan's largest score below its threshold and the strongest
+    # candidate's Holm p above alpha, both written so a control's margin can be read off
+    truth = build_model(NAME)
+    u, y, ins, outs = synthetic_recording(truth, 60.0, 100.0, seed=3, output_noise=0.4)
+    full, a, b = frf_with_halves(u, y, 100.0, 256, ins, outs, source='clean:3',
+                                 subject=truth.subject)
+    d = diagnose(NAME, [full], halves=[(a, b)], effects=['sensor_offset', 'time_delay'],
+                 resampled=True)
+    det = json.loads(json.dumps(d.to_dict()))['fit']['detection']
+    assert d.effect == 'none', d.summary
+    assert 0.0 < det['scan_max_z'] < det['scan_threshold']
+    assert det['lrt_best'] in ('sensor_offset', 'time_delay', 'time_delay@sensor')
+    assert det['alpha'] <= det['lrt_p_holm'] <= 1.0 and det['lrt_statistic'] >= 0.0
+    assert det['lrt_delta_bic'] < det['bic_accept'] and det['lrt_n_params'] in (1, 3)

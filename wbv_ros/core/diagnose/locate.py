@@ -58,8 +58,15 @@ def _window_var(w: int, rho: Sequence[float]) -> float:
     return tot
 
 
-def scan(fit: Fit, recs: Sequence[Record], alpha: float = ALPHA) -> list[dict[str, Any]]:
-    """Significant contiguous bands of the standardised residual of a fit."""
+def scan(fit: Fit, recs: Sequence[Record], alpha: float = ALPHA,
+         stats: dict[str, float] | None = None) -> list[dict[str, Any]]:
+    """
+    Significant contiguous bands of the standardised residual of a fit.
+
+    ``stats`` (optional, filled in): ``max_z``, the largest windowed score of the scan (after
+    the equivalence margin), ``threshold`` (the Bonferroni critical value) and ``n_tests``:
+    the margin of the decision.
+    """
     tests = []
     n_tests = 0
     for ri, (rec, z) in enumerate(zip(recs, fit.residuals)):
@@ -78,6 +85,8 @@ def scan(fit: Fit, recs: Sequence[Record], alpha: float = ALPHA) -> list[dict[st
     if not tests:
         return []
     zcrit = float(scipy.stats.norm.isf(alpha / (2.0 * max(n_tests, 1))))
+    if stats is not None:
+        stats.update({'max_z': 0.0, 'threshold': zcrit, 'n_tests': float(n_tests)})
     found = []
     for ri, ci, out, inp, aspect, idx, zz in tests:
         rec = recs[ri]
@@ -95,6 +104,8 @@ def scan(fit: Fit, recs: Sequence[Record], alpha: float = ALPHA) -> list[dict[st
             cm = np.convolve(mz, np.ones(w), mode='valid') / vw
             c = np.sign(c) * np.maximum(np.abs(c) - cm, 0.0)
             c = _t_to_normal(c, rec.nu, w * w / _window_var(w, rec.rho))
+            if stats is not None and c.size:
+                stats['max_z'] = max(stats['max_z'], float(np.max(np.abs(c))))
             hit = np.flatnonzero(np.abs(c) > zcrit)
             for h in hit:
                 sig[h:h + w] = True

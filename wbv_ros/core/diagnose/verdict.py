@@ -227,6 +227,7 @@ class _Located:
     level_info: dict[str, Any] | None
     cross_mm: list[dict[str, Any]]
     cross_cands: list[Candidate]
+    scan_stats: dict[str, float] = field(default_factory=dict)
 
 
 def diagnose(model: str | BiodynamicModel, records: FrfData | Sequence[FrfData], *,
@@ -400,7 +401,8 @@ def _base_structure(fam: Family, passive: Sequence[str], pairs: Sequence[tuple[s
 def _locate(ctx: _Context) -> _Located:
     """Step 2: mismatch bands, global adequacy, level trend and the zero-predicted channels."""
     base, recs = ctx.base, ctx.recs
-    mismatches = scan(base, recs, ctx.alpha)
+    scan_stats: dict[str, float] = {}
+    mismatches = scan(base, recs, ctx.alpha, scan_stats)
     kappa = ctx.kappa
     nu = min(r.nu for r in recs)
     var_z2 = 2.0 if not math.isfinite(nu) else (2.0 * nu - 2.0) / (nu - 4.0)   # t law
@@ -414,7 +416,7 @@ def _locate(ctx: _Context) -> _Located:
         ctx.fam.build({k: base.values[k] for k in ctx.passive}), ctx.min_coherence,
         ctx.halves)
     ctx.notes += cross_notes
-    return _Located(mismatches, glob_z, level_info, cross_mm, cross_cands)
+    return _Located(mismatches, glob_z, level_info, cross_mm, cross_cands, scan_stats)
 
 
 def _try_candidates(ctx: _Context, effects: Sequence[str] | None,
@@ -625,7 +627,7 @@ def _decide(ctx: _Context, located: _Located, tried: Sequence[Candidate | Skippe
     if best is not None:
         best_fit, post_mm = _remaining(ctx, best, best_fit, fits)
     verdict = _verdict(ctx, located, accepted, best, best_fit, post_mm)
-    fit = _fit_summary(ctx, located, verdict, ho_base)
+    fit = _fit_summary(ctx, located, verdict, ho_base, tried)
     summary = _summary(ctx.template, verdict.effect, verdict.best, verdict.ambiguous,
                        verdict.mismatches, fit, located.level_info, post_mm,
                        verdict.cross_best)
@@ -729,7 +731,8 @@ def _verdict(ctx: _Context, located: _Located, accepted: list[Candidate],
 
 
 def _fit_summary(ctx: _Context, located: _Located, verdict: _Verdict,
-                 ho_base: tuple[float, int] | None) -> dict[str, Any]:
+                 ho_base: tuple[float, int] | None,
+                 tried: Sequence[Candidate | Skipped] = ()) -> dict[str, Any]:
     """Return the document's ``fit``: chi2/residual before and after, held out, nominal."""
     best = verdict.best
     ho_after = None
@@ -744,7 +747,32 @@ def _fit_summary(ctx: _Context, located: _Located, verdict: _Verdict,
            'n_residuals': ctx.base.n}
     if ho_before is not None and ho_after is None:
         fit['heldout_after'] = ho_before
+    fit['detection'] = _detection(ctx, located, tried)
     return fit
+
+
+def _detection(ctx: _Context, located: _Located, tried: Sequence[Candidate | Skipped]
+               ) -> dict[str, Any]:
+    """
+    Return the margins of the detection decision (the document's ``fit.detection``).
+
+    The band scan's largest score against its Bonferroni threshold, and the strongest
+    coupled-channel candidate's Holm-adjusted likelihood-ratio p and Delta BIC against the
+    acceptance levels: on a clean recording they say how far from a false alarm it was.
+    """
+    tested = [c for c in tried if isinstance(c, Candidate) and c.tested
+              and c.evidence.p_holm is not None]
+    top = min(tested, key=lambda c: _p_holm(c), default=None)
+    st = located.scan_stats
+    return {
+        'scan_max_z': st.get('max_z'), 'scan_threshold': st.get('threshold'),
+        'lrt_best': None if top is None else top.evidence.variant,
+        'lrt_statistic': None if top is None else top.evidence.lrt_statistic,
+        'lrt_n_params': None if top is None else top.evidence.n_params,
+        'lrt_p_holm': None if top is None else top.evidence.p_holm,
+        'lrt_delta_bic': None if top is None else top.evidence.delta_bic,
+        'alpha': ctx.alpha, 'bic_accept': BIC_ACCEPT,
+        'noise_scale': ctx.base.chi2_red}
 
 
 def _wide_refit(label: str, nominal: BiodynamicModel, pairs: Sequence[tuple[str, str]],
