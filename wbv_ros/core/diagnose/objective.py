@@ -37,7 +37,11 @@ __all__ = ['ALPHA', 'coupled_pairs', 'Fit', 'fit_structure', 'interpolation_marg
 #: Family-wise error rate of the band scan and of the candidate tests.
 ALPHA = 0.01
 #: Weight of the interpolation margin's uniform-bias variance ``margin^2 / 3`` in the noise.
-MARGIN_VARIANCE = 1.0
+#: 0: on bags the base structure fits each stream's clock-sync offset and resampling |H|
+#: scale as nuisances, which absorb that bias; counting it as variance too double-counted it
+#: (17 clean controls of the independent suite: chi2/residual median 0.90, 0.52-1.22, with
+#: weight 1; median 1.03, 0.85-1.24, with 0). It stays the scan's equivalence margin.
+MARGIN_VARIANCE = 0.0
 
 
 @dataclass
@@ -62,6 +66,19 @@ class Record:
     def n(self) -> int:
         """Real residuals."""
         return 2 * int(self.mask.sum())
+
+    @property
+    def kappa_smooth(self) -> float:
+        """
+        Variance inflation of a smooth (few-parameter) direction: ``1 + 2 sum_l rho_l``.
+
+        The residuals of neighbouring bins correlate by ``rho_l`` (Hann: 4/9, 1/36), so a
+        projection on a direction that varies slowly over the bins - what a candidate's few
+        parameters change - has ``1 + 2 sum rho_l`` (Hann 1.94) times the variance of
+        independent bins; ``kappa`` (``1 + 2 sum rho_l^2``, Hann 1.40) is the inflation of the
+        variance of the sum of squares (the global chi-square).
+        """
+        return 1.0 + 2.0 * float(sum(self.rho))
 
 
 def prepare(data: FrfData, level: float | None, pairs: Sequence[tuple[str, str]],
@@ -89,7 +106,8 @@ def prepare(data: FrfData, level: float | None, pairs: Sequence[tuple[str, str]]
     # standardised residual follows a t law with nu = 2 (n_eff - p) dof, variance
     # nu / (nu - 2) (inflated here; its tails enter the scan). The aligner's cubic
     # interpolation at the grid rate biases |H| and its phase by at most ``margin`` (an
-    # equivalence margin of the scan, and uniform-bias variance margin^2 / 3 in the weights).
+    # equivalence margin of the scan; its uniform-bias variance margin^2 / 3 enters the weights
+    # times MARGIN_VARIANCE, 0: the base's sync / resampling nuisances absorb that bias).
     nu = max(2.0 * (data.n_averages / data.overlap_factor - len(data.input_labels)), 4.5)
     margin = np.broadcast_to(interpolation_margin(f, _grid_rate(data))[:, None, :],
                              (f.size, len(pairs), 2)).copy() if resampled else \

@@ -21,7 +21,8 @@ Pipeline (research/discrepancy.md section 3, reduced to what FRF data support):
 3. **Explain.** Each candidate effect is a physical element added to the structure (see
    :mod:`wbv_ros.core.diagnose.effects` and the options of the catalog) and fitted with the
    passive parameters free again. A candidate is accepted when all hold: the likelihood-ratio
-   statistic ``(chi2_base - chi2_cand) / kappa`` (kappa: bin-correlation factor) gives a
+   statistic ``(chi2_base - chi2_cand) / kappa_s`` (kappa_s = 1 + 2 sum rho_l: the
+   bin-correlation inflation of a smooth direction, Hann 1.94) gives a
    Holm-adjusted p < alpha over the candidates tried, ``Delta BIC >= 6``, and the held-out
    chi-square falls (2-fold: fit on one half of each recording's segments, score on the other,
    and back; or runs given as held out). The augmented model must then leave no significant
@@ -216,6 +217,11 @@ class _Context:
     def kappa(self) -> float:
         """Largest bin-correlation factor of the records."""
         return max(r.kappa for r in self.recs)
+
+    @property
+    def kappa_lr(self) -> float:
+        """Bin-correlation inflation of the likelihood-ratio statistic (smooth direction)."""
+        return max(r.kappa_smooth for r in self.recs)
 
 
 @dataclass
@@ -513,7 +519,9 @@ def _test_candidate(ctx: _Context, st: Structure, fc: Fit) -> Candidate:
     """Likelihood-ratio test and information criteria of a candidate against the base."""
     q = len(_own_extras(st))
     scale = max(1.0, fc.chi2_red)
-    lr = max(ctx.base.chi2 - fc.chi2, 0.0) / (ctx.kappa * scale)
+    # a candidate changes the model smoothly over the bins: the statistic's inflation by the
+    # Welch bin correlation is that of a smooth direction (kappa_smooth), not kappa
+    lr = max(ctx.base.chi2 - fc.chi2, 0.0) / (ctx.kappa_lr * scale)
     n_eff = ctx.base.n / ctx.kappa
     return Candidate(st.effect, False, _estimates(fc, st), Evidence(
         variant=st.label, what=st.what, n_params=q, lrt_statistic=lr,
@@ -770,6 +778,11 @@ def _detection(ctx: _Context, located: _Located, tried: Sequence[Candidate | Ski
         'lrt_statistic': None if top is None else top.evidence.lrt_statistic,
         'lrt_n_params': None if top is None else top.evidence.n_params,
         'lrt_p_holm': None if top is None else top.evidence.p_holm,
+        # a candidate rejected only because its every parameter lies within the set-up
+        # tolerance: its p before that floor is the statistic's own margin
+        'lrt_p_holm_before_floor': min(
+            (c.evidence.p_holm_before_floor for c in tested
+             if c.evidence.p_holm_before_floor is not None), default=None),
         'lrt_delta_bic': None if top is None else top.evidence.delta_bic,
         'alpha': ctx.alpha, 'bic_accept': BIC_ACCEPT,
         'noise_scale': ctx.base.chi2_red}
