@@ -21,7 +21,8 @@ Pipeline (research/discrepancy.md section 3, reduced to what FRF data support):
 3. **Explain.** Each candidate effect is a physical element added to the structure (see
    :mod:`wbv_ros.core.diagnose.effects` and the options of the catalog) and fitted with the
    passive parameters free again. A candidate is accepted when all hold: the likelihood-ratio
-   statistic ``(chi2_base - chi2_cand) / kappa`` (kappa: bin-correlation factor) gives a
+   statistic ``(chi2_base - chi2_cand) / kappa_s`` (kappa_s = 1 + 2 sum rho_l: the
+   bin-correlation inflation of a smooth direction, Hann 1.94) gives a
    Holm-adjusted p < alpha over the candidates tried, ``Delta BIC >= 6``, and the held-out
    chi-square falls (2-fold: fit on one half of each recording's segments, score on the other,
    and back; or runs given as held out). The augmented model must then leave no significant
@@ -63,7 +64,6 @@ from wbv_ros.core.diagnose.candidates import (
     Skipped,
     Structure,
     SYNC_TOLERANCE_S,
-    with_nuisance,
 )
 from wbv_ros.core.diagnose.cross import cross_evidence
 from wbv_ros.core.diagnose.locate import level_trend, scan, signature_bands
@@ -156,6 +156,8 @@ def _prefer(accepted: list[Candidate]) -> None:
                 accepted[0], c):
             accepted.insert(0, accepted.pop(k))
             return
+#: Parameter names of the base structure's nuisances (clock sync, resampling margin).
+_NUISANCE_PREFIXES = ('sync_', 'resample_')
 
 
 # ---------------------------------------------------------------------------------- result
@@ -252,6 +254,11 @@ class _Context:
         """Largest bin-correlation factor of the records."""
         return max(r.kappa for r in self.recs)
 
+    @property
+    def kappa_lr(self) -> float:
+        """Bin-correlation inflation of the likelihood-ratio statistic (smooth direction)."""
+        return max(r.kappa_smooth for r in self.recs)
+
 
 @dataclass
 class _Located:
@@ -262,6 +269,7 @@ class _Located:
     level_info: dict[str, Any] | None
     cross_mm: list[dict[str, Any]]
     cross_cands: list[Candidate]
+    scan_stats: dict[str, float] = field(default_factory=dict)
 
 
 def diagnose(model: str | BiodynamicModel, records: FrfData | Sequence[FrfData], *,
@@ -435,7 +443,8 @@ def _base_structure(fam: Family, passive: Sequence[str], pairs: Sequence[tuple[s
 def _locate(ctx: _Context) -> _Located:
     """Step 2: mismatch bands, global adequacy, level trend and the zero-predicted channels."""
     base, recs = ctx.base, ctx.recs
-    mismatches = scan(base, recs, ctx.alpha)
+    scan_stats: dict[str, float] = {}
+    mismatches = scan(base, recs, ctx.alpha, scan_stats)
     kappa = ctx.kappa
     nu = min(r.nu for r in recs)
     var_z2 = 2.0 if not math.isfinite(nu) else (2.0 * nu - 2.0) / (nu - 4.0)   # t law
@@ -449,7 +458,7 @@ def _locate(ctx: _Context) -> _Located:
         ctx.fam.build({k: base.values[k] for k in ctx.passive}), ctx.min_coherence,
         ctx.halves)
     ctx.notes += cross_notes
-    return _Located(mismatches, glob_z, level_info, cross_mm, cross_cands)
+    return _Located(mismatches, glob_z, level_info, cross_mm, cross_cands, scan_stats)
 
 
 def _try_candidates(ctx: _Context, effects: Sequence[str] | None,
@@ -461,15 +470,13 @@ def _try_candidates(ctx: _Context, effects: Sequence[str] | None,
                                             ctx.resampled)
     if effects is not None:
         structs = [s for s in structs if s.effect in effects]
-    # every candidate nests the base: its clock-sync and resampling nuisances too
-    structs = [with_nuisance(s, ctx.base_struct) for s in structs]
+    structs = [_nested(s, ctx) for s in structs]
     # the same candidates on the nominal values of the parameters the re-fit does not free:
     # a poor base fit has pushed them to absorb part of the effect
     nominal_structs: dict[str, Structure] = {}
     if ctx.refit and ctx.base.chi2_red > 2.0 and ctx.nominal_start:
-        nominal_structs = {s.label: with_nuisance(s, ctx.base_struct) for s in
-                           candidate_structures(Family(ctx.nominal), ctx.passive, ctx.pairs,
-                                                ctx.levels, ctx.resampled)[0]}
+        nominal_structs = {s.label: _nested(s, ctx) for s in candidate_structures(
+            Family(ctx.nominal), ctx.passive, ctx.pairs, ctx.levels, ctx.resampled)[0]}
     cands: list[Candidate] = []
     fits: dict[str, Fit] = {}
     for n_done, st in enumerate(structs):
@@ -488,6 +495,33 @@ def _try_candidates(ctx: _Context, effects: Sequence[str] | None,
     _holm(cands)
     _apply_floors(cands, structs, ctx.alpha)
     return [*cands, *skipped], fits
+
+
+def _nested(st: Structure, ctx: _Context) -> Structure:
+    """
+    Give a candidate the base structure's nuisance parameters (clock sync, resampling).
+
+    The likelihood-ratio test needs the candidate to nest the base: without the base's
+    nuisances the candidate can fit worse than the base although its element explains a real
+    deviation (the statistic clipped at 0). A stream latency of its own replaces the base's
+    sync offset of that stream. Starts from the base's nuisance values.
+    """
+    nb = ctx.base_struct
+    if not nb.latency and not nb.shape:
+        return st
+    own_lat = set(st.latency.values())
+    lat = {k: g for k, g in nb.latency.items() if g not in own_lat}
+    shp = {k: g for k, g in nb.shape.items() if k not in st.shape}
+    names = set(lat) | set(shp)
+    extras = st.extras + tuple(e for e in nb.extras if e.name in names)
+    nuis = {k: ctx.base.values.get(k, 0.0) for k in names}
+    # an own stream latency starts at the base's sync offset of that stream (nested start)
+    sync = {k: ctx.base.values.get(n, 0.0) for k, g in st.latency.items()
+            for n, h in nb.latency.items() if h == g}
+    starts = [{**nuis, **x, **{k: v for k, v in sync.items() if x.get(k, 0.0) == 0.0}}
+              for x in st.starts]
+    return dataclasses.replace(st, extras=extras, starts=starts,
+                               latency={**st.latency, **lat}, shape={**st.shape, **shp})
 
 
 def _fit_candidate(ctx: _Context, st: Structure, on_nominal: Structure | None) -> Fit:
@@ -509,14 +543,21 @@ def _fit_candidate(ctx: _Context, st: Structure, on_nominal: Structure | None) -
 def _estimates(fc: Fit, st: Structure) -> dict[str, dict[str, Any]]:
     """Return the added parameters of a fitted candidate as the document writes them."""
     return {e.name: {'value': fc.values[e.name], 'se': fc.se[e.name], 'unit': e.unit,
-                     'description': e.description} for e in st.own_extras}
+                     'description': e.description} for e in _own_extras(st)}
+
+
+def _own_extras(st: Structure) -> list[Extra]:
+    """Return the parameters a candidate's element adds (without the base's nuisances)."""
+    return [e for e in st.extras if not e.name.startswith(_NUISANCE_PREFIXES)]
 
 
 def _test_candidate(ctx: _Context, st: Structure, fc: Fit) -> Candidate:
     """Likelihood-ratio test and information criteria of a candidate against the base."""
-    q = len(st.own_extras)        # the base's nuisances are in both structures
+    q = len(_own_extras(st))
     scale = max(1.0, fc.chi2_red)
-    lr = max(ctx.base.chi2 - fc.chi2, 0.0) / (ctx.kappa * scale)
+    # a candidate changes the model smoothly over the bins: the statistic's inflation by the
+    # Welch bin correlation is that of a smooth direction (kappa_smooth), not kappa
+    lr = max(ctx.base.chi2 - fc.chi2, 0.0) / (ctx.kappa_lr * scale)
     n_eff = ctx.base.n / ctx.kappa
     return Candidate(st.effect, False, _estimates(fc, st), Evidence(
         variant=st.label, what=st.what, n_params=q, lrt_statistic=lr,
@@ -631,7 +672,7 @@ def _decide(ctx: _Context, located: _Located, tried: Sequence[Candidate | Skippe
     if best is not None:
         best_fit, post_mm = _remaining(ctx, best, best_fit, fits)
     verdict = _verdict(ctx, located, accepted, best, best_fit, post_mm)
-    fit = _fit_summary(ctx, located, verdict, ho_base)
+    fit = _fit_summary(ctx, located, verdict, ho_base, tried)
     summary = _summary(ctx.template, verdict.effect, verdict.best, verdict.ambiguous,
                        verdict.mismatches, fit, located.level_info, post_mm,
                        verdict.cross_best)
@@ -671,7 +712,7 @@ def _remaining(ctx: _Context, best: Candidate, best_fit: Fit, fits: dict[str, Fi
         # the base re-fit was distorted by the effect itself (few parameters came out
         # determined): the named element with every passive parameter free again
         wide = _wide_refit(best_fit.structure.label, ctx.nominal, ctx.pairs, ctx.levels,
-                           ctx.recs, {**best_fit.values}, ctx.passive)
+                           ctx.recs, {**best_fit.values}, ctx.passive, ctx)
         if wide is not None and wide.chi2 < best_fit.chi2:
             post_wide = scan(wide, ctx.recs, ctx.alpha)
             if len(post_wide) < len(post_mm):
@@ -737,7 +778,8 @@ def _verdict(ctx: _Context, located: _Located, accepted: list[Candidate],
 
 
 def _fit_summary(ctx: _Context, located: _Located, verdict: _Verdict,
-                 ho_base: tuple[float, int] | None) -> dict[str, Any]:
+                 ho_base: tuple[float, int] | None,
+                 tried: Sequence[Candidate | Skipped] = ()) -> dict[str, Any]:
     """Return the document's ``fit``: chi2/residual before and after, held out, nominal."""
     best = verdict.best
     ho_after = None
@@ -752,12 +794,42 @@ def _fit_summary(ctx: _Context, located: _Located, verdict: _Verdict,
            'n_residuals': ctx.base.n}
     if ho_before is not None and ho_after is None:
         fit['heldout_after'] = ho_before
+    fit['detection'] = _detection(ctx, located, tried)
     return fit
+
+
+def _detection(ctx: _Context, located: _Located, tried: Sequence[Candidate | Skipped]
+               ) -> dict[str, Any]:
+    """
+    Return the margins of the detection decision (the document's ``fit.detection``).
+
+    The band scan's largest score against its Bonferroni threshold, and the strongest
+    coupled-channel candidate's Holm-adjusted likelihood-ratio p and Delta BIC against the
+    acceptance levels: on a clean recording they say how far from a false alarm it was.
+    """
+    tested = [c for c in tried if isinstance(c, Candidate) and c.tested
+              and c.evidence.p_holm is not None]
+    top = min(tested, key=lambda c: _p_holm(c), default=None)
+    st = located.scan_stats
+    return {
+        'scan_max_z': st.get('max_z'), 'scan_threshold': st.get('threshold'),
+        'lrt_best': None if top is None else top.evidence.variant,
+        'lrt_statistic': None if top is None else top.evidence.lrt_statistic,
+        'lrt_n_params': None if top is None else top.evidence.n_params,
+        'lrt_p_holm': None if top is None else top.evidence.p_holm,
+        # a candidate rejected only because its every parameter lies within the set-up
+        # tolerance: its p before that floor is the statistic's own margin
+        'lrt_p_holm_before_floor': min(
+            (c.evidence.p_holm_before_floor for c in tested
+             if c.evidence.p_holm_before_floor is not None), default=None),
+        'lrt_delta_bic': None if top is None else top.evidence.delta_bic,
+        'alpha': ctx.alpha, 'bic_accept': BIC_ACCEPT,
+        'noise_scale': ctx.base.chi2_red}
 
 
 def _wide_refit(label: str, nominal: BiodynamicModel, pairs: Sequence[tuple[str, str]],
                 lv: Sequence[float | None], recs: Sequence[Record], start: Mapping[str, float],
-                passive: Sequence[str]) -> Fit | None:
+                passive: Sequence[str], ctx: _Context | None = None) -> Fit | None:
     """
     Fit a candidate (by label) on the nominal structure, every default free passive re-fitted.
 
@@ -770,6 +842,8 @@ def _wide_refit(label: str, nominal: BiodynamicModel, pairs: Sequence[tuple[str,
     st = structs.get(label)
     if st is None:
         return None
+    if ctx is not None:
+        st = _nested(st, ctx)
     vals = {k: nominal.params[k].value for k in wide}
     vals.update({e.name: start[e.name] for e in st.extras if e.name in start})
     try:
