@@ -163,7 +163,7 @@ def child_bare(args: argparse.Namespace) -> int:
 
     from wbv_ros.core.predict import PREDICTION_PARAMS, predictor_from_params
     from wbv_ros.nodes.messages import imu_sample
-    from wbv_ros.nodes.runtime import IMU_QOS, make_executor, spin_for
+    from wbv_ros.nodes.runtime import IMU_QOS, make_executor
 
     vals = {p.name: p.default for p in PREDICTION_PARAMS}
     vals['model'] = args.model
@@ -256,7 +256,9 @@ def child_bare(args: argparse.Namespace) -> int:
     print(json.dumps({'ready': True}), flush=True)
     while not done.is_set():
         with lock:
-            spin_for(ex, 0.05)  # driven like the nodes (spin_node)
+            # spin_once, not spin_for: a bare peer driven by spin_for lost 7 % of every
+            # topic (for every subscriber, the nodes too) in two graph runs; spin_once: none.
+            ex.spin_once(timeout_sec=0.05)
     print(json.dumps(snapshot()), flush=True)
     return 0
 
