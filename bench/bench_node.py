@@ -418,6 +418,8 @@ def run_once(args: argparse.Namespace, executor: str, log_dir: Path) -> dict[str
         if predicting:
             node_cmd = me + ['_prediction', '--executor', executor, '--ros-args',
                              '-p', f'model:={args.model}']
+            if args.latency_s is not None:
+                node_cmd += ['-p', f'latency_s:={args.latency_s:g}']
         else:
             node_cmd = me + ['_node', '--executor', executor, '--ros-args',
                              '-p', f'fs_hz:={args.rate:.1f}',
@@ -548,6 +550,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--node', choices=('transmissibility', 'prediction'),
                     default='transmissibility', help='the node measured')
     ap.add_argument('--model', default='supine_3d_litter', help='prediction model')
+    ap.add_argument('--latency-s', type=float, default=None,
+                    help="the prediction node's latency_s (default: the node's default)")
     ap.add_argument('--trace', action='store_true',
                     help='prediction: also the 3 body IMUs and a trace listener (the dashboard)')
     ap.add_argument('--domain-id', type=int, default=os.environ.get('BENCH_DOMAIN_ID'),
@@ -609,7 +613,8 @@ def main(argv: list[str] | None = None) -> int:
             shutil.rmtree(log_dir, ignore_errors=True)
     print()
     if args.node == 'prediction':
-        print(f'prediction node ({args.model}, default latency_s) on '
+        lat = 'default latency_s' if args.latency_s is None else f'latency_s {args.latency_s:g}'
+        print(f'prediction node ({args.model}, {lat}) on '
               f'{"4 Imu topics + a trace listener" if args.trace else "the platform Imu"} x '
               f'{args.rate:g} Hz across processes, window {args.window:g} s after '
               f'{args.warmup:g} s warm-up; "a / b" = node / bare raw subscriber on the same '

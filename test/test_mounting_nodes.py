@@ -51,16 +51,24 @@ def _tilted(acc: np.ndarray) -> np.ndarray:
     return Rotation.from_euler('xyz', RPY, degrees=True).inv().apply(acc)
 
 
-def test_prediction_node_mounting_gravity_and_refusals(ros):
+# Batched (a count), and each sample at once (latency_s 0: Predictor.push_sample, the
+# gravity tracker fed in blocks).
+LATENCIES = {'batch 50': [Parameter('batch', value=50)],
+             'at once': [Parameter('latency_s', value=0.0)]}
+
+
+@pytest.mark.parametrize('latency', list(LATENCIES))
+def test_prediction_node_mounting_gravity_and_refusals(ros, latency):
     node = PredictionNode(context=ros, parameter_overrides=[
         Parameter('model', value='seated_headneck_2dof_passive'),
         Parameter('mounting', value='platform=' + ','.join(map(str, RPY))),
-        Parameter('batch', value=50)])
+        *LATENCIES[latency]])
     try:
         t, acc = _platform(400)
         for i, a in enumerate(_tilted(acc)):  # the node's raw (CDR) path, as from DDS
             node._on_raw(serialize_message(
                 imu_msg(int(t[i]), a, 'platform_imu')))
+        node._publish_diagnostics()  # reports what the tracker has (it flushes first)
         assert node.predictor.counters.received == t.size
         st = node.mounting.values('platform')
         assert float(st['gravity_tilt_deg']) == pytest.approx(180.0 - 10.0, abs=0.2)
@@ -77,11 +85,13 @@ def test_prediction_node_mounting_gravity_and_refusals(ros):
         node.destroy_node()
 
 
-def test_prediction_output_matches_core_on_aligned_input(ros):
+@pytest.mark.parametrize('latency', [0.005, 0.0])
+def test_prediction_output_matches_core_on_aligned_input(ros, latency):
     """Predictions published by the node from tilted + mounted input = core on aligned."""
     got: list[np.ndarray] = []
     node = PredictionNode(context=ros, parameter_overrides=[
         Parameter('model', value='seated_headneck_2dof_passive'),
+        Parameter('latency_s', value=latency),
         Parameter('mounting', value='platform=' + ','.join(map(str, RPY)))])
     try:
         t, acc = _platform(200)

@@ -49,6 +49,7 @@ def _platform(n: int) -> tuple[np.ndarray, np.ndarray]:
 # Batching: a count with each message at once, the default 5 ms latency bound, a long bound
 # capped by a count (the predictions must not depend on how the stream was batched).
 BATCHINGS = {'batch 3': {'batch': 3, 'latency_s': 0.0}, 'default 5 ms': {},
+             'each at once (push_sample)': {'latency_s': 0.0},
              '0.2 s or 7': {'latency_s': 0.2, 'batch': 7}}
 
 

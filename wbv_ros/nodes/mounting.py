@@ -118,13 +118,25 @@ class NodeMounting:
     def apply(self, name: str, t_ns: NDArray[np.int64], acc: NDArray[np.float64]
               ) -> NDArray[np.float64]:
         """Track the gravity of sensor ``name`` and rotate its block into the ISO axes."""
+        self.track(name, t_ns, acc)
+        return self.rotate(name, acc)
+
+    def track(self, name: str, t_ns: NDArray[np.int64], acc: NDArray[np.float64]) -> None:
+        """Feed a block of sensor ``name`` (sensor frame) to its gravity tracker only."""
         tr = self.trackers.get(name)
         if tr is None:
             tr = self.trackers[name] = GravityTracker(name, self.window_s,
                                                       self.mountings.get(name))
         tr.push(t_ns, acc)
+
+    def rotate(self, name: str, acc: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Rotate a block of sensor ``name`` into the ISO axes (unchanged without a mounting)."""
         m = self.mountings.get(name)
         return acc if m is None else m.apply(acc, self.keep_level)
+
+    def rotates(self, name: str) -> bool:
+        """Whether sensor ``name`` has a mounting (its samples are rotated)."""
+        return name in self.mountings
 
     def values(self, name: str) -> dict[str, Any]:
         """``/diagnostics`` key/values of one sensor: its mounting and gravity estimate."""

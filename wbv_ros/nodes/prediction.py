@@ -83,6 +83,8 @@ class PredictionNode(Node):
         # Mounting of the platform IMU: its samples are rotated into the ISO axes in _drain.
         self.mounting = NodeMounting(self, PREDICTION_PARAMS, lambda v: ['platform'])
         self._buf: list[tuple[int, float, float, float]] = []
+        # Platform samples of the lean path (latency_s = 0) not yet given to the gravity tracker.
+        self._track_buf: list[tuple[int, float, float, float]] = []
         self._platform_frame = ''
         self.guard = InputGuard(self.get_logger())  # malformed messages: dropped, counted
         self._malformed_seen = 0
@@ -172,18 +174,60 @@ class PredictionNode(Node):
             self._batch_timer = self.create_timer(latency, self._drain)
 
     def _on_raw(self, raw: bytes) -> None:
-        self._buf.append(imu_sample(raw))
+        smp = imu_sample(raw)
         if not self._platform_frame:
             self._platform_frame = imu_frame_id(raw)
         if self._trace is not None:
-            self._trace.buf['platform'].append(self._buf[-1])
+            self._trace.buf['platform'].append(smp)
+        if self._batch_now and not self._buf:
+            self._predict_one(smp)
+            return
+        self._buf.append(smp)
         if self._batch_now or len(self._buf) >= self._vals['batch']:
             self._drain()
+
+    def _predict_one(self, smp: tuple[int, float, float, float]) -> None:
+        """
+        Predict one platform sample as it arrives (``latency_s`` = 0): the lean path.
+
+        ``Predictor.push_sample`` (one product for a regular sample) instead of a block push;
+        the gravity tracker gets the samples in blocks (:meth:`_track`), which it does not
+        use for the rotation, so the predictions equal the batched path's.
+        """
+        t, x, y, z = smp
+        self._track_buf.append(smp)
+        if len(self._track_buf) >= 256:
+            self._track()
+        if self.mounting.rotates('platform'):
+            x, y, z = self.mounting.rotate('platform', np.array([[x, y, z]]))[0].tolist()
+        ts, rows = self.predictor.push_sample(t, x, y, z)
+        if ts:
+            self._publish_rows(ts, rows)
+
+    def _track(self) -> None:
+        """Feed the platform samples of the lean path to the gravity tracker."""
+        if self._track_buf:
+            buf, self._track_buf = self._track_buf, []
+            # Stamps stay integers (float64 would round an epoch stamp).
+            t = np.fromiter((b[0] for b in buf), np.int64, len(buf))
+            self.mounting.track('platform', t, np.array([b[1:] for b in buf]))
+
+    def _publish_rows(self, ts: list[int], rows: np.ndarray) -> None:
+        """Publish :meth:`Predictor.push_sample`'s rows (segment ``i`` in columns 3i..3i+2)."""
+        for i, seg in enumerate(self.predictor.segments):
+            blk = rows[:, 3 * i:3 * i + 3]
+            if self._trace is not None and seg in self._trace.pred:
+                self._trace.pred[seg].append((np.array(ts, dtype=np.int64), blk))
+            publish, pack = self._pubs[seg].publish, self._templates[seg].pack
+            for t, (x, y, z) in zip(ts, blk.tolist()):
+                publish(pack(t, x, y, z))
+        self.published += len(ts)
 
     def _drain(self) -> None:
         """Predict the buffered platform samples and publish the predictions."""
         if not self._buf:
             return
+        self._track()  # the lean path's samples first: the tracker sees them in order
         buf, self._buf = self._buf, []
         arr = np.array(buf)
         t = np.array([b[0] for b in buf], dtype=np.int64)
@@ -235,6 +279,7 @@ class PredictionNode(Node):
     # -- health --------------------------------------------------------------------------------
     def _publish_diagnostics(self) -> None:
         self._drain()
+        self._track()
         p = self.predictor
         st = p.status()
         c = p.counters
