@@ -41,8 +41,7 @@ if TYPE_CHECKING:
 ComplexArray = NDArray[np.complex128]
 
 __all__ = ['Candidate', 'candidate_structures', 'contact_elements', 'Evidence', 'Extra', 'Family',
-           'HeldOutCheck', 'HILL_INERTIA', 'Skipped', 'Structure', 'SYNC_TOLERANCE_S',
-           'with_nuisance']
+           'HeldOutCheck', 'HILL_INERTIA', 'Skipped', 'Structure', 'SYNC_TOLERANCE_S']
 
 
 #: Muscle inertia of the Hill candidate [kg m^2] (fixed: small against the head's, its
@@ -92,14 +91,6 @@ class Structure:
     #: resampling nuisance: extra parameter -> body segment whose |H| it scales by
     #: ``exp(beta m(f))`` (m: the interpolation margin, |beta| <= 1)
     shape: dict[str, str] = field(default_factory=dict)
-    #: extras that are the base's nuisances (not the element's: not counted, not reported)
-    nuisance: tuple[str, ...] = ()
-
-    @property
-    def own_extras(self) -> tuple[Extra, ...]:
-        """The element's own parameters (the extras without the base's nuisances)."""
-        return tuple(e for e in self.extras if e.name not in self.nuisance)
-
     def factor(self, vals: Mapping[str, float], rec: 'Record') -> ComplexArray | None:
         """Per-bin, per-pair factor of the stream latencies and the resampling nuisance."""
         if not self.latency and not self.shape:
@@ -116,25 +107,6 @@ class Structure:
                     if o.split('.')[0] == seg:
                         out[:, ci] *= np.exp(vals[name] * rec.margin[:, ci, 0])
         return out
-
-
-def with_nuisance(st: Structure, base: Structure) -> Structure:
-    """
-    Return the candidate with the base structure's nuisance parameters (clock sync, resampling).
-
-    The candidate then nests the base it is tested against (the likelihood ratio of a
-    candidate without them is cut by what the nuisances explain, on the fit and held out).
-    """
-    names = {e.name for e in st.extras}
-    extra = tuple(e for e in base.extras if e.name not in names)
-    if not extra:
-        return st
-    start0 = base.starts[0] if base.starts else {}
-    starts = [{**{e.name: start0.get(e.name, 0.0) for e in extra}, **x} for x in st.starts]
-    return dataclasses.replace(st, extras=st.extras + extra, starts=starts,
-                               latency={**st.latency, **base.latency},
-                               shape={**st.shape, **base.shape},
-                               nuisance=st.nuisance + tuple(e.name for e in extra))
 
 
 class Family:
