@@ -27,6 +27,7 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
+  <exec_depend>python3-apsw</exec_depend>
   <exec_depend>python3-jinja2</exec_depend>
   <exec_depend>python3-aiohttp</exec_depend>
 

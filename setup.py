@@ -34,6 +34,7 @@ setup(
         'pyyaml>=6',
         'matplotlib>=3.6',
         'rosbags>=0.11',
+        'apsw>=3.40',      # rosbags' sqlite3 binding, read directly (offline/bag.py)
         'tqdm>=4.60',
         'jinja2>=3.1',     # HTML reports
         'aiohttp>=3.9',    # dashboard_node's web server

@@ -64,8 +64,8 @@ def _faulty(clean: dict[str, ImuSeries], fault: str) -> dict[str, ImuSeries]:
     return {'platform': clean['platform'], 'head': ImuSeries(t, a)}
 
 
-def _fed(streams: dict[str, ImuSeries], merge: int) -> tuple[TransmissibilityPipeline,
-                                                           InputSpectrum, int]:
+def _fed(streams: dict[str, ImuSeries], merge: int
+         ) -> tuple[TransmissibilityPipeline, InputSpectrum, int]:
     cfg = PipelineConfig(fs=200.0, nperseg=512, noverlap=256, segments=('head',))
     pipeline = TransmissibilityPipeline(cfg)
     spectrum = InputSpectrum(pipeline)

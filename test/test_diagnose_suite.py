@@ -47,8 +47,10 @@ PARAMS = {
     'c001': {'latency_head_s': (0.011, 0.013), 'latency_sternum_s': (0.011, 0.013)},
     'c014': {'incline_deg': (1.5, 2.5)},
     'c004': {'reflex_delay_s': (0.03, 0.05)},
-    'c025': {'cushion_m_kg': (2.0, 4.5)},
 }
+#: recovered element parameters checked against the truth with their own standard error:
+#: truth, largest relative SE (the 3 kg cushion: ±0.25 kg at 60 s, ±1 kg at 40 s on seed 11)
+TRUTH_SE = {'c025': {'cushion_m_kg': (3.0, 0.5)}}
 #: effect classes whose case the diagnosis gets wrong today (see the README's validation)
 KNOWN_MISSES: dict[str, str] = {}
 
@@ -70,6 +72,9 @@ def test_subset_case_through_bags_and_the_cli(cid: str, tmp_path: Path) -> None:
     ev = named['evidence']
     for key, (lo, hi) in PARAMS.get(cid, {}).items():
         assert lo < abs(named['params'][key]['value']) < hi, (key, named['params'][key])
+    for key, (truth, rel) in TRUTH_SE.get(cid, {}).items():
+        p = named['params'][key]
+        assert 0 < p['se'] <= rel * truth and abs(p['value'] - truth) <= 3 * p['se'], (key, p)
     if ev.get('aspect') == 'cross':
         # found in a channel the model predicts as zero
         assert any(m['aspect'] == 'cross' for m in doc['mismatches'])

@@ -24,7 +24,8 @@ SOURCES = sorted(p for p in REPO.rglob('*.py') if '.venv' not in p.parts
 ROSDEP = {
     'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'yaml': 'python3-yaml',
     'matplotlib': 'python3-matplotlib', 'tqdm': 'python3-tqdm',
-    'rosbags': 'python3-rosbags-pip', 'rclpy': 'rclpy', 'sensor_msgs': 'sensor_msgs',
+    'rosbags': 'python3-rosbags-pip', 'apsw': 'python3-apsw', 'rclpy': 'rclpy',
+    'sensor_msgs': 'sensor_msgs',
     'std_msgs': 'std_msgs', 'diagnostic_msgs': 'diagnostic_msgs', 'std_srvs': 'std_srvs',
     'rosgraph_msgs': 'rosgraph_msgs', 'builtin_interfaces': 'builtin_interfaces',
     'rcl_interfaces': 'rcl_interfaces', 'ament_index_python': 'ament_index_python',

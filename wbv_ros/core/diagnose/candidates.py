@@ -91,6 +91,7 @@ class Structure:
     #: resampling nuisance: extra parameter -> body segment whose |H| it scales by
     #: ``exp(beta m(f))`` (m: the interpolation margin, |beta| <= 1)
     shape: dict[str, str] = field(default_factory=dict)
+
     def factor(self, vals: Mapping[str, float], rec: 'Record') -> ComplexArray | None:
         """Per-bin, per-pair factor of the stream latencies and the resampling nuisance."""
         if not self.latency and not self.shape:

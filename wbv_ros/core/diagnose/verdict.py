@@ -156,6 +156,8 @@ def _prefer(accepted: list[Candidate]) -> None:
                 accepted[0], c):
             accepted.insert(0, accepted.pop(k))
             return
+
+
 #: Parameter names of the base structure's nuisances (clock sync, resampling margin).
 _NUISANCE_PREFIXES = ('sync_', 'resample_')
 
