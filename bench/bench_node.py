@@ -419,7 +419,7 @@ def run_once(args: argparse.Namespace, executor: str, log_dir: Path) -> dict[str
             node_cmd = me + ['_prediction', '--executor', executor, '--ros-args',
                              '-p', f'model:={args.model}']
             if args.latency_s is not None:
-                node_cmd += ['-p', f'latency_s:={args.latency_s:g}']
+                node_cmd += ['-p', f'latency_s:={float(args.latency_s)!r}']
         else:
             node_cmd = me + ['_node', '--executor', executor, '--ros-args',
                              '-p', f'fs_hz:={args.rate:.1f}',
