@@ -36,6 +36,7 @@ SUBSET = {
     'c030': 'muscle: Hill-type neck muscle, k_se 20 N m/rad (seated 1-DOF)',
     'c014': 'cross_axis_coupling: support inclined 2 deg',
     'c023': 'support_compliance: litter board 8 kg on springs x4',
+    'c029': 'amplitude_softening: k, c ~ a^-0.1 across three magnitudes',
     'c033': 'clean 100 Hz (supine)',
     'c041': 'clean 120 Hz (seated 1-DOF)',
     'c049': 'clean 200 Hz (seated 2-DOF)',
