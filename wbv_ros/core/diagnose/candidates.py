@@ -567,14 +567,20 @@ def _softening_structure(fam: Family, passive: Sequence[str], levels: Sequence[f
         cache_derivs=False)
 
 
+def _joint_scales(tmpl: BiodynamicModel) -> tuple[float, float]:
+    """Largest free joint stiffness [N m/rad] and damping [N m s/rad]: start and bound scales."""
+    k0 = max((p.value for p in tmpl.params.values() if p.unit == 'N m/rad'
+              and not p.derived), default=10.0)
+    c0 = max((p.value for p in tmpl.params.values() if p.unit == 'N m s/rad'
+              and not p.derived), default=0.5)
+    return k0, c0
+
+
 def _hill_structure(fam: Family, passive: Sequence[str]) -> Structure:
     """Active muscle as a causal Hill-type network on the first joint."""
     tmpl = fam.template
     base_build = _passive_build(fam, passive)
-    k0 = max((p.value for k, p in tmpl.params.items() if p.unit == 'N m/rad'
-              and not p.derived), default=10.0)
-    c0 = max((p.value for k, p in tmpl.params.items() if p.unit == 'N m s/rad'
-              and not p.derived), default=0.5)
+    k0, c0 = _joint_scales(tmpl)
 
     def hill_build(vals: Mapping[str, float], level: float | None) -> BiodynamicModel:
         return add_hill_muscle(base_build(vals, level), 0, vals['hill_k_se'],
@@ -601,10 +607,7 @@ def _reflex_structure(fam: Family, passive: Sequence[str]) -> Structure:
     """
     tmpl = fam.template
     base_build = _passive_build(fam, passive)
-    k0 = max((p.value for k, p in tmpl.params.items() if p.unit == 'N m/rad'
-              and not p.derived), default=10.0)
-    c0 = max((p.value for k, p in tmpl.params.items() if p.unit == 'N m s/rad'
-              and not p.derived), default=0.5)
+    k0, c0 = _joint_scales(tmpl)
 
     def reflex_build(vals: Mapping[str, float], level: float | None) -> BiodynamicModel:
         return add_reflex_loop(base_build(vals, level), 0, vals['reflex_k'], vals['reflex_c'],
