@@ -256,8 +256,9 @@ def child_bare(args: argparse.Namespace) -> int:
     print(json.dumps({'ready': True}), flush=True)
     while not done.is_set():
         with lock:
-            # spin_once, not spin_for: a bare peer driven by spin_for lost 7 % of every
-            # topic (for every subscriber, the nodes too) in two graph runs; spin_once: none.
+            # spin_once under the lock (the snapshot thread reads between calls). Loss of
+            # 6-7 % showed in 4 of 7 runs on 2026-12-17 with either spin_once or spin_for
+            # here, in the nodes too (bench/README.md): not this loop's doing.
             ex.spin_once(timeout_sec=0.05)
     print(json.dumps(snapshot()), flush=True)
     return 0
