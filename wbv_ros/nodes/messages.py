@@ -18,11 +18,9 @@ from numpy.typing import NDArray
 from sensor_msgs.msg import Imu
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-from wbv_ros.core.errors import DataError
 from wbv_ros.core.pipeline import ChannelSummary
 from wbv_ros.core.spectral import Transmissibility
 from wbv_ros.offline.imucodec import (
-    ACC_AFTER_HEADER,
     decode_many,
     imu_sample as codec_imu_sample,
     ImuBatch,
@@ -58,12 +56,10 @@ def imu_block(raws: list[bytes], stream: str = '', guard: Any = None, logger: An
     """
     Stamps and accelerations of one stream's serialized ``sensor_msgs/Imu`` messages.
 
-    The usual block - every message of one length, encapsulation and ``frame_id`` (one sensor)
-    and the first a valid little-endian Imu - is read as one (n, length) byte array; any other
-    goes through :func:`~wbv_ros.offline.imucodec.decode_many`, which drops the malformed
-    messages and lists them in ``bad``. The values are those of
-    :func:`imu_sample` per message (the same bytes, read as int32 / uint32 / float64), without
-    its per-message Python cost.
+    Read by the one codec's vectorized decoder
+    (:func:`~wbv_ros.offline.imucodec.decode_many`: either byte order, layout checked per
+    message), which drops the malformed messages and lists them in ``bad``; the values are
+    those of :func:`imu_sample` per message, without its per-message Python cost.
 
     Parameters
     ----------
@@ -75,26 +71,6 @@ def imu_block(raws: list[bytes], stream: str = '', guard: Any = None, logger: An
         per-message callback raises.
     """
     n = len(raws)
-    first = raws[0] if n else b''
-    size = len(first)
-    if n and size >= 16 and first[0] == 0 and first[1] == 1 \
-            and all(len(r) == size for r in raws):
-        try:
-            imu_sample(first)  # the layout check of the first message
-        except DataError:
-            pass  # decode_many says which and why
-        else:
-            slen = int.from_bytes(first[12:16], 'little')
-            rows = np.frombuffer(b''.join(raws), dtype=np.uint8).reshape(n, size)
-            # same length, encapsulation, frame_id length and text: the same valid layout
-            if (rows[:, 0:4] == rows[0, 0:4]).all() \
-                    and (rows[:, 12:16 + slen] == rows[0, 12:16 + slen]).all():
-                off = 4 + (12 + slen + 7) // 8 * 8 + ACC_AFTER_HEADER
-                sec = rows[:, 4:8].copy().view('<i4')[:, 0].astype(np.int64)
-                nsec = rows[:, 8:12].copy().view('<u4')[:, 0].astype(np.int64)
-                acc = rows[:, off:off + 24].copy().view('<f8').astype(np.float64)
-                frame = first[16:16 + slen - 1].decode('utf-8', 'replace') if slen else ''
-                return ImuBatch(sec * 1_000_000_000 + nsec, acc, frame)
     batch = decode_many(raws, strict=False)
     if batch.bad.size and guard is not None:  # dropped and counted, as the guard's wrap does
         guard.malformed[stream] = guard.malformed.get(stream, 0) + int(batch.bad.size)

@@ -214,14 +214,20 @@ class PredictionNode(Node):
 
     def _publish_rows(self, ts: list[int], rows: np.ndarray) -> None:
         """Publish :meth:`Predictor.push_sample`'s rows (segment ``i`` in columns 3i..3i+2)."""
+        t_ns = np.array(ts, dtype=np.int64)
         for i, seg in enumerate(self.predictor.segments):
-            blk = rows[:, 3 * i:3 * i + 3]
-            if self._trace is not None and seg in self._trace.pred:
-                self._trace.pred[seg].append((np.array(ts, dtype=np.int64), blk))
-            publish, pack = self._pubs[seg].publish, self._templates[seg].pack
-            for t, (x, y, z) in zip(ts, blk.tolist()):
-                publish(pack(t, x, y, z))
-        self.published += len(ts)
+            self._publish(seg, t_ns, rows[:, 3 * i:3 * i + 3])
+
+    def _publish(self, seg: str, t_ns: np.ndarray, acc: np.ndarray) -> None:
+        """Publish one segment's predicted samples (and keep them for the trace)."""
+        if self._trace is not None and seg in self._trace.pred:
+            self._trace.pred[seg].append((t_ns, acc))
+        # Serialized bytes from the segment's template (publish() of bytes sends them as they
+        # are): no Imu object is built or converted per sample.
+        publish, pack = self._pubs[seg].publish, self._templates[seg].pack
+        for t, (x, y, z) in zip(t_ns.tolist(), acc.tolist()):
+            publish(pack(t, x, y, z))
+        self.published += t_ns.size
 
     def _drain(self) -> None:
         """Predict the buffered platform samples and publish the predictions."""
@@ -233,16 +239,8 @@ class PredictionNode(Node):
         t = np.array([b[0] for b in buf], dtype=np.int64)
         out = self.predictor.push(t, self.mounting.apply('platform', t, arr[:, 1:]))
         for seg, blk in out.items():
-            if not blk.t_ns.size:
-                continue
-            if self._trace is not None and seg in self._trace.pred:
-                self._trace.pred[seg].append((blk.t_ns, blk.acc))
-            # Serialized bytes from the segment's template (publish() of bytes sends them as
-            # they are): no Imu object is built or converted per sample.
-            publish, pack = self._pubs[seg].publish, self._templates[seg].pack
-            for t, (x, y, z) in zip(blk.t_ns.tolist(), blk.acc.tolist()):
-                publish(pack(t, x, y, z))
-            self.published += blk.t_ns.size
+            if blk.t_ns.size:
+                self._publish(seg, blk.t_ns, blk.acc)
 
     # -- trace (dashboard) ----------------------------------------------------------------------
     def _drop_trace(self) -> None:
